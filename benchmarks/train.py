@@ -7,12 +7,18 @@ What is measured (200 x 200 grids, fp32 unless named):
   gradients = 3x the forward, less the first conv's input gradient (the grid needs none).
 * The roofline: the dense conv throughput of this machine, timed in the same run: a large
   ``torch.nn.functional.conv2d`` forward (batch 10, 3x3, 200 x 200, channels-last) at 32 and
-  64 channels; the better of the two is the roofline.
+  64 channels; the better of the two is the roofline (and the 64-channel conv in bf16 is the
+  bf16 option's roofline).
+* Two ceilings, to read the fraction against: the roofline conv's own training cost
+  (forward + input gradient + weight gradient), and the net's convolutions alone, each
+  timed on its own with oneDNN (forward, the input gradient where training needs one, the
+  weight gradient): what a training step would cost if nothing but its convs took time.
 * Training samples/s at batch 10 (Adam, MSE, dropout on; median of timed steps after warm-up)
-  for: plain PyTorch NCHW, plain PyTorch channels-last, and hapdata's default path
-  (channels-last, fused numba ReLU+dropout, glibc keeps freed memory), plus bf16 autocast
-  (AMX) as an option; each variant in a fresh process (the allocator setting is process-wide)
-  with its peak RSS. The fraction of the roofline is training FLOP/s over roofline FLOP/s.
+  for: plain PyTorch NCHW, plain PyTorch channels-last, the modules with hapdata's fused
+  ReLU+dropout and allocator setting, and hapdata's default (that plus the CPU training path,
+  :mod:`hapdata.train.fastpath`), plus bf16 autocast (AMX) as an option; each variant in a
+  fresh process (the allocator setting is process-wide) with its peak RSS. The fraction of
+  the roofline is training FLOP/s over roofline FLOP/s.
 * Inference ms per grid at batch 1: eager NCHW, eager channels-last, TorchScript
   freeze + optimize_for_inference, bf16 autocast, and ``load_model(...).predict(grid)``
   (hapdata's default: encoding included).
@@ -37,6 +43,7 @@ if sys.path and sys.path[0] == __file__.rsplit("/", 1)[0]:
     sys.path.pop(0)
 
 import argparse
+import functools
 import json
 import os
 import resource
@@ -102,23 +109,31 @@ def roofline(repeats: int) -> dict[str, Any]:
         with torch.inference_mode():
             t = min(timed(conv, repeats))
         out[f"conv{ch}_gflops"] = 2 * BATCH * SIDE * SIDE * 9 * ch * ch / t / 1e9
-    return out
+    # The bf16 option's own roofline: the 64-channel conv in bf16 (AMX where the CPU has it).
+    x = torch.randn(BATCH, 64, SIDE, SIDE, dtype=torch.bfloat16).contiguous(
+        memory_format=torch.channels_last)
+    w = torch.randn(64, 64, 3, 3, dtype=torch.bfloat16).contiguous(
+        memory_format=torch.channels_last)
+    with torch.inference_mode():
+        t = min(timed(functools.partial(nnf.conv2d, x, w, padding=1), repeats))
+    bf16_gflops = 2 * BATCH * SIDE * SIDE * 9 * 64 * 64 / t / 1e9
+    return {"fp32": out, "bf16_gflops": bf16_gflops}
 
 
 def train_variant(name: str, steps: int) -> dict[str, Any]:
-    if name in ("default", "bf16"):
+    if name in ("default", "modules", "bf16"):
         from hapdata.train.allocator import keep_freed_memory
 
         keep_freed_memory()
-    else:  # plain PyTorch: relu then torch's dropout, no fusion
-        from hapdata.train import model as model_module
-
-        def plain(self: Any, x: torch.Tensor) -> torch.Tensor:
-            return nnf.dropout(nnf.relu(x), self.config.dropout, self.training)
-
-        model_module.MSFCN8._act = plain  # type: ignore[method-assign]
     torch.manual_seed(0)
     model = build_model()
+    if name.startswith("plain"):  # plain PyTorch: the modules, relu then torch's dropout
+        def plain(x: torch.Tensor) -> torch.Tensor:
+            return nnf.dropout(nnf.relu(x), model.config.dropout, model.training)
+
+        model._act = plain  # type: ignore[method-assign]
+    if name.startswith("plain") or name == "modules":  # not the CPU training path
+        model.forward = model.forward_modules  # type: ignore[method-assign]
     cl = name != "plain_nchw"
     x = (torch.rand(BATCH, 1, SIDE, SIDE) * 0.75).round(decimals=2)
     y = (torch.rand(BATCH, 1, SIDE, SIDE) > 0.97).float()
@@ -141,6 +156,82 @@ def train_variant(name: str, steps: int) -> dict[str, Any]:
     sps = BATCH / statistics.median(times)
     return {"samples_per_s": sps, "best_samples_per_s": BATCH / min(times),
             "gflops": sps * training_flops() / 1e9, "peak_rss_mb": peak_rss_mb()}
+
+
+def net_convs() -> list[tuple[int, int, int, int, bool]]:
+    """``(c_in, c_out, kernel, side, needs input gradient)`` of every conv of the paper's net."""
+    from hapdata.train.model import COARSE_KERNELS, FINE_KERNELS, POOL_AFTER
+
+    cfg = ModelConfig()
+    out = []
+    side, c_in = SIDE, cfg.in_channels
+    for i, k in enumerate(COARSE_KERNELS):
+        out.append((c_in, cfg.coarse_width, k, side, i > 0))
+        c_in = cfg.coarse_width
+        if i in POOL_AFTER:
+            side //= 2
+    c_in = cfg.coarse_width + cfg.in_channels
+    for k in FINE_KERNELS:
+        out.append((c_in, cfg.fine_width, k, SIDE, True))
+        c_in = cfg.fine_width
+    out.append((c_in, 1, 1, SIDE, True))
+    return out
+
+
+def conv_backward(gy: torch.Tensor, x: torch.Tensor, w: torch.Tensor, mask: list[bool]
+                  ) -> object:
+    """The gradients of a stride-1 'same' conv that ``mask`` asks for (input, weight, bias)."""
+    k = w.shape[-1]
+    return torch.ops.aten.convolution_backward(
+        gy, x, w, [w.shape[0]], [1, 1], [k // 2, k // 2], [1, 1], False, [0, 0], 1, mask)
+
+
+def convs_alone(repeats: int) -> dict[str, Any]:
+    """The net's convolutions alone, each timed on its own (oneDNN, channels-last): forward,
+    input gradient (where training needs one) and weight + bias gradient. Their sum is what
+    a training step costs if everything else were free: the ceiling for the fraction."""
+    from hapdata.train.allocator import keep_freed_memory
+
+    keep_freed_memory()
+    cl = torch.channels_last
+    rows: list[dict[str, Any]] = []
+    total_s = 0.0
+    for c_in, c_out, k, side, needs_input_grad in net_convs():
+        x = torch.randn(BATCH, c_in, side, side).contiguous(memory_format=cl)
+        w = torch.randn(c_out, c_in, k, k).contiguous(memory_format=cl)
+        b = torch.randn(c_out)
+        gy = torch.randn(BATCH, c_out, side, side).contiguous(memory_format=cl)
+        with torch.inference_mode():
+            t_f = min(timed(functools.partial(nnf.conv2d, x, w, b, padding=k // 2), repeats))
+        t_i = min(timed(functools.partial(conv_backward, gy, x, w, [True, False, False]),
+                        repeats)) if needs_input_grad else 0.0
+        t_w = min(timed(functools.partial(conv_backward, gy, x, w, [False, True, True]),
+                        repeats))
+        macs = BATCH * side * side * k * k * c_in * c_out
+        total_s += t_f + t_i + t_w
+        rows.append({"conv": f"{c_in}->{c_out} {k}x{k} @{side}", "gflop": 2 * macs / 1e9,
+                     "fwd_ms": t_f * 1e3, "input_grad_ms": t_i * 1e3, "weight_grad_ms": t_w * 1e3})
+    sps = BATCH / total_s
+    return {"rows": rows, "samples_per_s": sps, "gflops": sps * training_flops() / 1e9}
+
+
+def dense_training(repeats: int) -> dict[str, Any]:
+    """The roofline conv's own training cost: forward + input gradient + weight gradient of
+    the 64-channel conv; FLOP/s over the three (3x the forward's FLOPs)."""
+    from hapdata.train.allocator import keep_freed_memory
+
+    keep_freed_memory()
+    cl = torch.channels_last
+    ch = 64
+    x = torch.randn(BATCH, ch, SIDE, SIDE).contiguous(memory_format=cl)
+    w = torch.randn(ch, ch, 3, 3).contiguous(memory_format=cl)
+    gy = torch.randn(BATCH, ch, SIDE, SIDE).contiguous(memory_format=cl)
+    with torch.inference_mode():
+        t_f = min(timed(lambda: nnf.conv2d(x, w, padding=1), repeats))
+    t_b = min(timed(functools.partial(conv_backward, gy, x, w, [True, True, False]), repeats))
+    flop = 2 * BATCH * SIDE * SIDE * 9 * ch * ch
+    return {"forward_gflops": flop / t_f / 1e9, "backward_gflops": 2 * flop / t_b / 1e9,
+            "training_gflops": 3 * flop / (t_f + t_b) / 1e9}
 
 
 def inference_variants(repeats: int) -> dict[str, Any]:
@@ -224,6 +315,10 @@ def worker(task: str, quick: bool, threads: int) -> dict[str, Any]:
     repeats = 10 if quick else 40
     if task == "roofline":
         return roofline(3 if quick else 6)
+    if task == "convs":
+        return convs_alone(3 if quick else 6)
+    if task == "dense_training":
+        return dense_training(3 if quick else 6)
     if task.startswith("train:"):
         return train_variant(task.split(":", 1)[1], steps)
     if task == "inference":
@@ -258,19 +353,35 @@ def main() -> None:
     flops = training_flops()
     print(f"model: {conv_macs(ModelConfig()) / 1e6:.1f} M conv MACs forward per grid; "
           f"training {flops / 1e9:.2f} GFLOP per sample")
-    roof = run_task("roofline", args.quick, args.threads)
+    roofs = run_task("roofline", args.quick, args.threads)
+    roof = roofs["fp32"]
     peak = max(roof.values())
+    peak_bf16 = roofs["bf16_gflops"]
     print(f"roofline (dense conv2d fwd, batch 10, 3x3, 200x200, channels-last): "
           f"32 ch {roof['conv32_gflops']:.0f} GFLOP/s, 64 ch {roof['conv64_gflops']:.0f} "
-          f"GFLOP/s -> {peak:.0f}")
+          f"GFLOP/s -> {peak:.0f}; bf16 64 ch {peak_bf16:.0f} GFLOP/s (the bf16 option's)")
+    dense = run_task("dense_training", args.quick, args.threads)
+    print(f"the same conv trained (fwd + input grad + weight grad): "
+          f"{dense['training_gflops']:.0f} GFLOP/s ({dense['training_gflops'] / peak:.1%} of the "
+          f"roofline; its backward alone {dense['backward_gflops']:.0f} GFLOP/s)")
+    convs = run_task("convs", args.quick, args.threads)
+    print("\nthe net's convs alone, each timed on its own (ms for a batch of 10)")
+    for row in convs["rows"]:
+        print(f"  {row['conv']:20s} {row['gflop']:5.2f} GFLOP  fwd {row['fwd_ms']:6.1f}  "
+              f"input grad {row['input_grad_ms']:6.1f}  weight grad {row['weight_grad_ms']:6.1f}")
+    print(f"  sum: {convs['samples_per_s']:.1f} samples/s = {convs['gflops']:.0f} GFLOP/s = "
+          f"{convs['gflops'] / peak:.1%} of the roofline: the ceiling with everything else free")
     print("\ntraining, batch 10 (median samples/s; GFLOP/s; fraction of roofline; peak RSS)")
     for name, label in (("plain_nchw", "plain PyTorch, NCHW"),
                         ("plain_cl", "plain PyTorch, channels-last"),
-                        ("default", "hapdata default (cl + fused dropout + allocator)"),
-                        ("bf16", "hapdata default + bf16 autocast (option)")):
+                        ("modules", "modules + fused dropout + allocator (cl)"),
+                        ("default", "hapdata default (+ CPU training path)"),
+                        ("bf16", "hapdata default, bf16 autocast (option)")):
         r = run_task(f"train:{name}", args.quick, args.threads)
+        share = f"{r['gflops'] / peak:6.1%}" if name != "bf16" else \
+            f"{r['gflops'] / peak_bf16:6.1%} of the bf16 roofline"
         print(f"  {label:50s} {r['samples_per_s']:6.1f}/s  {r['gflops']:6.1f} GFLOP/s  "
-              f"{r['gflops'] / peak:6.1%}  {r['peak_rss_mb']:.0f} MB")
+              f"{share}  {r['peak_rss_mb']:.0f} MB")
     inf = run_task("inference", args.quick, args.threads)
     print("\ninference, one 200x200 grid (median ms)")
     for key, label in (("eager_nchw_ms", "eager NCHW"), ("eager_cl_ms", "eager channels-last"),

@@ -4,20 +4,23 @@ PyTorch's CPU dropout draws its mask with ``bernoulli_`` from the Mersenne Twist
 multiplies twice; on this project's 2-core machine that took longer than the convolutions
 between the dropouts (about 40 % of a training step). :class:`ReluDropout` instead
 
-* draws 16 random bits per element from numpy's PCG64 (several times faster),
-* applies ReLU, mask and scale in one compiled pass, in place on the conv output (numba;
-  parallel for large tensors), and
+* makes 16 random bits per element inside the pass from a counter-based generator
+  (splitmix64's finaliser of the element's index and a per-call seed; no mask array is
+  written or read),
+* applies ReLU, mask and scale in that one compiled pass, in place on the conv output
+  (numba, vectorised, one thread), and
 * keeps only that output for the backward pass: an element passes its gradient iff its output
-  is positive, which is iff it was kept and its input was positive (one pass), so the
-  fusion costs no memory beyond the activation.
+  is positive, which is iff it was kept and its input was positive, so the backward is
+  ReLU's own (``threshold_backward``) and a scale, and the fusion costs no memory beyond
+  the activation.
 
 float32 and bfloat16 (CPU autocast) tensors are handled; bf16 values are scaled in float32
 and rounded to nearest-even, exactly as ``tensor.mul_`` rounds. The drop probability is
 ``round(p * 65536) / 65536`` (0.1 becomes 0.1000061) and the kept values are scaled by the
-inverse keep probability, as in ``torch.nn.functional.dropout``. The bits come from a PCG64
-seeded with one draw from torch's default generator, so ``torch.manual_seed`` makes them
-reproducible. On CUDA, for other dtypes, without autograd and in eval mode the plain PyTorch
-ops run instead.
+inverse keep probability, as in ``torch.nn.functional.dropout``. Each call's seed is one
+draw from torch's default generator, so ``torch.manual_seed`` makes the masks
+reproducible. On CUDA, for other dtypes, without autograd and in eval mode the plain
+PyTorch ops run instead.
 """
 
 from __future__ import annotations
@@ -34,8 +37,6 @@ from numba.extending import intrinsic
 
 _BITS = 65536
 _SEED_HIGH = 2**62
-PARALLEL_MIN = 1 << 18
-"""Tensors with fewer elements run the single-threaded kernels (waking threads costs more)."""
 
 Storage = npt.NDArray[np.float32] | npt.NDArray[np.uint16]
 
@@ -81,54 +82,77 @@ def _bf16_positive(v: np.uint16) -> bool:
     return ((v & np.uint16(0x8000)) == 0) & (v != 0)  # type: ignore[no-any-return]
 
 
-def _forward_f32(x: npt.NDArray[np.float32], bits: npt.NDArray[np.int16], below: int,
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+
+
+@numba.njit(inline="always", cache=True)
+def _mix64(z: np.uint64) -> np.uint64:
+    # splitmix64's finaliser: a counter-based generator, so each element's bits come from
+    # its index and the call's seed, with no random array to write and read back.
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@numba.njit(inline="always", cache=True)
+def _keep_bits(j: int, seed: np.uint64) -> np.uint64:
+    """64 random bits for elements ``4j .. 4j+3`` (16 each)."""
+    return _mix64(np.uint64(j) * _GOLDEN + seed)
+
+
+@numba.njit(inline="always", cache=True)
+def _lane(h: np.uint64, lane: int) -> np.uint64:
+    return (h >> np.uint64(16 * lane)) & np.uint64(0xFFFF)
+
+
+@numba.njit(inline="always", cache=True)
+def _f32_kept(v: np.float32, bits: np.uint64, below: np.uint64, scale: np.float32) -> np.float32:
+    return v * scale if (v > 0) & (bits >= below) else np.float32(0)
+
+
+@numba.njit(inline="always", cache=True)
+def _bf16_kept(v: np.uint16, bits: np.uint64, below: np.uint64, scale: np.float32) -> np.uint16:
+    return _bf16_times(v, scale) if _bf16_positive(v) & (bits >= below) else np.uint16(0)
+
+
+@numba.njit(fastmath=True, cache=True)
+def _forward_f32(x: npt.NDArray[np.float32], seed: np.uint64, below: np.uint64,
                  scale: np.float32) -> None:
-    # In place: x = x * scale where x > 0 and bits >= below, else 0.
-    for i in numba.prange(x.size):
-        v = x[i]
-        x[i] = v * scale if (v > 0) & (bits[i] >= below) else np.float32(0)
+    # In place: x = x * scale where x > 0 and the element's 16 bits >= below, else 0.
+    quads = x.size // 4
+    for j in range(quads):  # whole quads: no bounds test, so it vectorises
+        h = _keep_bits(j, seed)
+        for lane in range(4):
+            x[4 * j + lane] = _f32_kept(x[4 * j + lane], _lane(h, lane), below, scale)
+    h = _keep_bits(quads, seed)
+    for i in range(4 * quads, x.size):
+        x[i] = _f32_kept(x[i], _lane(h, i - 4 * quads), below, scale)
 
 
-def _backward_f32(grad: npt.NDArray[np.float32], y: npt.NDArray[np.float32],
-                  scale: np.float32, out: npt.NDArray[np.float32]) -> None:
-    for i in numba.prange(grad.size):
-        out[i] = grad[i] * scale if y[i] > 0 else np.float32(0)
-
-
-def _forward_bf16(x: npt.NDArray[np.uint16], bits: npt.NDArray[np.int16], below: int,
+@numba.njit(fastmath=True, cache=True)
+def _forward_bf16(x: npt.NDArray[np.uint16], seed: np.uint64, below: np.uint64,
                   scale: np.float32) -> None:
-    for i in numba.prange(x.size):
-        v = x[i]
-        x[i] = _bf16_times(v, scale) if _bf16_positive(v) & (bits[i] >= below) \
-            else np.uint16(0)
+    quads = x.size // 4  # as _forward_f32, on bf16 bit patterns
+    for j in range(quads):
+        h = _keep_bits(j, seed)
+        for lane in range(4):
+            x[4 * j + lane] = _bf16_kept(x[4 * j + lane], _lane(h, lane), below, scale)
+    h = _keep_bits(quads, seed)
+    for i in range(4 * quads, x.size):
+        x[i] = _bf16_kept(x[i], _lane(h, i - 4 * quads), below, scale)
 
 
-def _backward_bf16(grad: npt.NDArray[np.uint16], y: npt.NDArray[np.uint16],
-                   scale: np.float32, out: npt.NDArray[np.uint16]) -> None:
-    for i in numba.prange(grad.size):
-        out[i] = _bf16_times(grad[i], scale) if _bf16_positive(y[i]) else np.uint16(0)
-
-
-def _compiled(fn: Any) -> tuple[Any, Any]:
-    """``(parallel, serial)`` compilations of a kernel."""
-    return (numba.njit(parallel=True, fastmath=True, cache=True)(fn),
-            numba.njit(fastmath=True, cache=True)(fn))
-
-
-_KERNELS: dict[torch.dtype, tuple[tuple[Any, Any], tuple[Any, Any]]] = {
-    torch.float32: (_compiled(_forward_f32), _compiled(_backward_f32)),
-    torch.bfloat16: (_compiled(_forward_bf16), _compiled(_backward_bf16)),
-}
+# One thread: numba's worker threads and torch's OpenMP pool (still spinning after the
+# convolution before) fought over the 2 cores, and the parallel kernel ran at half the
+# serial one's speed inside a training step.
+_KERNELS: dict[torch.dtype, Any] = {torch.float32: _forward_f32, torch.bfloat16: _forward_bf16}
 
 
 # --- the autograd function ----------------------------------------------------------------
 
-def _random_int16(n: int) -> npt.NDArray[np.int16]:
-    """``n`` uniform int16 values from a PCG64 seeded from torch's default generator."""
-    seed = int(torch.randint(_SEED_HIGH, (1,)).item())
-    raw = np.random.Generator(np.random.PCG64(seed)).bit_generator.random_raw((n + 3) // 4)
-    bits: npt.NDArray[np.int16] = raw.view(np.int16)[:n]
-    return bits
+def _seed() -> np.uint64:
+    """One draw from torch's default generator: ``torch.manual_seed`` fixes the masks."""
+    return np.uint64(int(torch.randint(_SEED_HIGH, (1,)).item()))
 
 
 def _storage(x: torch.Tensor) -> Storage:
@@ -141,20 +165,14 @@ def _storage(x: torch.Tensor) -> Storage:
     return out
 
 
-def _pick(pair: tuple[Any, Any], n: int) -> Any:
-    return pair[0] if n >= PARALLEL_MIN else pair[1]
-
-
 class ReluDropout(torch.autograd.Function):
     """``dropout(relu(x), p)`` in place on ``x`` (a dense float32 or bf16 CPU tensor)."""
 
     @staticmethod
     def forward(ctx: Any, x: torch.Tensor, p: float) -> torch.Tensor:
         scale = keep_scale(p)
-        forward, _ = _KERNELS[x.dtype]
-        # int16 values below -32768 + threshold: exactly `threshold` of the 65,536 patterns.
-        _pick(forward, x.numel())(_storage(x), _random_int16(x.numel()),
-                                  drop_threshold(p) - _BITS // 2, np.float32(scale))
+        _KERNELS[x.dtype](_storage(x), _seed(), np.uint64(drop_threshold(p)),
+                          np.float32(scale))
         torch.autograd.graph.increment_version(x)  # written through numpy
         ctx.mark_dirty(x)
         ctx.save_for_backward(x)
@@ -164,13 +182,11 @@ class ReluDropout(torch.autograd.Function):
     @staticmethod
     def backward(ctx: Any, grad: torch.Tensor) -> tuple[torch.Tensor, None]:
         (y,) = ctx.saved_tensors
-        if grad.dtype != y.dtype or grad.stride() != y.stride() or not _dense(grad):
-            grad = torch.empty_like(y).copy_(grad)  # same dtype and memory layout as y
-        out = torch.empty_like(y)
-        _, backward = _KERNELS[y.dtype]
-        _pick(backward, y.numel())(_storage(grad), _storage(y), np.float32(ctx.scale),
-                                   _storage(out))
-        return out, None
+        # ReLU's own backward (an element passes iff its output is positive), then the
+        # scale: two vectorised passes on torch's threads, in y's layout and dtype (bf16
+        # rounds as mul_ does).
+        out = torch.ops.aten.threshold_backward(grad.to(y.dtype), y, 0)
+        return out.mul_(ctx.scale), None
 
 
 def _dense(x: torch.Tensor) -> bool:

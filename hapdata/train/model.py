@@ -25,6 +25,7 @@ import torch
 import torch.nn.functional as nnf
 from torch import nn
 
+from hapdata.train import fastpath
 from hapdata.train.config import MODEL_DOWNSAMPLE, ModelConfig
 from hapdata.train.dropout import relu_dropout
 
@@ -84,6 +85,12 @@ class MSFCN8(nn.Module):
         return relu_dropout(x, self.config.dropout, self.training)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if fastpath.applies(x):  # CPU training: same function, less memory traffic
+            return fastpath.forward(self, x)
+        return self.forward_modules(x)
+
+    def forward_modules(self, x: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward` through the modules as declared (every device and precision)."""
         y = x
         for i, conv in enumerate(self.coarse):
             y = self._act(conv(y))

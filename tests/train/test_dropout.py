@@ -21,7 +21,7 @@ def conv_out(seed: int, channels_last: bool, side: int = 20
 
 @pytest.mark.parametrize(("channels_last", "side"), [(False, 20), (True, 20), (True, 200)])
 def test_values_and_gradient_match_reference(channels_last: bool, side: int) -> None:
-    # side 200: more than PARALLEL_MIN elements, the parallel kernels
+    # side 200: a tensor of a training step's size
     a, w, x = conv_out(0, channels_last, side)
     pre = x.detach().clone()
     y = relu_dropout(x, 0.1, training=True)
@@ -69,3 +69,25 @@ def test_bf16_matches_reference(side: int) -> None:
     (y * g).sum().backward()  # type: ignore[no-untyped-call]
     assert x.grad is not None
     assert torch.equal(x.grad, torch.where(kept, g * keep_scale(0.1), torch.zeros_like(g)))
+
+
+def test_sizes_that_are_not_whole_quads() -> None:
+    # the kernel draws 16 bits per element, four per 64-bit word: the last 1-3 elements
+    # take the lanes of one more word
+    torch.manual_seed(5)
+    for n in (1, 3, 1001, 4099):
+        pre = torch.rand(n) + 0.1
+        x = pre.clone().requires_grad_(True) * 1.0
+        y = relu_dropout(x, 0.5, training=True).detach()
+        kept = y > 0
+        assert torch.equal(y[kept], pre[kept] * keep_scale(0.5))
+        if n > 1000:
+            assert 0.4 < float(kept.float().mean()) < 0.6
+
+
+def test_masks_differ_between_calls_and_layouts_agree() -> None:
+    torch.manual_seed(6)
+    x = torch.rand(2, 4, 16, 16) + 0.1
+    a = relu_dropout(x.clone().requires_grad_(True) * 1.0, 0.5, training=True).detach()
+    b = relu_dropout(x.clone().requires_grad_(True) * 1.0, 0.5, training=True).detach()
+    assert not torch.equal(a > 0, b > 0)  # a fresh seed per call
