@@ -107,7 +107,7 @@ def _episode(path: Path) -> Episode:
 
 def measure_file(ref: ResultRef) -> dict[str, Any] | None:
     """The ``metrics.csv`` row of one results file (None when ``keep`` excludes it)."""
-    result = read_result(ref.result_file)
+    result = read_result(ref.result_file, tree=False)  # metrics never use the tree
     meta = result.metadata
     if ref.keep is not None and meta.episode_id not in ref.keep:
         return None

@@ -348,8 +348,9 @@ def read_episode(path: str | os.PathLike[str], *, frames: bool = True) -> Episod
 # --- results -------------------------------------------------------------------------------
 
 
-def result_from(file: McapFile) -> PlanResult:
-    """The planning result in an open :class:`McapFile`."""
+def result_from(file: McapFile, tree: bool = True) -> PlanResult:
+    """The planning result in an open :class:`McapFile`; ``tree=False`` leaves the search
+    tree undecoded (an empty :class:`Tree`): the slowest part, and metrics never use it."""
     file.expect("result")
     try:
         metadata, scalars, contents, grid = result_of_record(file.record)
@@ -361,14 +362,14 @@ def result_from(file: McapFile) -> PlanResult:
     if contents.has_prediction:
         single.append(topics.RESULT_PREDICTION)
     file.require({t: topics.RESULT_TOPICS[t] for t in single}, "required for a result")
-    got = file.collect(dict.fromkeys(single, 1))
+    got = file.collect(dict.fromkeys([t for t in single if tree or t != topics.RESULT_TREE], 1))
     topic = ""
     try:
         topic = topics.RESULT_COST_CURVE
         curve = msgs.float64_table_of(got[topic][0], 2)
         stats = stats_of(scalars, curve[0], curve[1])
         topic = topics.RESULT_TREE
-        tree = Tree(msgs.segments_of(got[topic][0]))
+        search_tree = Tree(msgs.segments_of(got[topic][0])) if tree else Tree()
         path = None
         if contents.has_path:
             topic = topics.RESULT_PATH
@@ -377,13 +378,14 @@ def result_from(file: McapFile) -> PlanResult:
         if grid is not None and contents.has_prediction:
             topic = topics.RESULT_PREDICTION
             prediction = PredictionGrid(msgs.image_values_of(got[topic][0], grid), grid)
-        return PlanResult(metadata=metadata, stats=stats, path=path, tree=tree,
+        return PlanResult(metadata=metadata, stats=stats, path=path, tree=search_tree,
                           prediction=prediction)
     except ValueError as exc:
         raise file.fail(topic, exc) from exc
 
 
-def read_result(path: str | os.PathLike[str]) -> PlanResult:
-    """Read a results MCAP written by :func:`~hapdata.mcapio.write_result` (errors as above)."""
+def read_result(path: str | os.PathLike[str], tree: bool = True) -> PlanResult:
+    """Read a results MCAP written by :func:`~hapdata.mcapio.write_result` (errors as above;
+    ``tree=False``: see :func:`result_from`)."""
     with McapFile(path) as file:
-        return result_from(file)
+        return result_from(file, tree)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -103,6 +104,15 @@ def test_results_round_trip(tmp_path: Path, seed: int) -> None:
     result = random_result(seed)
     path = write_result(result, tmp_path / "r.mcap")
     assert_result_exact(result, read_result(path))
+
+
+def test_results_without_the_tree(tmp_path: Path) -> None:
+    result = random_result(3)
+    assert len(result.tree) > 0
+    path = write_result(result, tmp_path / "r.mcap")
+    back = read_result(path, tree=False)
+    assert len(back.tree) == 0
+    assert_result_exact(dataclasses.replace(result, tree=back.tree), back)
 
 
 def test_write_replaces_an_existing_file(tmp_path: Path) -> None:
