@@ -146,7 +146,8 @@ def run(args: argparse.Namespace) -> int:
     if args.evaluate_only:
         part = args.test_part or "test"
         result = evaluate(args.out, part, dataset_dir=args.dataset, split=args.split,
-                          device=args.device or "auto", cache_dir=args.cache_dir,
+                          device=args.device or "auto", precision=args.precision,
+                          cache_dir=args.cache_dir,
                           progress=progress)
         print_eval(result)
         return 0

@@ -50,10 +50,13 @@ class EvalResult:
     """``loss``, ``mse``, ``mae``, ``precision``, ``recall``."""
     path: Path | None
     """The JSON written, if any."""
+    precision: str = ""
+    """How it was computed (``fp32``, ``bf16``, ...)."""
 
     def to_dict(self) -> dict[str, Any]:
         return {"format": EVAL_FORMAT, "version": 1, "split": self.split, "part": self.part,
                 "checkpoint": self.checkpoint, "epoch": self.epoch, "episodes": self.episodes,
+                "precision": self.precision,
                 "scores": {k: (None if math.isnan(v) else v) for k, v in self.scores.items()}}
 
 
@@ -91,9 +94,11 @@ def write_eval(result: EvalResult, path: Path) -> Path:
 def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
              dataset_dir: str | os.PathLike[str] | None = None, split: str | None = None,
              checkpoint: str = "best", batch_size: int | None = None, device: str = "auto",
-             cache_dir: str | os.PathLike[str] | None = None, progress: ProgressMode = "auto",
-             write: bool = True) -> EvalResult:
-    """Score a run's checkpoint on ``part`` of a split (see the module docstring)."""
+             precision: str | None = None, cache_dir: str | os.PathLike[str] | None = None,
+             progress: ProgressMode = "auto", write: bool = True) -> EvalResult:
+    """Score a run's checkpoint on ``part`` of a split (see the module docstring);
+    ``precision`` None: the run's (e.g. ``fp32`` scores a bf16-trained run at full
+    precision)."""
     from hapdata.dataset import load_index, load_split
 
     root = Path(run_dir)
@@ -108,7 +113,7 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
     if not ids:
         raise ConfigError(f"part {part!r} of split {split_name!r} is empty")
     ckpt = load_checkpoint(root, checkpoint)
-    runtime = resolve_runtime(device, config.precision, config.channels_last)
+    runtime = resolve_runtime(device, precision or config.precision, config.channels_last)
     model = build_model(ckpt.model_config)
     model.load_state_dict(ckpt.model_state)
     model.to(runtime.device)
@@ -124,8 +129,10 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
                                threshold=config.threshold, progress=progress,
                                desc=f"eval {part}")
     result = EvalResult(root, split_name, part, checkpoint, ckpt.epoch, len(ids),
-                        scores.summary(), None)
-    if write:
+                        scores.summary(), None, runtime.precision)
+    if write:  # a precision other than the run's gets its own file
+        own = resolve_runtime(device, config.precision, config.channels_last).precision
+        suffix = f"-{runtime.precision}" if runtime.precision != own else ""
         result = dataclasses.replace(
-            result, path=write_eval(result, root / f"eval-{split_name}-{part}.json"))
+            result, path=write_eval(result, root / f"eval-{split_name}-{part}{suffix}.json"))
     return result

@@ -311,6 +311,6 @@ def _test(model: MSFCN8, store: GridStore, parts: Parts, *, encoder: GridEncoder
                            batch_size=config.batch_size, threshold=config.threshold,
                            progress=progress, desc=f"test {parts.test_part}")
     result = EvalResult(run_dir, config.split, parts.test_part, "best", ckpt.epoch,
-                        len(parts.test), scores.summary(), None)
+                        len(parts.test), scores.summary(), None, runtime.precision)
     path = write_eval(result, run_dir / f"eval-{config.split}-{parts.test_part}.json")
     return dataclasses.replace(result, path=path)

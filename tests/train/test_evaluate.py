@@ -36,3 +36,13 @@ def test_other_part_and_refusal(trained_run: Path) -> None:
     assert evaluate(trained_run, "val", write=False, progress="never").path is None
     with pytest.raises(ConfigError, match="no part 'holdout'"):
         evaluate(trained_run, "holdout", progress="never")
+
+
+def test_another_precision_gets_its_own_file(trained_run: Path) -> None:
+    fp32 = evaluate(trained_run, "test", progress="never")
+    assert fp32.precision == "fp32"
+    bf16 = evaluate(trained_run, "test", precision="bf16", progress="never")
+    assert bf16.path == trained_run / "eval-tiny-test-bf16.json"
+    assert json.loads(bf16.path.read_text())["precision"] == "bf16"
+    assert bf16.scores["mse"] == pytest.approx(fp32.scores["mse"], rel=0.05)
+    assert json.loads((trained_run / "eval-tiny-test.json").read_text())["precision"] == "fp32"
