@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 # Options that map one-to-one onto TrainConfig / ModelConfig fields (argparse dest -> field).
 TRAIN_FIELDS = ("epochs", "batch_size", "lr", "loss", "encoding", "device", "precision",
                 "seed", "patience", "threshold", "val_fraction", "train_part", "val_part",
-                "test_part", "threads", "cache_dir", "rerun")
+                "test_part", "threads", "cache_dir", "rerun", "init_from")
 MODEL_FIELDS = ("head", "coarse_width", "fine_width", "dropout", "pool_origin")
 
 
@@ -49,6 +49,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="stop after N epochs without a better validation loss (default: off)")
     g.add_argument("--threshold", type=float, default=None,
                    help="prediction >= this counts as path for precision/recall (default 0.5)")
+    g.add_argument("--init-from", default=None, metavar="RUN_DIR",
+                   help="start from the best weights of another run (fine-tuning; the network "
+                        "follows that run's unless model options say otherwise)")
     d = parser.add_argument_group("data")
     d.add_argument("--train-part", default=None, help="part to learn from (train/learning)")
     d.add_argument("--val-part", default=None,
@@ -108,6 +111,12 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
         return dataclasses.replace(base, **given)
     if args.split is None:
         raise ConfigError("--split NAME is required (the split file splits/NAME.json)")
+    if args.init_from is not None:  # the network (and its input) of the run it starts from
+        init = load_config(args.init_from)
+        given.setdefault("encoding", init.encoding)
+        return TrainConfig(dataset_dir=str(args.dataset), split=args.split,
+                           run_dir=str(args.out),
+                           model=dataclasses.replace(init.model, **model_given), **given)
     encoding = given.get("encoding", "five")
     loss = given.get("loss", "mse")
     model_given.setdefault("head", "relu" if loss == "mse" else "sigmoid")

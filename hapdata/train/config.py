@@ -129,6 +129,10 @@ class TrainConfig:
     """Folder of the grid store ('' : ``DATASET_DIR/.cache/train``)."""
     rerun: str = ""
     """A ``.rrd`` file to log loss curves and sample predictions to ('' : no Rerun)."""
+    init_from: str = ""
+    """A run folder whose best weights start this run (fine-tuning, e.g. a model trained on
+    synthetic episodes refined on real ones; '' : fresh weights). Its network must be the
+    same; the optimiser starts fresh."""
 
     def __post_init__(self) -> None:
         for name in ("epochs", "batch_size"):

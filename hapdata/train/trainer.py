@@ -107,6 +107,16 @@ def _check_resume(saved: TrainConfig, asked: TrainConfig) -> TrainConfig:
     return dataclasses.replace(asked, run_dir=saved.run_dir)
 
 
+def _initial_weights(config: TrainConfig) -> dict[str, torch.Tensor]:
+    """The best weights of ``config.init_from`` (a run with the same network)."""
+    ckpt = load_checkpoint(config.init_from, "best")
+    if ckpt.model_config != config.model:
+        raise ConfigError(f"--init-from {config.init_from}: its network "
+                          f"{dataclasses.asdict(ckpt.model_config)} is not this run's "
+                          f"{dataclasses.asdict(config.model)}")
+    return ckpt.model_state
+
+
 def prepare_run_dir(config: TrainConfig, resume: bool) -> TrainConfig:
     """Create (or, resuming, check) the run directory; write ``config.json``."""
     run_dir = Path(config.run_dir)
@@ -214,7 +224,10 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
     state: dict[str, Any] = {"best_val_loss": math.inf, "best_epoch": 0, "bad_epochs": 0,
                              "stopped_early": False}
     scaler_state = None
-    if resume and checkpoint_paths(run_dir, "last")[0].exists():
+    resuming = resume and checkpoint_paths(run_dir, "last")[0].exists()
+    if config.init_from and not resuming:
+        model.load_state_dict(_initial_weights(config))
+    if resuming:
         ckpt = load_checkpoint(run_dir, "last", with_optimizer=True)
         model.load_state_dict(ckpt.model_state)
         optimizer_state = ckpt.optimizer_state

@@ -30,6 +30,20 @@ def test_train_resume_and_evaluate(tiny_dataset: Path, tmp_path: Path,
     assert "tiny/val (2 episodes" in capsys.readouterr().out
 
 
+def test_init_from_takes_the_network_of_that_run(trained_run: Path, tiny_dataset: Path,
+                                                 tmp_path: Path) -> None:
+    import json
+
+    saved = json.loads((trained_run / "config.json").read_text())["config"]
+    assert main(["train", str(tiny_dataset), "--split", "tiny", "-o", str(tmp_path / "ft"),
+                 "--init-from", str(trained_run), "--epochs", "1", "--batch-size", "4",
+                 "--test-split-part", "-", "--no-progress"]) == 0
+    run = json.loads((tmp_path / "ft" / "config.json").read_text())["config"]
+    assert run["init_from"] == str(trained_run)
+    assert run["model"] == saved["model"]
+    assert run["encoding"] == saved["encoding"]
+
+
 def test_train_usage_errors(tiny_dataset: Path, tmp_path: Path,
                             capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["train", str(tiny_dataset), "-o", str(tmp_path / "r")]) == 1

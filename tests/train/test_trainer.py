@@ -127,3 +127,25 @@ def test_rerun_recording(tiny_dataset: Path, tmp_path: Path) -> None:
           progress="never")
     assert rrd.stat().st_size > 1000
     assert rrd.read_bytes()[:3] == b"RRF"
+
+
+def test_init_from_starts_at_another_runs_best_weights(trained_run: Path, tiny_dataset: Path,
+                                                       tmp_path: Path) -> None:
+    # lr so small that one epoch leaves the weights where they started
+    out = train(config(tiny_dataset, tmp_path / "ft", epochs=1, lr=1e-12, test_part="-",
+                       init_from=str(trained_run)), progress="never")
+    start = {k: v for k, v in weights(trained_run, "best").items() if k.startswith("model.")}
+    after = weights(out.run_dir)
+    assert start
+    assert all(torch.allclose(start[k], after[k], rtol=0, atol=1e-9) for k in start)
+    fresh = weights(train(config(tiny_dataset, tmp_path / "fresh", epochs=1, lr=1e-12,
+                                 test_part="-"), progress="never").run_dir)
+    assert not all(torch.allclose(start[k], fresh[k]) for k in start)
+
+
+def test_init_from_another_network_is_refused(trained_run: Path, tiny_dataset: Path,
+                                              tmp_path: Path) -> None:
+    wide = ModelConfig(coarse_width=8)
+    with pytest.raises(ConfigError, match=r"--init-from .* network"):
+        train(config(tiny_dataset, tmp_path / "x", model=wide, init_from=str(trained_run)),
+              progress="never")
