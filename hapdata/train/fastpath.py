@@ -66,10 +66,13 @@ class GridConv(torch.autograd.Function):
         co = weight.shape[0]
         w_t = weight.reshape(co, k).t()
         if addend is not None:
-            # Accumulate into the addend (a fresh conv output) in place: no 51 MB copy.
-            out = addend
+            if addend.is_contiguous(memory_format=CL):
+                # Accumulate into the addend (a fresh conv output) in place: no 51 MB copy.
+                out = addend
+                ctx.mark_dirty(out)
+            else:  # _cells would be a copy, not a view
+                out = addend.contiguous(memory_format=CL)
             _cells(out).baddbmm_(cols.transpose(1, 2), w_t.expand(n, k, co))
-            ctx.mark_dirty(out)
         else:
             out = torch.empty((n, co, *shape), dtype=cols.dtype, memory_format=CL)
             torch.matmul(cols.transpose(1, 2), w_t, out=_cells(out))

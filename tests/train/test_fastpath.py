@@ -63,3 +63,16 @@ def test_training_with_dropout_is_seeded() -> None:
             opt.step()
         return model.out.weight.detach().clone()
     assert torch.equal(run(), run())
+
+
+def test_grid_conv_adds_to_an_nchw_addend() -> None:
+    torch.manual_seed(1)
+    x = torch.rand(2, 1, 8, 8)
+    w = torch.randn(4, 1, 3, 3, requires_grad=True)
+    addend = torch.randn(2, 4, 8, 8, requires_grad=True)
+    base = addend * 1.0  # NCHW: not channels-last
+    out = fastpath.grid_conv(nnf.unfold(x, 3, padding=1), (8, 8), w, None, base)
+    torch.testing.assert_close(out, nnf.conv2d(x, w, padding=1) + addend)
+    out.sum().backward()  # type: ignore[no-untyped-call]
+    assert addend.grad is not None
+    torch.testing.assert_close(addend.grad, torch.ones_like(addend))
