@@ -214,6 +214,9 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
                           val_part=config.val_part, test_part=config.test_part,
                           val_fraction=config.val_fraction)
     files = episode_files(_index_files(dataset_dir), parts.all_ids(), dataset_dir)
+    resuming = resume and checkpoint_paths(config.run_dir, "last")[0].exists()
+    # Checked before the run folder is made, so a bad --init-from leaves nothing behind.
+    initial = _initial_weights(config) if config.init_from and not resuming else None
     config = prepare_run_dir(config, resume)
     run_dir = Path(config.run_dir)
 
@@ -224,9 +227,8 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
     state: dict[str, Any] = {"best_val_loss": math.inf, "best_epoch": 0, "bad_epochs": 0,
                              "stopped_early": False}
     scaler_state = None
-    resuming = resume and checkpoint_paths(run_dir, "last")[0].exists()
-    if config.init_from and not resuming:
-        model.load_state_dict(_initial_weights(config))
+    if initial is not None:
+        model.load_state_dict(initial)
     if resuming:
         ckpt = load_checkpoint(run_dir, "last", with_optimizer=True)
         model.load_state_dict(ckpt.model_state)

@@ -10,7 +10,7 @@ import pytest
 import safetensors.torch
 import torch
 
-from hapdata.errors import ConfigError
+from hapdata.errors import ConfigError, HapdataError
 from hapdata.train import ModelConfig, TrainConfig, load_checkpoint, train
 from hapdata.train.config import Loss
 from hapdata.train.trainer import EpochRecord
@@ -149,3 +149,10 @@ def test_init_from_another_network_is_refused(trained_run: Path, tiny_dataset: P
     with pytest.raises(ConfigError, match=r"--init-from .* network"):
         train(config(tiny_dataset, tmp_path / "x", model=wide, init_from=str(trained_run)),
               progress="never")
+
+
+def test_a_bad_init_from_leaves_no_run_folder(tiny_dataset: Path, tmp_path: Path) -> None:
+    with pytest.raises(HapdataError, match=r"none/best\.json: no such checkpoint"):
+        train(config(tiny_dataset, tmp_path / "r", init_from=str(tmp_path / "none")),
+              progress="never")
+    assert not (tmp_path / "r").exists()
