@@ -9,6 +9,7 @@ the published naming with PNG, which is lossless, for JPEG). Files are written a
 from __future__ import annotations
 
 import functools
+import io
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -18,10 +19,10 @@ import numpy as np
 import numpy.typing as npt
 from PIL import Image
 
-from hapdata.errors import FileError
 from hapdata.executor import ExecutorKind, run_batch
 from hapdata.ingest.naming import WINDOWS_FORBIDDEN
 from hapdata.mcapio import read_episode
+from hapdata.mcapio.atomic import write_atomic
 from hapdata.progress import ProgressMode
 
 INPUT_DIR = "input"
@@ -46,13 +47,9 @@ def image_name(source: str) -> str:
 
 
 def _write_png(grid: npt.NDArray[np.uint8], path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        Image.fromarray(np.ascontiguousarray(grid), mode="L").save(tmp, format="PNG")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise FileError(path, f"cannot write: {exc.strerror or exc}") from exc
+    png = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(grid), mode="L").save(png, format="PNG")
+    write_atomic(path, png.getvalue())
 
 
 def export_episode(path: Path, out_dir: Path) -> tuple[str, str, str]:

@@ -9,6 +9,7 @@ written anyway.
 from __future__ import annotations
 
 import functools
+import io
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ from hapdata.dataset.stats import IndexStats
 from hapdata.errors import ConfigError, FileError
 from hapdata.executor import ExecutorKind, run_batch
 from hapdata.mcapio import read_episode
+from hapdata.mcapio.atomic import write_atomic
 from hapdata.progress import ProgressMode
 
 INDEX_FILE = "index.parquet"
@@ -75,13 +77,9 @@ def index_dataset(folder: str | Path, *, workers: int | None = 1,
     table = pd.DataFrame(rows, columns=list(COLUMNS))
     table = table.sort_values("episode_id", kind="stable").reset_index(drop=True)
     out = root / INDEX_FILE
-    tmp = out.with_name(f".{out.name}.tmp")
-    try:
-        table.to_parquet(tmp, index=False)
-        tmp.replace(out)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise FileError(out, f"cannot write the index: {exc.strerror or exc}") from exc
+    parquet = io.BytesIO()
+    table.to_parquet(parquet, index=False)
+    write_atomic(out, parquet.getvalue(), what="the index")
     return IndexResult(out, table, IndexStats.of_rows(rows), failures)
 
 

@@ -34,6 +34,7 @@ import pandas as pd
 from hapdata import __version__
 from hapdata.dataset.index import SPLITS_DIR
 from hapdata.errors import ConfigError, FileError
+from hapdata.mcapio.atomic import write_atomic
 
 SPLIT_FORMAT = "hapdata.split"
 SPLIT_VERSION = 1
@@ -261,15 +262,12 @@ def split_path(folder: str | Path, name: str) -> Path:
 def write_split(folder: str | Path, split: Split) -> Path:
     """Write ``folder/splits/<name>.json`` (atomically) and return its path."""
     path = split_path(folder, split.name)
-    tmp = path.with_name(f".{path.name}.tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(json.dumps(split.to_dict(), indent=1) + "\n", encoding="utf-8")
-        tmp.replace(path)
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
         raise FileError(path, f"cannot write the split: {exc.strerror or exc}") from exc
-    return path
+    return write_atomic(path, (json.dumps(split.to_dict(), indent=1) + "\n").encode("utf-8"),
+                        what="the split")
 
 
 def read_split(folder: str | Path, name: str) -> Split:

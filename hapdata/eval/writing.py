@@ -9,18 +9,12 @@ from typing import Any
 
 import pandas as pd
 
-from hapdata.errors import EpisodeWriteError, FileError
-from hapdata.mcapio.atomic import atomic_output
+from hapdata.mcapio.atomic import write_atomic
 
 
 def write_bytes(path: Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically (a ``FileError`` naming it on failure)."""
-    try:
-        with atomic_output(path) as stream:
-            stream.write(data)
-    except EpisodeWriteError as exc:
-        raise FileError(path, f"cannot write: {exc.reason}") from exc
-    return path
+    return write_atomic(path, data)
 
 
 def write_text(path: Path, text: str) -> Path:

@@ -29,6 +29,7 @@ from hapdata.ingest.profile import Profile
 from hapdata.ingest.sources import BagSource, find_sources
 from hapdata.ingest.typestore import DefinitionKey
 from hapdata.mcapio import write_episode
+from hapdata.mcapio.atomic import write_atomic
 from hapdata.progress import ProgressMode
 
 
@@ -63,14 +64,8 @@ def write_config(options: IngestOptions) -> Path:
             "msg_types": sorted({name for name, _, _ in options.extra_types}),
             "licence": options.licence, "overwrite": options.overwrite,
             "grid": options.grid.to_dict(), "style": options.style.to_dict()}
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise IngestError(path, f"cannot write the run's options: {exc.strerror or exc}") from exc
-    return path
+    text = json.dumps(data, indent=1, ensure_ascii=False) + "\n"
+    return write_atomic(path, text.encode("utf-8"), what="the run's options", error=IngestError)
 
 
 def ingest_bag(source: BagSource, options: IngestOptions) -> IngestOutcome:

@@ -18,7 +18,7 @@ from typing import BinaryIO
 from mcap.exceptions import McapError
 from rosbags.serde import SerdeError
 
-from hapdata.errors import EpisodeWriteError
+from hapdata.errors import EpisodeWriteError, FileError
 
 WRAPPED_ERRORS = (OSError, ValueError, OverflowError, struct.error, SerdeError, McapError)
 """Failures while writing that become :class:`EpisodeWriteError` (others propagate as they are,
@@ -72,6 +72,19 @@ def atomic_output(target: str | os.PathLike[str]) -> Iterator[BinaryIO]:
     # The file is complete and in place; some file systems refuse to fsync a folder.
     with contextlib.suppress(OSError):
         _fsync_directory(path.parent)
+
+
+def write_atomic(target: str | os.PathLike[str], data: bytes, *, what: str = "",
+                 error: type[FileError] = FileError) -> Path:
+    """Write ``data`` to ``target`` through :func:`atomic_output`; on failure raise
+    ``error(target, "cannot write[ what]: reason")``. Returns the path."""
+    path = Path(target)
+    try:
+        with atomic_output(path) as stream:
+            stream.write(data)
+    except EpisodeWriteError as exc:
+        raise error(path, f"cannot write{' ' + what if what else ''}: {exc.reason}") from exc
+    return path
 
 
 def _reason(exc: BaseException) -> str:

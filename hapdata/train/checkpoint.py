@@ -40,6 +40,7 @@ from torch import nn
 
 from hapdata import __version__
 from hapdata.errors import CheckpointError, ConfigError
+from hapdata.mcapio.atomic import write_atomic
 from hapdata.train.config import ModelConfig
 
 CHECKPOINT_FORMAT = "hapdata.checkpoint"
@@ -119,13 +120,7 @@ def _json_safe(value: Any) -> Any:
 
 
 def _atomic_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_bytes(data)
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise CheckpointError(path, f"cannot write: {exc.strerror or exc}") from exc
+    write_atomic(path, data, error=CheckpointError)
 
 
 def save_checkpoint(run_dir: str | os.PathLike[str], name: str, *, model: nn.Module,

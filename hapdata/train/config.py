@@ -17,6 +17,7 @@ from typing import Any, Literal, TypeVar, get_args
 
 from hapdata import __version__
 from hapdata.errors import ConfigError, FileError
+from hapdata.mcapio.atomic import write_atomic
 
 Head = Literal["relu", "sigmoid"]
 Loss = Literal["mse", "bce", "dice"]
@@ -207,16 +208,10 @@ CONFIG_FORMAT = "hapdata.train-config"
 def save_config(config: TrainConfig, run_dir: str | Path) -> Path:
     """Write ``RUN_DIR/config.json`` atomically; return its path."""
     path = Path(run_dir) / CONFIG_FILE
-    tmp = path.with_name(f".{path.name}.tmp")
     data = {"format": CONFIG_FORMAT, "version": 1, "hapdata_version": __version__,
             "config": config.to_dict()}
-    try:
-        tmp.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise FileError(path, f"cannot write the run config: {exc.strerror or exc}") from exc
-    return path
+    return write_atomic(path, (json.dumps(data, indent=1) + "\n").encode("utf-8"),
+                        what="the run config")
 
 
 def load_config(run_dir: str | Path) -> TrainConfig:

@@ -19,7 +19,8 @@ from typing import Any
 
 import torch
 
-from hapdata.errors import ConfigError, FileError
+from hapdata.errors import ConfigError
+from hapdata.mcapio.atomic import write_atomic
 from hapdata.progress import Progress, ProgressMode
 from hapdata.train.checkpoint import load_checkpoint
 from hapdata.train.config import load_config
@@ -81,14 +82,8 @@ def score_dataset(model: MSFCN8, dataset: GridDataset, runtime: Runtime, loss_fn
 
 
 def write_eval(result: EvalResult, path: Path) -> Path:
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_text(json.dumps(result.to_dict(), indent=1) + "\n", encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise FileError(path, f"cannot write the evaluation: {exc.strerror or exc}") from exc
-    return path
+    return write_atomic(path, (json.dumps(result.to_dict(), indent=1) + "\n").encode("utf-8"),
+                        what="the evaluation")
 
 
 def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,

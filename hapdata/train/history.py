@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from hapdata.errors import FileError
+from hapdata.mcapio.atomic import write_atomic
 from hapdata.train.scores import SCORE_NAMES
 
 METRICS_FILE = "metrics.csv"
@@ -38,13 +39,7 @@ def write_history(path: Path, rows: Sequence[Row]) -> None:
     writer.writerow(COLUMNS)
     for row in rows:
         writer.writerow([_fmt(row.get(c, math.nan)) for c in COLUMNS])
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_text(buf.getvalue(), encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise FileError(path, f"cannot write the metrics: {exc.strerror or exc}") from exc
+    write_atomic(path, buf.getvalue().encode("utf-8"), what="the metrics")
 
 
 def read_history(path: Path) -> list[Row]:

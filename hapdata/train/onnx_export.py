@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import tempfile
 import warnings
 from pathlib import Path
 
@@ -20,7 +21,8 @@ import torch
 from torch import nn
 
 from hapdata import __version__
-from hapdata.errors import FileError, MissingDependencyError
+from hapdata.errors import MissingDependencyError
+from hapdata.mcapio.atomic import write_atomic
 from hapdata.train.model import MSFCN8, set_memory_format
 from hapdata.train.predictor import load_model
 
@@ -47,18 +49,16 @@ def export_onnx(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], *,
     model = set_memory_format(predictor.model, channels_last=False).eval()
     example = torch.zeros(1, model.config.in_channels, rows, cols)
     target = Path(out)
-    tmp = target.with_name(f".{target.name}.tmp")
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # the TorchScript exporter's deprecation notice
-            torch.onnx.export(_Prediction(model), (example,), tmp, dynamo=False,
-                              input_names=["input"], output_names=["prediction"],
-                              dynamic_axes={"input": {0: "batch"}, "prediction": {0: "batch"}},
-                              opset_version=OPSET, do_constant_folding=True)
-        proto = onnx.load(tmp)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise FileError(target, f"cannot write the ONNX model: {exc.strerror or exc}") from exc
+    # Exported to a scratch folder: the metadata is added before the target is written.
+    with tempfile.TemporaryDirectory(prefix="hapdata-onnx-") as scratch, \
+            warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the TorchScript exporter's deprecation notice
+        exported = Path(scratch) / "model.onnx"
+        torch.onnx.export(_Prediction(model), (example,), exported, dynamo=False,
+                          input_names=["input"], output_names=["prediction"],
+                          dynamic_axes={"input": {0: "batch"}, "prediction": {0: "batch"}},
+                          opset_version=OPSET, do_constant_folding=True)
+        proto = onnx.load(exported)
     for key, value in (("hapdata.encoding", predictor.encoding),
                        ("hapdata.model", json.dumps(model.config.to_dict())),
                        ("hapdata.epoch", str(predictor.epoch)),
@@ -69,10 +69,4 @@ def export_onnx(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], *,
     proto.producer_name = "hapdata"
     proto.producer_version = __version__
     onnx.checker.check_model(proto)
-    try:
-        tmp.write_bytes(proto.SerializeToString())
-        tmp.replace(target)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise FileError(target, f"cannot write the ONNX model: {exc.strerror or exc}") from exc
-    return target
+    return write_atomic(target, proto.SerializeToString(), what="the ONNX model")

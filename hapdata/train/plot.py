@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import io
 import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from hapdata.errors import FileError
+from hapdata.mcapio.atomic import write_atomic
 from hapdata.train.history import Row
 
 PLOT_FILE = "loss.png"
@@ -35,10 +36,6 @@ def plot_history(path: Path, rows: Sequence[Row], title: str = "") -> None:
     if title:
         ax.set_title(title)
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    try:
-        fig.savefig(tmp, format="png")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise FileError(path, f"cannot write the plot: {exc.strerror or exc}") from exc
+    png = io.BytesIO()
+    fig.savefig(png, format="png")
+    write_atomic(path, png.getvalue(), what="the plot")

@@ -35,8 +35,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.errors import ConfigError, FileError
+from hapdata.errors import ConfigError, EpisodeWriteError, FileError
 from hapdata.mcapio import read_episode
+from hapdata.mcapio.atomic import atomic_output, write_atomic
 from hapdata.progress import Progress, ProgressMode
 
 STORE_FORMAT = "hapdata.gridstore"
@@ -164,13 +165,12 @@ def build_store(dataset_dir: Path, files: Sequence[EpisodeFile], manifest_path: 
                 rows: int, cols: int, *, progress: ProgressMode = "auto") -> Path:
     """Read every episode into a new store at ``manifest_path`` (atomically); return it."""
     data_path = manifest_path.with_suffix(".grids")
-    tmp = data_path.with_name(f".{data_path.name}.tmp")
     rec = record_bytes(rows, cols)
     n = rows * cols
     try:
         manifest_path.parent.mkdir(parents=True, exist_ok=True)
-        with tmp.open("wb") as out, Progress(len(files), desc="cache", mode=progress,
-                                             unit="episode") as bar:
+        with atomic_output(data_path) as out, Progress(len(files), desc="cache", mode=progress,
+                                                       unit="episode") as bar:
             pad = bytes(rec - 2 * n)
             for f in files:
                 ep = read_episode(dataset_dir / f.file, frames=False)
@@ -185,18 +185,16 @@ def build_store(dataset_dir: Path, files: Sequence[EpisodeFile], manifest_path: 
                 out.write(ep.label_grid.tobytes())
                 out.write(pad)
                 bar.update()
-        tmp.replace(data_path)
-        meta = {"format": STORE_FORMAT, "version": STORE_VERSION, "rows": rows, "cols": cols,
-                "record_bytes": rec, "episode_ids": [f.episode_id for f in files],
-                "files": [f.to_list() for f in files]}
-        mtmp = manifest_path.with_name(f".{manifest_path.name}.tmp")
-        mtmp.write_text(json.dumps(meta) + "\n", encoding="utf-8")
-        mtmp.replace(manifest_path)
-    except OSError as exc:
-        raise FileError(tmp, f"cannot write the grid store: {exc.strerror or exc}") from exc
-    finally:
-        tmp.unlink(missing_ok=True)
-    return manifest_path
+    except EpisodeWriteError as exc:
+        raise FileError(data_path, f"cannot write the grid store: {exc.reason}") from exc
+    except OSError as exc:  # the folder
+        raise FileError(data_path, f"cannot write the grid store: {exc.strerror or exc}"
+                        ) from exc
+    meta = {"format": STORE_FORMAT, "version": STORE_VERSION, "rows": rows, "cols": cols,
+            "record_bytes": rec, "episode_ids": [f.episode_id for f in files],
+            "files": [f.to_list() for f in files]}
+    return write_atomic(manifest_path, (json.dumps(meta) + "\n").encode("utf-8"),
+                        what="the grid store")
 
 
 def open_store(dataset_dir: str | os.PathLike[str], episodes: Mapping[str, str], *,
