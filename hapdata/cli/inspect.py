@@ -105,7 +105,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"saved {args.save}")
     status = 1 if report.failures else 0
     if viewer.url:
-        print(f"web viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
-        serve_forever()
+        serve_forever(f"web viewer: {viewer.url}  (Ctrl-C to stop)")
     viewer.close()
     return status

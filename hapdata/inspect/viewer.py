@@ -137,10 +137,14 @@ def _interrupt(_signum: int, _frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
-def serve_forever(poll_s: float = 3600.0) -> None:
-    """Block until Ctrl-C or SIGTERM (the servers live as long as this process)."""
+def serve_forever(announce: str = "", poll_s: float = 3600.0) -> None:
+    """Print ``announce`` and block until Ctrl-C or SIGTERM (the servers live as long as this
+    process). The line is printed inside the interruptible block: a Ctrl-C sent as soon as
+    it is read stops the server cleanly instead of escaping as an interrupt."""
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
+        if announce:
+            print(announce, flush=True)
         while True:
             time.sleep(poll_s)
     except KeyboardInterrupt:
