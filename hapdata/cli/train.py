@@ -49,9 +49,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="stop after N epochs without a better validation loss (default: off)")
     g.add_argument("--threshold", type=float, default=None,
                    help="prediction >= this counts as path for precision/recall (default 0.5)")
-    g.add_argument("--init-from", default=None, metavar="RUN_DIR",
-                   help="start from the best weights of another run (fine-tuning; the network "
-                        "follows that run's unless model options say otherwise)")
+    g.add_argument("--init-from", default=None, metavar="RUN_DIR|MODEL.h5",
+                   help="start from the best weights of another run, or of one of the "
+                        "authors' published Keras models (fine-tuning; the network follows "
+                        "that model's unless model options say otherwise)")
     d = parser.add_argument_group("data")
     d.add_argument("--train-part", default=None, help="part to learn from (train/learning)")
     d.add_argument("--val-part", default=None,
@@ -83,7 +84,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.add_argument("--resume", action="store_true",
                    help="continue RUN_DIR from its last checkpoint (exact on CPU)")
     r.add_argument("--evaluate-only", action="store_true",
-                   help="only score RUN_DIR's best checkpoint on --test-split-part (default "
+                   help="only score RUN_DIR's best checkpoint (or, with --init-from, that "
+                        "model's, scores written into RUN_DIR) on --test-split-part (default "
                         "test) of --split (default the run's)")
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     parser.set_defaults(handler=run)
@@ -96,6 +98,7 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
 
     from hapdata.errors import ConfigError
     from hapdata.train import ModelConfig, TrainConfig, encoding_channels, load_config
+    from hapdata.train.checkpoint import load_checkpoint
 
     given: dict[str, Any] = {f: getattr(args, f) for f in TRAIN_FIELDS
                              if getattr(args, f) is not None}
@@ -111,12 +114,13 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
         return dataclasses.replace(base, **given)
     if args.split is None:
         raise ConfigError("--split NAME is required (the split file splits/NAME.json)")
-    if args.init_from is not None:  # the network (and its input) of the run it starts from
-        init = load_config(args.init_from)
-        given.setdefault("encoding", init.encoding)
+    if args.init_from is not None:  # the network (and its input) of the model it starts from
+        init = load_checkpoint(args.init_from, "best")
+        given.setdefault("encoding", str(init.train_config.get("encoding", "five")))
         return TrainConfig(dataset_dir=str(args.dataset), split=args.split,
                            run_dir=str(args.out),
-                           model=dataclasses.replace(init.model, **model_given), **given)
+                           model=dataclasses.replace(init.model_config, **model_given),
+                           **given)
     encoding = given.get("encoding", "five")
     loss = given.get("loss", "mse")
     model_given.setdefault("head", "relu" if loss == "mse" else "sigmoid")
@@ -156,8 +160,8 @@ def run(args: argparse.Namespace) -> int:
         part = args.test_part or "test"
         result = evaluate(args.out, part, dataset_dir=args.dataset, split=args.split,
                           device=args.device or "auto", precision=args.precision,
-                          cache_dir=args.cache_dir,
-                          progress=progress)
+                          cache_dir=args.cache_dir, progress=progress,
+                          model_path=args.init_from)
         print_eval(result)
         return 0
     config = build_config(args)

@@ -285,8 +285,17 @@ def load_checkpoint(run_dir: str | os.PathLike[str], name: str = "best", *,
     """Read and check checkpoint ``name`` of ``run_dir`` (see the module docstring).
 
     ``with_optimizer`` also reads the optimiser state (to resume); without it a checkpoint
-    may hold optimiser tensors or not.
+    may hold optimiser tensors or not. ``run_dir`` may also name one of the authors'
+    published Keras models (``.h5``, :mod:`hapdata.train.published`): its weights, no
+    optimiser state.
     """
+    from hapdata.train.published import is_published_model, load_published
+
+    if is_published_model(run_dir):
+        if with_optimizer:
+            raise CheckpointError(Path(run_dir), "a published model holds no optimizer "
+                                                 "state to resume from")
+        return load_published(run_dir)
     json_path, _ = checkpoint_paths(run_dir, name)
     meta = _read_json(json_path)
     weights = str(meta["weights"])

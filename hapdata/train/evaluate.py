@@ -22,8 +22,8 @@ import torch
 from hapdata.errors import ConfigError
 from hapdata.mcapio.atomic import write_atomic
 from hapdata.progress import Progress, ProgressMode
-from hapdata.train.checkpoint import load_checkpoint
-from hapdata.train.config import load_config
+from hapdata.train.checkpoint import Checkpoint, load_checkpoint
+from hapdata.train.config import CONFIG_FILE, TrainConfig, load_config
 from hapdata.train.data import GridDataset, batch_order, episode_files
 from hapdata.train.encoding import GridEncoder
 from hapdata.train.losses import LossFn, loss_function
@@ -86,18 +86,46 @@ def write_eval(result: EvalResult, path: Path) -> Path:
                         what="the evaluation")
 
 
+def _model_config(model: Path, ckpt: Checkpoint, dataset_dir: str | os.PathLike[str] | None,
+                  split: str | None, out_dir: Path) -> TrainConfig:
+    """The scoring settings for a model that is not ``out_dir``'s own run: its run's
+    config, or (a published model) the paper's defaults with the model's encoding."""
+    if (model / CONFIG_FILE).is_file():
+        return load_config(model)
+    if dataset_dir is None or split is None:
+        raise ConfigError(f"{model}: scoring a model that is not a run needs the dataset "
+                          f"and --split")
+    encoding = str(ckpt.train_config.get("encoding", "five"))
+    loss = str(ckpt.train_config.get("loss", "mse"))
+    return TrainConfig(dataset_dir=str(dataset_dir), split=split, run_dir=str(out_dir),
+                       model=ckpt.model_config, encoding=encoding,
+                       loss=loss)  # type: ignore[arg-type]
+
+
 def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
              dataset_dir: str | os.PathLike[str] | None = None, split: str | None = None,
              checkpoint: str = "best", batch_size: int | None = None, device: str = "auto",
              precision: str | None = None, cache_dir: str | os.PathLike[str] | None = None,
-             progress: ProgressMode = "auto", write: bool = True) -> EvalResult:
+             progress: ProgressMode = "auto", write: bool = True,
+             model_path: str | os.PathLike[str] | None = None) -> EvalResult:
     """Score a run's checkpoint on ``part`` of a split (see the module docstring);
     ``precision`` None: the run's (e.g. ``fp32`` scores a bf16-trained run at full
-    precision)."""
+    precision).
+
+    ``model_path`` scores another model instead — a run folder or one of the authors' published
+    ``.h5`` files (:mod:`hapdata.train.published`) — and writes its scores into ``run_dir``
+    (created if needed); a published model is scored with the paper's batch size and
+    threshold, so ``dataset_dir`` and ``split`` must be given.
+    """
     from hapdata.dataset import load_index, load_split
 
     root = Path(run_dir)
-    config = load_config(root)
+    if model_path is None:
+        config = load_config(root)
+        ckpt = load_checkpoint(root, checkpoint)
+    else:
+        ckpt = load_checkpoint(model_path, checkpoint)
+        config = _model_config(Path(model_path), ckpt, dataset_dir, split, root)
     data_dir = Path(dataset_dir) if dataset_dir is not None else Path(config.dataset_dir)
     split_name = split if split is not None else config.split
     parts = load_split(data_dir, split_name)
@@ -107,7 +135,6 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
     ids = parts[part]
     if not ids:
         raise ConfigError(f"part {part!r} of split {split_name!r} is empty")
-    ckpt = load_checkpoint(root, checkpoint)
     runtime = resolve_runtime(device, precision or config.precision, config.channels_last)
     model = build_model(ckpt.model_config)
     model.load_state_dict(ckpt.model_state)
@@ -128,6 +155,8 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
     if write:  # a precision other than the run's gets its own file
         own = resolve_runtime(device, config.precision, config.channels_last).precision
         suffix = f"-{runtime.precision}" if runtime.precision != own else ""
+        if model_path is not None:
+            root.mkdir(parents=True, exist_ok=True)
         result = dataclasses.replace(
             result, path=write_eval(result, root / f"eval-{split_name}-{part}{suffix}.json"))
     return result
