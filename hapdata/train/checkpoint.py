@@ -285,12 +285,15 @@ def load_checkpoint(run_dir: str | os.PathLike[str], name: str = "best", *,
     """Read and check checkpoint ``name`` of ``run_dir`` (see the module docstring).
 
     ``with_optimizer`` also reads the optimiser state (to resume); without it a checkpoint
-    may hold optimiser tensors or not. ``run_dir`` may also name one of the authors'
+    may hold optimiser tensors or not. ``run_dir`` may also be shipped weights
+    (``pretrained:<name>``, :mod:`hapdata.train.pretrained`) or one of the authors'
     published Keras models (``.h5``, :mod:`hapdata.train.published`): its weights, no
     optimiser state.
     """
+    from hapdata.train.pretrained import resolve_model_path
     from hapdata.train.published import is_published_model, load_published
 
+    run_dir = resolve_model_path(run_dir)
     if is_published_model(run_dir):
         if with_optimizer:
             raise CheckpointError(Path(run_dir), "a published model holds no optimizer "

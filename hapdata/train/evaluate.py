@@ -28,6 +28,7 @@ from hapdata.train.data import GridDataset, batch_order, episode_files
 from hapdata.train.encoding import GridEncoder
 from hapdata.train.losses import LossFn, loss_function
 from hapdata.train.model import MSFCN8, build_model, set_memory_format
+from hapdata.train.pretrained import resolve_model_path
 from hapdata.train.runtime import Runtime, resolve_runtime
 from hapdata.train.scores import Scores
 from hapdata.train.store import open_store
@@ -125,7 +126,7 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
         ckpt = load_checkpoint(root, checkpoint)
     else:
         ckpt = load_checkpoint(model_path, checkpoint)
-        config = _model_config(Path(model_path), ckpt, dataset_dir, split, root)
+        config = _model_config(resolve_model_path(model_path), ckpt, dataset_dir, split, root)
     data_dir = Path(dataset_dir) if dataset_dir is not None else Path(config.dataset_dir)
     split_name = split if split is not None else config.split
     parts = load_split(data_dir, split_name)
