@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 # Options that map one-to-one onto TrainConfig / ModelConfig fields (argparse dest -> field).
 TRAIN_FIELDS = ("epochs", "batch_size", "lr", "loss", "encoding", "device", "precision",
                 "seed", "patience", "threshold", "val_fraction", "train_part", "val_part",
-                "test_part", "threads", "cache_dir", "rerun", "init_from")
+                "test_part", "threads", "cache_dir", "rerun", "init_from", "augment")
 MODEL_FIELDS = ("head", "coarse_width", "fine_width", "dropout", "pool_origin")
 
 
@@ -49,6 +49,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="stop after N epochs without a better validation loss (default: off)")
     g.add_argument("--threshold", type=float, default=None,
                    help="prediction >= this counts as path for precision/recall (default 0.5)")
+    g.add_argument("--augment", choices=("none", "rot90", "dihedral"), default=None,
+                   help="training symmetries: none (default, the paper), rot90 (a random "
+                        "quarter turn per sample and epoch) or dihedral (turns and mirrors)")
     g.add_argument("--init-from", default=None, metavar="RUN_DIR|MODEL.h5",
                    help="start from the best weights of another run, or of one of the "
                         "authors' published Keras models (fine-tuning; the network follows "

@@ -130,6 +130,10 @@ class TrainConfig:
     """Folder of the grid store ('' : ``DATASET_DIR/.cache/train``)."""
     rerun: str = ""
     """A ``.rrd`` file to log loss curves and sample predictions to ('' : no Rerun)."""
+    augment: str = "none"
+    """Training-time symmetries of the square window (:mod:`hapdata.train.augment`):
+    ``none`` (paper), ``rot90`` (a random quarter turn per sample and epoch, which keeps a
+    scene's meaning) or ``dihedral`` (turns and mirror images)."""
     init_from: str = ""
     """A run folder whose best weights start this run (fine-tuning, e.g. a model trained on
     synthetic episodes refined on real ones; '' : fresh weights). Its network must be the
@@ -159,6 +163,9 @@ class TrainConfig:
         if self.precision not in PRECISIONS:
             raise ConfigError(f"--precision: expected one of {PRECISIONS}, "
                               f"got {self.precision!r}")
+        from hapdata.train.augment import group_size
+
+        group_size(self.augment)  # refuses an unknown name
         if self.loss in ("bce", "dice") and self.model.head != "sigmoid":
             raise ConfigError(f"--loss {self.loss} needs the sigmoid head (model.head)")
 

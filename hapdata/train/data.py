@@ -30,6 +30,7 @@ import torch
 from torch.utils.data import Dataset
 
 from hapdata.errors import ConfigError
+from hapdata.train import augment
 from hapdata.train.encoding import GridEncoder
 from hapdata.train.store import GridStore
 
@@ -142,9 +143,14 @@ class GridDataset(Dataset[tuple[torch.Tensor, torch.Tensor]]):
         """The uint8 ``(B, 2, H, W)`` records (input, label) of dataset items ``indices``."""
         return self.store.read(self.positions[np.asarray(indices, np.int64)])
 
-    def batch(self, indices: Indices) -> tuple[torch.Tensor, torch.Tensor]:
-        """Items ``indices`` as ``(B, C, H, W)`` channels-last inputs, ``(B, 1, H, W)`` labels."""
-        grids = torch.from_numpy(self.raw(indices))
+    def batch(self, indices: Indices, symmetries: npt.NDArray[np.int64] | None = None,
+              ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Items ``indices`` as ``(B, C, H, W)`` channels-last inputs, ``(B, 1, H, W)`` labels;
+        ``symmetries`` turns each item's grids first (:func:`hapdata.train.augment.apply`)."""
+        raw = self.raw(indices)
+        if symmetries is not None:
+            raw = augment.apply(raw, symmetries)
+        grids = torch.from_numpy(raw)
         return self.encoder.inputs(grids[:, 0]), self.encoder.labels(grids[:, 1])
 
 

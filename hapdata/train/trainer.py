@@ -29,6 +29,7 @@ import torch
 
 from hapdata.errors import ConfigError, HapdataError
 from hapdata.progress import Progress, ProgressMode
+from hapdata.train import augment
 from hapdata.train.allocator import keep_freed_memory
 from hapdata.train.checkpoint import checkpoint_paths, load_checkpoint, save_checkpoint
 from hapdata.train.config import TrainConfig, load_config, save_config
@@ -145,10 +146,15 @@ def _train_epoch(model: MSFCN8, dataset: GridDataset, runtime: Runtime, *,
     n_batches = -(-len(dataset) // config.batch_size)
     order_seed = epoch_seed(config.seed, epoch)
     torch.manual_seed(order_seed)  # dropout (and any other torch randomness) of this epoch
+    # The symmetries of the epoch come from a stream of their own, so the shuffle (and a
+    # run without augmentation) stays what it was.
+    turns = np.random.default_rng([order_seed, 1])
     with Progress(n_batches, desc=f"epoch {epoch + 1}/{config.epochs}", mode=progress,
                   unit="batch") as bar:
         for idx in batch_order(len(dataset), config.batch_size, order_seed):
-            x, y = dataset.batch(idx)
+            symmetries = (augment.draw(config.augment, len(idx), turns)
+                          if config.augment != "none" else None)
+            x, y = dataset.batch(idx, symmetries)
             x = x.to(runtime.device, non_blocking=True)
             y = y.to(runtime.device, non_blocking=True)
             optimizer.zero_grad(set_to_none=True)
@@ -263,6 +269,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
         with open_store(dataset_dir, files, cache_dir=cache, progress=progress) as store:
             encoder = GridEncoder(config.encoding)
             train_set = GridDataset(store, parts.train, encoder)
+            augment.check_shape(config.augment, store.rows, store.cols)
             val_set = GridDataset(store, parts.val, encoder)
             sample = _Sample(val_set) if rerun is not None else None
             val_loss_fn = loss_function(config.loss, model)
