@@ -12,6 +12,7 @@ from hapdata.results import PathMetrics, PlanResult, PlanStats, PredictionGrid, 
 from hapdata.scene import Frame, Path2D, People, Pose2D, Scene
 
 __version__ = "0.1.0"
+"""hapdata's version, written only here (``pyproject.toml`` reads it: ``dynamic``)."""
 
 __all__ = [
     "AUTHORS_STYLE",

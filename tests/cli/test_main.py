@@ -54,3 +54,19 @@ def test_usage_error_exits_2() -> None:
     with pytest.raises(SystemExit) as exit_info:
         main(["plan"])
     assert exit_info.value.code == 2
+
+
+def test_version_is_written_once(capsys: pytest.CaptureFixture[str]) -> None:
+    """``hapdata.__version__`` is the one source: the installed metadata (pyproject's dynamic
+    version) and ``hapdata --version`` say the same."""
+    import importlib.metadata
+
+    import hapdata
+
+    assert importlib.metadata.version("hapdata") == hapdata.__version__
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out == f"hapdata {hapdata.__version__}\n"
+    pyproject = (Path(__file__).resolve().parents[2] / "pyproject.toml").read_text()
+    assert 'dynamic = ["version"]' in pyproject
+    assert '\nversion = "' not in pyproject
