@@ -80,7 +80,7 @@ def phase_ingest(bags: list[Path], workers: int) -> dict[str, float]:
         seconds = time.perf_counter() - t
         size = sum(p.stat().st_size for p in Path(out).glob("*.mcap"))
     if report.failures:
-        raise SystemExit(f"ingest failed: {report.failures[0][1]}")
+        raise SystemExit(f"ingest failed: {report.failures[0].error}")
     return {"seconds": seconds, "episodes": len(report.written), "out_mib": size / 2**20}
 
 

@@ -116,7 +116,7 @@ def phase_generate(expert: str, n: int, workers: int) -> dict[str, Any]:
         seconds = time.perf_counter() - t
         size = sum(p.stat().st_size for p in Path(out).glob("*.mcap"))
     if report.failures:
-        raise SystemExit(f"synth failed: {report.failures[0].describe()}")
+        raise SystemExit(f"synth failed: {report.failures[0].error}")
     attempts = sum(e.attempts for e in report.episodes) / max(1, len(report.episodes))
     return {"seconds": seconds, "episodes": len(report.episodes), "out_mib": size / 2**20,
             "worker_peak_rss_mib": rss.peak_mib, "attempts": attempts, "scenes": where}

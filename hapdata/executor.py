@@ -1,8 +1,9 @@
 """Parallel work over items (files, episodes): the one executor of ingest, synth and plan.
 
 ``run_batch(fn, items)`` calls ``fn(item)`` for every item and returns a :class:`BatchReport`
-with one outcome per item, in input order whatever the number of workers: a :class:`Done`
-with the value, or a :class:`Failed` with the error's type and one-line message. One item's
+(a :class:`hapdata.reports.Report`) with one outcome per item, in input order whatever the
+number of workers: a :class:`Done` with the value, or a :class:`Failed` with the error's type
+and one-line message. One item's
 failure never stops the batch. Ctrl-C does: pending work is cancelled, the workers are
 stopped, and ``KeyboardInterrupt`` propagates. :func:`iter_batch` is the same, streamed: it
 yields the outcomes in input order as they are ready, so nothing accumulates.
@@ -55,6 +56,7 @@ from typing import Any, Generic, Literal, Protocol, TypeVar
 
 from hapdata.errors import ConfigError, FileError, HapdataError, MissingDependencyError
 from hapdata.progress import PROGRESS_MODES, Progress, ProgressMode
+from hapdata.reports import Failure
 
 ItemT = TypeVar("ItemT")
 ResultT = TypeVar("ResultT")
@@ -125,6 +127,11 @@ class Failed(Generic[ItemT]):
             text = f"{label}: {text}"
         return text if not message else f"{text} ({self.error_type})"
 
+    def failure(self, item: str | None = None) -> Failure:
+        """The report's :class:`~hapdata.reports.Failure`: ``item`` (default: the item's
+        label) and :meth:`describe`'s line."""
+        return Failure(_label(self.item) if item is None else item, self.describe())
+
 
 #: What happened to one item.
 Outcome = Done[ItemT, ResultT] | Failed[ItemT]
@@ -138,33 +145,47 @@ class BatchReport(Generic[ItemT, ResultT]):
     wall_s: float  # wall-clock time of the whole batch, start-up included
 
     @property
-    def ok(self) -> list[ResultT]:
+    def done(self) -> list[ResultT]:
         """The values of the items that succeeded, in input order."""
         return [o.value for o in self.outcomes if isinstance(o, Done)]
 
     @property
-    def failures(self) -> list[Failed[ItemT]]:
-        """The items that failed, in input order."""
+    def failed(self) -> list[Failed[ItemT]]:
+        """The outcomes of the items that failed (error type, traceback...), in input order."""
         return [o for o in self.outcomes if isinstance(o, Failed)]
 
     @property
-    def n_ok(self) -> int:
+    def failures(self) -> tuple[Failure, ...]:
+        """:attr:`failed` as the report's :class:`~hapdata.reports.Failure` lines."""
+        return tuple(f.failure() for f in self.failed)
+
+    @property
+    def ok(self) -> bool:
+        """True when no item failed."""
+        return self.n_failed == 0
+
+    @property
+    def n_done(self) -> int:
         return sum(isinstance(o, Done) for o in self.outcomes)
 
     @property
     def n_failed(self) -> int:
-        return len(self.outcomes) - self.n_ok
+        return len(self.outcomes) - self.n_done
 
     def __len__(self) -> int:
         return len(self.outcomes)
+
+    def summary_lines(self) -> list[str]:
+        """:meth:`summary`, as the one line of the report."""
+        return [self.summary()]
 
     def summary(self, max_failures: int = 5) -> str:
         """One paragraph for the CLI: ``"12 done, 1 failed in 3.1 s: a.bag: reason (Error)."``
 
         At most ``max_failures`` failures are listed, then how many more there are.
         """
-        head = f"{self.n_ok} done, {self.n_failed} failed in {self.wall_s:.1f} s"
-        failures = self.failures
+        head = f"{self.n_done} done, {self.n_failed} failed in {self.wall_s:.1f} s"
+        failures = self.failed
         if not failures:
             return head + "."
         lines = [f.describe() for f in failures[:max_failures]]
@@ -308,8 +329,10 @@ class _Ok:
 
 @dataclass(frozen=True)
 class _Error:
-    # Strings only: an exception does not always survive pickling (hapdata's FileError, whose
-    # __init__ takes two arguments, does not unpickle), a record of strings always does.
+    # Strings only: an exception does not always survive pickling (hapdata's own errors do,
+    # through their __reduce__, but a third-party exception whose __init__ takes other
+    # arguments than its args, or that holds an unpicklable value, does not); a record of
+    # strings always does.
     error_type: str
     message: str
     expected: bool

@@ -19,6 +19,7 @@ import pytest
 from hapdata import executor
 from hapdata.errors import ConfigError, MissingDependencyError
 from hapdata.executor import BatchReport, Done, Failed, iter_batch, run_batch
+from hapdata.reports import Failure, Report
 from tests import executor_jobs as jobs
 
 N_ITEMS = 40
@@ -66,10 +67,10 @@ def _alive(pid: int) -> bool:
 def test_results_in_input_order(workers: int) -> None:
     # shuffled_square finishes items out of order in a pool
     report = run_batch(jobs.shuffled_square, range(N_ITEMS), workers=workers, progress="never")
-    assert report.ok == [x * x for x in range(N_ITEMS)]
+    assert report.done == [x * x for x in range(N_ITEMS)]
     assert [o.index for o in report.outcomes] == list(range(N_ITEMS))
     assert [o.item for o in report.outcomes] == list(range(N_ITEMS))
-    assert (report.n_ok, report.n_failed, len(report)) == (N_ITEMS, 0, N_ITEMS)
+    assert (report.n_done, report.n_failed, len(report)) == (N_ITEMS, 0, N_ITEMS)
     assert report.wall_s > 0
     assert report.summary().startswith(f"{N_ITEMS} done, 0 failed in ")
 
@@ -82,21 +83,21 @@ def test_chunks_give_the_same_outcomes(chunksize: int) -> None:
 
 
 def test_workers_1_runs_in_this_process_and_workers_2_does_not() -> None:
-    assert set(run_batch(jobs.pid, range(4), workers=1, progress="never").ok) == {os.getpid()}
-    pool_pids = set(run_batch(jobs.pid, range(8), workers=2, progress="never").ok)
+    assert set(run_batch(jobs.pid, range(4), workers=1, progress="never").done) == {os.getpid()}
+    pool_pids = set(run_batch(jobs.pid, range(8), workers=2, progress="never").done)
     assert os.getpid() not in pool_pids
     assert 1 <= len(pool_pids) <= 2
 
 
 def test_default_workers_on_one_cpu_run_in_this_process(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(executor, "default_workers", lambda: 1)
-    assert set(run_batch(jobs.pid, range(3), progress="never").ok) == {os.getpid()}
+    assert set(run_batch(jobs.pid, range(3), progress="never").done) == {os.getpid()}
 
 
 def test_pool_workers_limit_numeric_threads() -> None:
     # The forkserver's environment is this process's when it started: unchanged in tests.
     expected = os.environ.get("OMP_NUM_THREADS", "1")
-    assert run_batch(jobs.thread_env, range(2), workers=2, progress="never").ok == [expected] * 2
+    assert run_batch(jobs.thread_env, range(2), workers=2, progress="never").done == [expected] * 2
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -131,8 +132,8 @@ def test_failures_are_collected_and_the_rest_kept(workers: int) -> None:
     assert (multiline.error_type, multiline.message) == ("ValueError", "bad value on line 10")
 
     failed = {i for i in range(N_ITEMS) if i % 5 == 3 or i == 4 or i % 7 == 6 or i % 11 == 10}
-    assert [f.index for f in report.failures] == sorted(failed)
-    assert report.ok == [i * i for i in range(N_ITEMS) if i not in failed]
+    assert [f.index for f in report.failed] == sorted(failed)
+    assert report.done == [i * i for i in range(N_ITEMS) if i not in failed]
     assert report.n_failed == len(failed)
 
     summary = report.summary(max_failures=2)
@@ -147,33 +148,33 @@ def test_a_dead_worker_fails_only_its_item(chunksize: int) -> None:
     # the pool breaks for every chunk in it; those items are rerun alone to find the culprit
     report = run_batch(jobs.crash_on_three, range(12), workers=2, chunksize=chunksize,
                        progress="never")
-    assert [f.index for f in report.failures] == [3]
-    crash = report.failures[0]
+    assert [f.index for f in report.failed] == [3]
+    crash = report.failed[0]
     assert (crash.error_type, crash.expected) == ("BrokenProcessPool", False)
     assert "worker process died" in crash.message
-    assert report.ok == [x for x in range(12) if x != 3]
+    assert report.done == [x for x in range(12) if x != 3]
 
 
 def test_a_value_that_cannot_travel_back_fails_its_item() -> None:
     report = run_batch(jobs.unpicklable_on_two, range(5), workers=2, progress="never")
-    assert [f.index for f in report.failures] == [2]
-    assert report.failures[0].expected is False
-    assert report.ok == [0, 1, 3, 4]
+    assert [f.index for f in report.failed] == [2]
+    assert report.failed[0].expected is False
+    assert report.done == [0, 1, 3, 4]
 
 
 def test_an_item_that_cannot_be_sent_fails_alone() -> None:
     report = run_batch(jobs.echo, [1, threading.Lock(), 3], workers=2, progress="never")
-    assert [f.index for f in report.failures] == [1]
-    assert report.failures[0].expected is False
-    assert report.ok == [1, 3]
+    assert [f.index for f in report.failed] == [1]
+    assert report.failed[0].expected is False
+    assert report.done == [1, 3]
 
 
 def test_fn_that_cannot_be_pickled_is_refused_before_any_work() -> None:
     with pytest.raises(ConfigError, match="top-level function"):
         run_batch(lambda x: x, range(3), workers=2)
     # in this process anything callable goes, and a partial of a top-level function anywhere
-    assert run_batch(lambda x: x + 1, range(3), workers=1, progress="never").ok == [1, 2, 3]
-    assert run_batch(partial(divmod, 7), [2, 3], workers=2, progress="never").ok == [(3, 1),
+    assert run_batch(lambda x: x + 1, range(3), workers=1, progress="never").done == [1, 2, 3]
+    assert run_batch(partial(divmod, 7), [2, 3], workers=2, progress="never").done == [(3, 1),
                                                                                      (2, 1)]
 
 
@@ -195,7 +196,7 @@ def test_invalid_options_are_config_errors(options: dict[str, Any], match: str) 
 
 def test_no_items_starts_nothing() -> None:
     report: BatchReport[int, int] = run_batch(jobs.square, [], workers=2, progress="always")
-    assert (len(report), report.ok, report.failures) == (0, [], [])
+    assert (len(report), report.done, report.failed) == (0, [], [])
     assert report.summary().startswith("0 done, 0 failed")
 
 
@@ -321,6 +322,26 @@ def test_summary_of_a_constructed_report() -> None:
     assert no_failure.summary() == "1 done, 0 failed in 0.2 s."
 
 
+def test_a_batch_report_is_a_report() -> None:
+    outcomes: tuple[Done[str, int] | Failed[str], ...] = (
+        Done(0, "a.bag", 1, 0.1),
+        Failed(1, "b.bag", "IngestError", "b.bag: no /tf topic", True),
+        Failed(2, "c.bag", "RuntimeError", "", False, "Traceback ..."),
+    )
+    report = BatchReport(outcomes, wall_s=2.04)
+    assert isinstance(report, Report)
+    assert report.ok is False
+    assert (report.done, report.n_done, report.n_failed) == ([1], 1, 2)
+    assert [f.index for f in report.failed] == [1, 2]
+    assert report.failures == (Failure("b.bag", "b.bag: no /tf topic (IngestError)"),
+                               Failure("c.bag", "c.bag: RuntimeError"))
+    assert report.failed[0].failure("/data/b.bag").item == "/data/b.bag"
+    assert report.summary_lines() == [report.summary()]
+    empty: BatchReport[str, int] = BatchReport((), wall_s=0.0)
+    assert empty.ok
+    assert empty.failures == ()
+
+
 def test_missing_ray_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # what an environment without Ray looks like
     with pytest.raises(MissingDependencyError, match=r"pip install 'hapdata\[ray\]'") as info:
@@ -345,7 +366,7 @@ def ray_session() -> Iterator[ModuleType]:
 
 def test_ray_gives_the_local_outcomes(ray_session: ModuleType) -> None:
     report = run_batch(jobs.shuffled_square, range(N_ITEMS), executor="ray", progress="never")
-    assert report.ok == [x * x for x in range(N_ITEMS)]
+    assert report.done == [x * x for x in range(N_ITEMS)]
     failing = run_batch(jobs.fail_some, range(N_ITEMS), executor="ray", workers=2,
                         chunksize=3, progress="never")
     assert _normalised(failing) == _expected_fail_some(N_ITEMS)
@@ -358,8 +379,8 @@ def test_ray_gives_the_local_outcomes(ray_session: ModuleType) -> None:
 
 def test_ray_item_that_cannot_be_sent_fails_alone(ray_session: ModuleType) -> None:
     report = run_batch(jobs.echo, [1, threading.Lock(), 3], executor="ray", progress="never")
-    assert [f.index for f in report.failures] == [1]
-    assert report.ok == [1, 3]
+    assert [f.index for f in report.failed] == [1]
+    assert report.done == [1, 3]
 
 
 def test_ray_in_flight_is_bounded(ray_session: ModuleType) -> None:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from hapdata.cli.options import add_progress_option, progress_mode
+
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser(
@@ -23,7 +25,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=None,
                         help="workers of the episode generation (default: all CPUs)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_progress_option(parser, help="no progress bars")
     parser.set_defaults(handler=run)
 
 
@@ -31,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from hapdata.pipeline import artefact_lines, run_demo
 
     result = run_demo(args.out, size=args.size, seed=args.seed, workers=args.workers,
-                      progress="never" if args.no_progress else "auto")
+                      progress=progress_mode(args))
     print(f"hapdata demo: done in {result.wall_s:.0f} s "
           f"({len(result.ran)} steps run, {len(result.skipped)} already done). Artefacts:")
     print("\n".join(artefact_lines(result)))

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from hapdata.cli.options import add_parallel_options
+from hapdata.cli.options import add_parallel_options, progress_mode
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -55,9 +55,9 @@ def run(args: argparse.Namespace) -> int:
                           title=args.title)
     report = evaluate_results(args.results, options, workers=args.workers,
                               executor=args.executor, address=args.address,
-                              progress="never" if args.no_progress else "auto")
+                              progress=progress_mode(args))
     lines = report.summary_lines()
     print("\n".join(lines))
     for failure in report.failures:
         print(f"  not evaluated: {failure}", file=sys.stderr)
-    return 0 if not report.failures else 1
+    return 0 if report.ok else 1

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from hapdata.cli.options import add_progress_option, progress_mode
+
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("index", help="Write the episode table of a dataset folder",
@@ -14,7 +16,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser.add_argument("folder", type=Path, metavar="DIR")
     parser.add_argument("--workers", type=int, default=1,
                         help="parallel readers (default 1)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_option(parser)
     parser.set_defaults(handler=run)
 
 
@@ -22,10 +24,9 @@ def run(args: argparse.Namespace) -> int:
     from hapdata.dataset import index_dataset
 
     result = index_dataset(args.folder, workers=args.workers,
-                           progress="never" if args.no_progress else "auto")
-    print(f"wrote {result.path}")
-    for line in result.stats.summary_lines():
+                           progress=progress_mode(args))
+    for line in result.summary_lines():
         print(line)
-    for line in result.failures:
-        print(f"failed: {line}", file=sys.stderr)
-    return 1 if result.failures else 0
+    for failure in result.failures:
+        print(f"failed: {failure}", file=sys.stderr)
+    return 0 if result.ok else 1

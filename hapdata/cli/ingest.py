@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from hapdata.cli.options import add_parallel_options
+from hapdata.cli.options import add_parallel_options, progress_mode
 
 
 def _batch_options(parser: argparse.ArgumentParser) -> None:
@@ -65,7 +65,7 @@ def run_rosbag(args: argparse.Namespace) -> int:
                             overwrite=args.overwrite)
     report = ingest_rosbags(args.sources, options, workers=args.workers,
                             executor=args.executor, address=args.address,
-                            progress="never" if args.no_progress else "auto")
+                            progress=progress_mode(args))
     _print_report(report.summary_lines())
     return 0 if report.ok else 1
 
@@ -78,6 +78,6 @@ def run_images(args: argparse.Namespace) -> int:
                            overwrite=args.overwrite)
     report = ingest_images(args.input_dir, args.labels_dir, options, workers=args.workers,
                            executor=args.executor, address=args.address,
-                           progress="never" if args.no_progress else "auto")
+                           progress=progress_mode(args))
     _print_report(report.summary_lines())
     return 0 if report.ok else 1

@@ -71,8 +71,8 @@ def run(args: argparse.Namespace) -> int:
         raise HapdataError(f"--workers must be >= 1, got {args.workers}")
     sources = find_sources(paths)
     if not sources:
-        for line in sources.failures:
-            print(f"hapdata inspect: error: {line}", file=sys.stderr)
+        for failure in sources.failures:
+            print(f"hapdata inspect: error: {failure}", file=sys.stderr)
         raise HapdataError("nothing to inspect: no readable episode, result or run")
     options = ViewerOptions(
         save=args.save, spawn=args.spawn or not (args.save or args.web), web=args.web,
@@ -93,17 +93,14 @@ def run(args: argparse.Namespace) -> int:
     except BaseException:
         viewer.stream.disconnect()
         raise
-    for line in report.failures:
-        print(f"hapdata inspect: error: {line}", file=sys.stderr)
+    for failure in report.failures:
+        print(f"hapdata inspect: error: {failure}", file=sys.stderr)
     for line in report.notes:
         print(f"hapdata inspect: note: {line}", file=sys.stderr)
-    counts = report.counts
-    print(f"{report.episodes} episodes ({counts.get('frames', 0)} frames), {report.results} "
-          f"results, {report.runs} runs" + (f"; {len(report.failures)} failed"
-                                            if report.failures else ""))
+    print("\n".join(report.summary_lines()))
     if args.save is not None:
         print(f"saved {args.save}")
-    status = 1 if report.failures else 0
+    status = 0 if report.ok else 1
     if viewer.url:
         serve_forever(f"web viewer: {viewer.url}  (Ctrl-C to stop)")
     viewer.close()

@@ -1,10 +1,26 @@
-"""Command-line options shared by the commands that run batches in parallel."""
+"""Command-line options shared by several commands: parallel batches, progress bars."""
 
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from hapdata.executor import EXECUTORS
+
+if TYPE_CHECKING:
+    from hapdata.progress import ProgressMode
+
+
+def add_progress_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup, *,
+                        help: str = "no progress bar") -> None:
+    """``--no-progress``; :func:`progress_mode` reads it."""
+    parser.add_argument("--no-progress", action="store_true", help=help)
+
+
+def progress_mode(args: argparse.Namespace) -> ProgressMode:
+    """The library's ``progress`` argument for ``--no-progress``: ``never``, else ``auto``
+    (a bar on stderr when it is a terminal)."""
+    return "never" if args.no_progress else "auto"
 
 
 def add_parallel_options(parser: argparse.ArgumentParser, *, address_help: str = "") -> None:
@@ -15,4 +31,4 @@ def add_parallel_options(parser: argparse.ArgumentParser, *, address_help: str =
                         help="local process pool, or Ray (pip install 'hapdata[ray]')")
     parser.add_argument("--address", default=None,
                         help="Ray cluster address (with --executor ray)" + address_help)
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_option(parser)

@@ -6,14 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from hapdata.cli.options import add_parallel_options
+from hapdata.cli.options import add_parallel_options, progress_mode
 from hapdata.results import COST_KINDS
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser(
         "plan", help="Plan with prediction-biased RRT* and write results MCAPs",
-        description="Plan on episodes (files or folders of .mcap) and write "
+        description="Plan on episodes (.mcap files, or folders searched recursively) and write "
                     "OUT_DIR/<episode>.mcap results: the prediction, the path, the tree, the "
                     "stats. With --model: the paper's FCN + RRT* (prediction cost, bias 0.7). "
                     "Without: uniform RRT* on --cost social|length (the paper's baselines).")
@@ -46,11 +46,11 @@ def run(args: argparse.Namespace) -> int:
                            device=args.device, robot_radius_m=args.robot_radius)
     report = plan_episodes(args.episodes, options, workers=args.workers,
                            executor=args.executor, address=args.address,
-                           progress="never" if args.no_progress else "auto")
-    solved = sum(planned.success for planned in report.ok)
+                           progress=progress_mode(args))
+    solved = sum(planned.success for planned in report.done)
     print(f"planned {len(report)} episodes into {options.out_dir}: {solved} solved, "
-          f"{report.n_ok - solved} without a path in budget, {report.n_failed} failed "
+          f"{report.n_done - solved} without a path in budget, {report.n_failed} failed "
           f"({report.wall_s:.1f} s)")
     for failure in report.failures:
-        print(f"  failed: {failure.describe()}", file=sys.stderr)
-    return 0 if report.n_failed == 0 else 1
+        print(f"  failed: {failure}", file=sys.stderr)
+    return 0 if report.ok else 1

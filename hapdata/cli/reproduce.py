@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from hapdata.cli.options import add_progress_option, progress_mode
+
 if TYPE_CHECKING:
     from hapdata.pipeline import RunOptions
 
@@ -30,7 +32,7 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--threads", type=int, default=0, help="torch CPU threads for training")
     g.add_argument("--workers", type=int, default=None,
                    help="parallel workers of ingest/synth, plan and eval (default: all CPUs)")
-    g.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_progress_option(g, help="no progress bars")
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -78,7 +80,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
     return RunOptions(epochs=args.epochs, batch_size=args.batch_size, time_s=time_s,
                       iterations=args.iterations, bias=args.bias, seed=args.seed,
                       device=args.device, threads=args.threads, workers=args.workers,
-                      progress="never" if args.no_progress else "auto")
+                      progress=progress_mode(args))
 
 
 def parse_sets(text: str) -> tuple[str, ...]:

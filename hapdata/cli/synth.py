@@ -6,8 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from hapdata.cli.options import add_parallel_options
-from hapdata.progress import ProgressMode
+from hapdata.cli.options import add_parallel_options, progress_mode
 
 # Copies of hapdata.synth's EXPERTS and PROCEDURAL_KINDS (tests/synth/test_cli.py checks them),
 # so that building the parser does not import numba (``hapdata --help`` stays fast).
@@ -69,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     from hapdata.synth import SynthConfig, generate_dataset
     from hapdata.synth.recipe import build_recipe, load_synth_recipe, with_overrides
 
-    progress: ProgressMode = "never" if args.no_progress else "auto"
+    progress = progress_mode(args)
     maps = tuple(args.map) if args.map else None
     if args.n is not None and args.n < 0:
         raise ConfigError(f"-n: expected an integer ≥ 0, got {args.n}")
@@ -103,16 +102,14 @@ def run(args: argparse.Namespace) -> int:
                                   config=config, start=args.start, workers=args.workers,
                                   executor=args.executor, address=args.address,
                                   progress=progress, map_base=args.map_dir)
-    batch = report.batch
-    print(f"hapdata synth: {batch.summary(max_failures=0).rstrip('.')} "
-          f"-> {report.out_dir}{split_line}.")
+    print(f"hapdata synth: {report.summary_lines()[0]}{split_line}.")
     for failure in report.failures:
-        print(f"failed: {failure.describe()}", file=sys.stderr)
+        print(f"failed: {failure}", file=sys.stderr)
     if args.preview > 0 and report.episodes:
         path = write_preview(report.out_dir, [e.file for e in report.episodes], args.preview)
         print(f"hapdata synth: preview of {min(args.preview, len(report.episodes))} episodes "
               f"-> {path}")
-    return 0 if not report.failures else 1
+    return 0 if report.ok else 1
 
 
 def write_preview(out_dir: Path, files: list[str], k: int) -> Path:

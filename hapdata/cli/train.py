@@ -1,19 +1,19 @@
-"""``hapdata train DATASET_DIR --split NAME -o RUN_DIR``, and the ``export onnx`` handler.
+"""``hapdata train DATASET_DIR --split NAME -o RUN_DIR``.
 
-A thin layer over :func:`hapdata.train.train` / :func:`hapdata.train.evaluate` /
-:func:`hapdata.train.export_onnx`; torch is imported only when a command runs.
+A thin layer over :func:`hapdata.train.train` / :func:`hapdata.train.evaluate`; torch is
+imported only when the command runs.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from hapdata.cli.options import add_progress_option, progress_mode
+
 if TYPE_CHECKING:
-    from hapdata.progress import ProgressMode
     from hapdata.train import EpochRecord, EvalResult, TrainConfig
 
 # Options that map one-to-one onto TrainConfig / ModelConfig fields (argparse dest -> field).
@@ -85,7 +85,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.add_argument("--evaluate-only", action="store_true",
                    help="only score RUN_DIR's best checkpoint on --test-split-part (default "
                         "test) of --split (default the run's)")
-    r.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_progress_option(r, help="no progress bars")
     parser.set_defaults(handler=run)
 
 
@@ -151,7 +151,7 @@ def print_eval(result: EvalResult) -> None:
 def run(args: argparse.Namespace) -> int:
     from hapdata.train import evaluate, train
 
-    progress: ProgressMode = "never" if args.no_progress else "auto"
+    progress = progress_mode(args)
     if args.evaluate_only:
         part = args.test_part or "test"
         result = evaluate(args.out, part, dataset_dir=args.dataset, split=args.split,
@@ -169,28 +169,4 @@ def run(args: argparse.Namespace) -> int:
           f"{out.run_dir}")
     if out.test is not None:
         print_eval(out.test)
-    return 0
-
-
-# --- export onnx (wired into `hapdata export` by hapdata/cli/export.py) -------------------
-
-def register_export_onnx(kinds: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Add ``export onnx RUN_DIR -o OUT.onnx`` to ``hapdata export``'s sub-commands."""
-    parser = kinds.add_parser(
-        "onnx", help="a trained model as ONNX",
-        description="Write a run's best (or last) checkpoint as an ONNX model: input the "
-                    "encoded grid float32 (N, C, 200, 200), output the prediction (N, 1, "
-                    "200, 200); the encoding is in the model's metadata. Needs the onnx "
-                    "extra.")
-    parser.add_argument("run_dir", type=Path, metavar="RUN_DIR")
-    parser.add_argument("-o", "--out", required=True, type=Path, metavar="OUT.onnx")
-    parser.add_argument("--checkpoint", choices=("best", "last"), default="best")
-    parser.set_defaults(handler=run_export_onnx)
-
-
-def run_export_onnx(args: argparse.Namespace) -> int:
-    from hapdata.train import export_onnx
-
-    path = export_onnx(args.run_dir, args.out, checkpoint=args.checkpoint)
-    print(f"wrote {path}", file=sys.stdout)
     return 0

@@ -20,10 +20,11 @@ import numpy.typing as npt
 from PIL import Image
 
 from hapdata.executor import ExecutorKind, run_batch
+from hapdata.files import find_mcap_files, write_atomic
 from hapdata.ingest.naming import WINDOWS_FORBIDDEN
 from hapdata.mcapio import read_episode
-from hapdata.mcapio.atomic import write_atomic
 from hapdata.progress import ProgressMode
+from hapdata.reports import Failure
 
 INPUT_DIR = "input"
 LABELS_DIR = "labels"
@@ -31,13 +32,23 @@ LABELS_DIR = "labels"
 
 @dataclass(frozen=True)
 class ExportReport:
-    """What :func:`export_images` wrote."""
+    """What :func:`export_images` wrote (a :class:`hapdata.reports.Report`)."""
 
+    out_dir: Path
     written: tuple[tuple[str, str, str], ...]
     """``(episode file, input png, label png)`` per exported episode, in input order."""
-    failures: tuple[str, ...] = ()
-    """One line per episode that could not be exported."""
+    failures: tuple[Failure, ...] = ()
+    """Each episode file that could not be exported (or whose images another's overwrote)."""
     wall_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        """True when every episode was exported under its own name."""
+        return not self.failures
+
+    def summary_lines(self) -> list[str]:
+        return [f"{len(self.written)} episodes exported to {self.out_dir}, "
+                f"{len(self.failures)} failed"]
 
 
 def image_name(source: str) -> str:
@@ -65,21 +76,19 @@ def export_episode(path: Path, out_dir: Path) -> tuple[str, str, str]:
 def export_images(episodes: Iterable[str | Path], out_dir: str | Path, *,
                   workers: int | None = 1, executor: ExecutorKind = "local",
                   progress: ProgressMode = "auto") -> ExportReport:
-    """Export episode files (or every ``*.mcap`` of the folders given) as image pairs."""
+    """Export episode files (and the episodes of the folders given, found by the rule of
+    :func:`hapdata.files.find_mcap_files`) as image pairs."""
     out = Path(out_dir)
-    files: list[Path] = []
-    for raw in episodes:
-        p = Path(raw)
-        files += sorted(p.rglob("*.mcap")) if p.is_dir() else [p]
+    files = find_mcap_files(episodes)
     for sub in (INPUT_DIR, LABELS_DIR):
         (out / sub).mkdir(parents=True, exist_ok=True)
     report = run_batch(functools.partial(export_episode, out_dir=out), files, workers=workers,
                        executor=executor, desc="export", progress=progress)
     names: dict[str, str] = {}
-    failures = [f.describe() for f in report.failures]
-    for src, inp, _ in report.ok:
+    failures = list(report.failures)
+    for src, inp, _ in report.done:
         if inp in names:
-            failures.append(f"{src}: wrote {inp} over the export of {names[inp]} "
-                            f"(same source name)")
+            failures.append(Failure(src, f"{src}: wrote {inp} over the export of {names[inp]} "
+                                         f"(same source name)"))
         names[inp] = src
-    return ExportReport(tuple(report.ok), tuple(failures), report.wall_s)
+    return ExportReport(out, tuple(report.done), tuple(failures), report.wall_s)

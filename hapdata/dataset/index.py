@@ -1,9 +1,9 @@
 """``index.parquet``: the episode table of a dataset folder, and its mergeable stats.
 
-Every ``*.mcap`` episode under the folder (recursively; hidden folders and ``splits/``
-skipped) becomes one row (:mod:`hapdata.dataset.rows`). Episodes are read without their
-frames. A file that is not a readable episode is reported and left out; the table is
-written anyway.
+Every ``*.mcap`` episode under the folder (found by the rule of
+:func:`hapdata.files.find_mcap_files`: recursively, hidden names skipped) becomes one row
+(:mod:`hapdata.dataset.rows`). Episodes are read without their frames. A file that is not a
+readable episode is reported and left out; the table is written anyway.
 """
 
 from __future__ import annotations
@@ -20,38 +20,58 @@ from hapdata.dataset.rows import COLUMNS, episode_row
 from hapdata.dataset.stats import IndexStats
 from hapdata.errors import ConfigError, FileError
 from hapdata.executor import ExecutorKind, run_batch
+from hapdata.files import walk_mcap, write_atomic
 from hapdata.mcapio import read_episode
-from hapdata.mcapio.atomic import write_atomic
 from hapdata.progress import ProgressMode
+from hapdata.reports import Failure
 
 INDEX_FILE = "index.parquet"
 SPLITS_DIR = "splits"
 
 
+SUMMARY_FIELDS = ("n_people", "path_length_m", "duration_s", "min_person_distance_m",
+                  "min_obstacle_distance_m")
+"""The stats fields :meth:`IndexResult.summary_lines` shows."""
+
+
 @dataclass(frozen=True)
 class IndexResult:
-    """What :func:`index_dataset` produced."""
+    """What :func:`index_dataset` produced (a :class:`hapdata.reports.Report`)."""
 
     path: Path
     """The parquet file written."""
     table: pd.DataFrame
     """One row per episode, sorted by episode id."""
     stats: IndexStats
-    failures: tuple[str, ...] = ()
-    """One line per file that could not be indexed."""
+    failures: tuple[Failure, ...] = ()
+    """Each file that could not be indexed (or whose episode id another file has)."""
+
+    @property
+    def ok(self) -> bool:
+        """True when every file was indexed."""
+        return not self.failures
+
+    def summary_lines(self) -> list[str]:
+        """Where the index is, the counts, and a few fields' mean, min and max."""
+        s = self.stats
+        kinds = ", ".join(f"{v} {k}" for k, v in s.by_kind.items()) or "none"
+        named = {k: v for k, v in s.by_scenario.items() if k}
+        lines = [f"wrote {self.path}",
+                 f"{s.n_episodes} episodes ({kinds}), {s.n_with_scene} with a scene, "
+                 f"{len(named)} scenarios"]
+        for name in SUMMARY_FIELDS:
+            f = s.fields.get(name)
+            if f is not None and f.count:
+                lines.append(f"  {name}: mean {f.mean:.3g}, min {f.min:.3g}, max {f.max:.3g} "
+                             f"({f.count} episodes)")
+        return lines
 
 
 def episode_files(folder: Path) -> list[Path]:
     """The ``.mcap`` files of a dataset folder (see the module docstring), sorted."""
     if not folder.is_dir():
         raise ConfigError(f"{folder}: not a folder")
-    out = []
-    for path in sorted(folder.rglob("*.mcap")):
-        rel = path.relative_to(folder).parts
-        if any(p.startswith(".") for p in rel) or rel[0] == SPLITS_DIR:
-            continue
-        out.append(path)
-    return out
+    return walk_mcap(folder)
 
 
 def _row_of(path: Path, folder: Path) -> dict[str, Any]:
@@ -66,13 +86,14 @@ def index_dataset(folder: str | Path, *, workers: int | None = 1,
     files = episode_files(root)
     report = run_batch(functools.partial(_row_of, folder=root), files, workers=workers,
                        executor=executor, desc="index", progress=progress)
-    rows = report.ok
-    failures = tuple(f.describe() for f in report.failures)
+    rows = report.done
+    failures = list(report.failures)
     dup: dict[str, str] = {}
     for r in rows:
         if r["episode_id"] in dup:
-            failures += (f"{root / r['file']}: episode id {r['episode_id']!r} is also the id "
-                         f"of {root / dup[r['episode_id']]}",)
+            failures.append(Failure(str(root / r["file"]),
+                                    f"{root / r['file']}: episode id {r['episode_id']!r} is "
+                                    f"also the id of {root / dup[r['episode_id']]}"))
         dup.setdefault(r["episode_id"], r["file"])
     table = pd.DataFrame(rows, columns=list(COLUMNS))
     table = table.sort_values("episode_id", kind="stable").reset_index(drop=True)
@@ -80,7 +101,7 @@ def index_dataset(folder: str | Path, *, workers: int | None = 1,
     parquet = io.BytesIO()
     table.to_parquet(parquet, index=False)
     write_atomic(out, parquet.getvalue(), what="the index")
-    return IndexResult(out, table, IndexStats.of_rows(rows), failures)
+    return IndexResult(out, table, IndexStats.of_rows(rows), tuple(failures))
 
 
 def load_index(folder: str | Path) -> pd.DataFrame:

@@ -34,7 +34,7 @@ import pandas as pd
 from hapdata import __version__
 from hapdata.dataset.index import SPLITS_DIR
 from hapdata.errors import ConfigError, FileError
-from hapdata.mcapio.atomic import write_atomic
+from hapdata.files import write_json
 
 SPLIT_FORMAT = "hapdata.split"
 SPLIT_VERSION = 1
@@ -266,8 +266,7 @@ def write_split(folder: str | Path, split: Split) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise FileError(path, f"cannot write the split: {exc.strerror or exc}") from exc
-    return write_atomic(path, (json.dumps(split.to_dict(), indent=1) + "\n").encode("utf-8"),
-                        what="the split")
+    return write_json(path, split.to_dict(), what="the split")
 
 
 def read_split(folder: str | Path, name: str) -> Split:

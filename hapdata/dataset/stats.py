@@ -104,17 +104,3 @@ class IndexStats:
         return {"n_episodes": self.n_episodes, "n_with_scene": self.n_with_scene,
                 "by_kind": self.by_kind, "by_scenario": self.by_scenario,
                 "fields": {k: v.to_dict() for k, v in self.fields.items()}}
-
-    def summary_lines(self) -> list[str]:
-        """A few lines for the CLI."""
-        kinds = ", ".join(f"{v} {k}" for k, v in self.by_kind.items()) or "none"
-        named = {k: v for k, v in self.by_scenario.items() if k}
-        lines = [f"{self.n_episodes} episodes ({kinds}), {self.n_with_scene} with a scene, "
-                 f"{len(named)} scenarios"]
-        for name in ("n_people", "path_length_m", "duration_s", "min_person_distance_m",
-                     "min_obstacle_distance_m"):
-            f = self.fields.get(name)
-            if f is not None and f.count:
-                lines.append(f"  {name}: mean {f.mean:.3g}, min {f.min:.3g}, max {f.max:.3g} "
-                             f"({f.count} episodes)")
-        return lines

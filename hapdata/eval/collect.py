@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Literal
 
 from hapdata.errors import ConfigError, FileError
+from hapdata.files import walk_mcap
 
 SetSource = Literal["parent", "none"]
 SET_SOURCES: tuple[SetSource, ...] = ("parent", "none")
@@ -73,7 +74,8 @@ class ResultsDir:
     description: str
     """How it planned, from ``plan.json`` ('' without one)."""
     files: tuple[Path, ...]
-    """Its results files (``*.mcap``, sorted, hidden ones skipped)."""
+    """Its results files: every ``*.mcap`` under it, by the rule of
+    :func:`hapdata.files.find_mcap_files` (recursive, hidden names skipped, sorted)."""
 
 
 def describe_plan(plan: dict[str, object]) -> str:
@@ -120,7 +122,7 @@ def results_dir(path: str | os.PathLike[str], *, sets: SetSource = "parent",
     approach = name if isinstance(name, str) and name else folder.resolve().name
     if test_set is None:
         test_set = folder.resolve().parent.name if sets == "parent" else ALL_SET
-    files = tuple(sorted(p for p in folder.glob("*.mcap") if not p.name.startswith(".")))
+    files = tuple(walk_mcap(folder))
     return ResultsDir(folder, approach, test_set, describe_plan(plan), files)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from hapdata.eval.summary import describe, ordered
-from hapdata.eval.writing import write_bytes
+from hapdata.files import write_atomic
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -47,7 +47,7 @@ def save_figure(fig: Figure, path: Path) -> Path:
     """Write ``fig`` as a PNG, atomically."""
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
-    return write_bytes(path, buffer.getvalue())
+    return write_atomic(path, buffer.getvalue())
 
 
 def cdf_figure(table: pd.DataFrame, column: str, xlabel: str, *,

@@ -39,10 +39,11 @@ from hapdata.eval.markdown import render
 from hapdata.eval.measure import DEFAULT_OPTIONS, MeasureOptions, measure_result
 from hapdata.eval.plots import bar_figure, cdf_figure, save_figure
 from hapdata.eval.summary import paired, summarize
-from hapdata.eval.writing import write_csv, write_json, write_text
 from hapdata.executor import ExecutorKind, run_batch
+from hapdata.files import write_json, write_text
 from hapdata.mcapio import read_episode, read_result
 from hapdata.progress import ProgressMode
+from hapdata.reports import Failure
 
 KEY_COLUMNS = ("test_set", "approach", "episode_id", "result_file", "episode_file")
 REPORT_FORMAT = "hapdata.eval-report"
@@ -125,6 +126,21 @@ def measure_file(ref: ResultRef) -> dict[str, Any] | None:
             "episode_file": str(episode_file), **measured.values}
 
 
+def check_one_result_per_episode(rows: list[dict[str, Any]]) -> None:
+    """Refuse two results of one episode in one approach: results directories are searched
+    recursively, and a folder holding several approaches' directories (``results/set1``
+    given for ``results/set1/*``) would otherwise be measured as one approach."""
+    seen: dict[tuple[str, str, str], str] = {}
+    for r in rows:
+        key = (r["test_set"], r["approach"], r["episode_id"])
+        first = seen.setdefault(key, r["result_file"])
+        if first != r["result_file"]:
+            raise ConfigError(f"{r['result_file']}: a second result of episode "
+                              f"{r['episode_id']!r} in approach {r['approach']!r} (the first "
+                              f"is {first}); a results directory holds one approach: give "
+                              f"each approach's own folder")
+
+
 def column_order(columns: list[str]) -> list[str]:
     """Keys, the summary metrics, the feature counts, the rest, the demonstration's last."""
     first = [*KEY_COLUMNS, *(m.name for m in SUMMARY_METRICS), *FEATURE_COUNT_COLUMNS]
@@ -135,7 +151,7 @@ def column_order(columns: list[str]) -> list[str]:
 
 @dataclass(frozen=True)
 class EvalReport:
-    """What :func:`evaluate_results` measured and wrote."""
+    """What :func:`evaluate_results` measured and wrote (a :class:`hapdata.reports.Report`)."""
 
     out_dir: Path
     table: pd.DataFrame
@@ -147,11 +163,16 @@ class EvalReport:
     dirs: tuple[ResultsDir, ...]
     files: tuple[Path, ...]
     """The files written, ``summary.md`` first."""
-    failures: tuple[str, ...]
-    """One line per results file (or directory) that could not be evaluated."""
+    failures: tuple[Failure, ...]
+    """Each results file (or directory) that could not be evaluated."""
     skipped: int
     """Results left out by the split filter."""
     wall_s: float
+
+    @property
+    def ok(self) -> bool:
+        """True when every results file was evaluated."""
+        return not self.failures
 
     def summary_lines(self) -> list[str]:
         """What the CLI prints: counts, mean μ per set and approach, where the report is."""
@@ -176,18 +197,20 @@ def evaluate_results(paths: Sequence[str | os.PathLike[str]], options: EvalOptio
     test_set = options.split.name if options.split is not None else None
     dirs = results_dirs(paths, sets=options.sets, test_set=test_set)
     keep = options.split.episode_ids() if options.split is not None else None
-    failures = [f"{d.path}: no results files (*.mcap)" for d in dirs if not d.files]
+    failures = [Failure(str(d.path), f"{d.path}: no results files (*.mcap)")
+                for d in dirs if not d.files]
     refs = [ResultRef(f, d.approach, d.test_set, options.episodes_dir, keep, options.measure)
             for d in dirs for f in d.files]
     if not refs:
         raise ConfigError(f"no results files in {', '.join(str(d.path) for d in dirs)}")
     batch = run_batch(measure_file, refs, workers=workers, executor=executor,
                       address=address, desc="eval", progress=progress)
-    failures += [f.describe() for f in batch.failures]
-    rows = [r for r in batch.ok if r is not None]
+    failures += [f.failure(str(f.item.result_file)) for f in batch.failed]
+    rows = [r for r in batch.done if r is not None]
     if not rows:
-        raise ConfigError("nothing to evaluate: " + (failures[0] if failures else
+        raise ConfigError("nothing to evaluate: " + (failures[0].error if failures else
                                                      "the split filter kept no result"))
+    check_one_result_per_episode(rows)
     table = pd.DataFrame(rows)
     table = table[column_order(list(table.columns))]
     if options.baseline is not None and options.baseline not in set(table["approach"]):
@@ -195,19 +218,25 @@ def evaluate_results(paths: Sequence[str | os.PathLike[str]], options: EvalOptio
         raise ConfigError(f"--baseline {options.baseline!r}: no such approach ({names})")
     summary = summarize(table, baseline=options.baseline)
     pairs = paired(table, options.baseline) if options.baseline is not None else None
-    written = write_report(table, summary, pairs, dirs=dirs, options=options,
-                           failures=failures)
-    skipped = len(batch.ok) - len(rows)
+    lines = [f.error for f in failures]
+    written = write_report(table, summary, pairs, dirs=dirs, options=options, failures=lines)
+    skipped = len(batch.done) - len(rows)
     write_json(options.out_dir / "report.json", {
         "format": REPORT_FORMAT, "version": 1, "hapdata_version": __version__,
         "options": options.to_dict(),
         "inputs": [{"path": str(d.path), "approach": d.approach, "test_set": d.test_set,
                     "description": d.description, "results": len(d.files)} for d in dirs],
-        "evaluated": len(rows), "skipped_by_split": skipped, "failures": failures,
+        "evaluated": len(rows), "skipped_by_split": skipped, "failures": lines,
         "files": [p.name for p in written]})
     return EvalReport(options.out_dir, table, summary, pairs, tuple(dirs),
                       (*written, options.out_dir / "report.json"), tuple(failures), skipped,
                       time.perf_counter() - t0)
+
+
+def write_csv(path: Path, table: pd.DataFrame) -> Path:
+    """CSV with a header, no index; floats to 10 significant digits, NaN as empty;
+    atomically."""
+    return write_text(path, table.to_csv(index=False, float_format="%.10g"))
 
 
 def approach_descriptions(dirs: Sequence[ResultsDir]) -> dict[str, str]:

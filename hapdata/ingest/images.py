@@ -35,6 +35,7 @@ from hapdata.ingest.outcome import IngestOutcome, IngestReport, existing_source_
 from hapdata.mcapio import write_episode
 from hapdata.progress import ProgressMode
 from hapdata.raster import INPUT_CLASSES, classify_grey
+from hapdata.reports import Failure
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".pgm", ".bmp")
 BAG_SUFFIXES = (".bag", ".mcap", ".db3")
@@ -165,6 +166,6 @@ def ingest_images(input_dir: str | Path, labels_dir: str | Path, options: ImageO
     report = run_batch(functools.partial(ingest_pair, options=options), pairs,
                        workers=workers, executor=executor, address=address,
                        desc="ingest images", progress=progress)
-    failures = [(str(f.item.input), f.describe()) for f in report.failures]
-    failures += [(line.split(": ", 1)[0], line) for line in lonely]
-    return IngestReport(tuple(report.ok), tuple(failures), report.wall_s)
+    failures = [f.failure(str(f.item.input)) for f in report.failed]
+    failures += [Failure(line.split(": ", 1)[0], line) for line in lonely]
+    return IngestReport(tuple(report.done), tuple(failures), report.wall_s)

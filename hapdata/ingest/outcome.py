@@ -8,6 +8,7 @@ from typing import Literal
 
 from hapdata.errors import FileError
 from hapdata.mcapio import McapFile
+from hapdata.reports import Failure
 
 Status = Literal["written", "skipped"]
 
@@ -29,11 +30,13 @@ class IngestOutcome:
 
 @dataclass(frozen=True)
 class IngestReport:
-    """The outcome of a batch: one entry per source, in input order."""
+    """The outcome of a batch (a :class:`hapdata.reports.Report`): one entry per source, in
+    input order."""
 
     outcomes: tuple[IngestOutcome, ...]
-    failures: tuple[tuple[str, str], ...]
-    """``(source, one-line reason)`` for each source that failed."""
+    """The sources that did not fail."""
+    failures: tuple[Failure, ...]
+    """Each source that failed (its path) and the one-line reason."""
     wall_s: float = 0.0
 
     @property
@@ -46,6 +49,7 @@ class IngestReport:
 
     @property
     def ok(self) -> bool:
+        """True when no source failed."""
         return not self.failures
 
     def summary_lines(self) -> list[str]:
@@ -54,7 +58,7 @@ class IngestReport:
                  f"(already ingested), {len(self.failures)} failed in {self.wall_s:.1f} s"]
         lines += [f"warning: {Path(o.source).name}: {w}" for o in self.outcomes
                   for w in o.warnings]
-        lines += [f"failed: {reason}" for _, reason in self.failures]
+        lines += [f"failed: {f.error}" for f in self.failures]
         return lines
 
 

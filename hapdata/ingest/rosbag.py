@@ -10,7 +10,6 @@ from a source with the same SHA-256 is left alone (``overwrite`` redoes it).
 from __future__ import annotations
 
 import functools
-import json
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +17,7 @@ from pathlib import Path
 from hapdata import __version__
 from hapdata.errors import EpisodeWriteError, IngestError
 from hapdata.executor import ExecutorKind, run_batch
+from hapdata.files import write_json
 from hapdata.grid import AUTHORS_STYLE, PAPER_GRID, GridSpec, RasterStyle
 from hapdata.ingest.assemble import build_episode
 from hapdata.ingest.bagread import read_bag
@@ -29,8 +29,8 @@ from hapdata.ingest.profile import Profile
 from hapdata.ingest.sources import BagSource, find_sources
 from hapdata.ingest.typestore import DefinitionKey
 from hapdata.mcapio import write_episode
-from hapdata.mcapio.atomic import write_atomic
 from hapdata.progress import ProgressMode
+from hapdata.reports import Failure
 
 
 @dataclass(frozen=True)
@@ -64,8 +64,7 @@ def write_config(options: IngestOptions) -> Path:
             "msg_types": sorted({name for name, _, _ in options.extra_types}),
             "licence": options.licence, "overwrite": options.overwrite,
             "grid": options.grid.to_dict(), "style": options.style.to_dict()}
-    text = json.dumps(data, indent=1, ensure_ascii=False) + "\n"
-    return write_atomic(path, text.encode("utf-8"), what="the run's options", error=IngestError)
+    return write_json(path, data, what="the run's options", error=IngestError)
 
 
 def ingest_bag(source: BagSource, options: IngestOptions) -> IngestOutcome:
@@ -104,13 +103,13 @@ def ingest_rosbags(paths: Iterable[str | Path], options: IngestOptions, *,
     """
     options.out_dir.mkdir(parents=True, exist_ok=True)
     write_config(options)
-    failures: list[tuple[int, str, str]] = []  # (position, source, reason)
+    failures: list[tuple[int, Failure]] = []  # (position among the sources, failure)
     sources: list[BagSource] = []
     for raw in paths:  # a missing or foreign path fails alone; the others go on
         try:
             sources += find_sources([raw], exclude=options.out_dir)
         except IngestError as exc:
-            failures.append((len(sources), str(raw), str(exc)))
+            failures.append((len(sources), Failure(str(raw), str(exc))))
     seen: dict[str, BagSource] = {}
     resolved: set[Path] = set()
     todo: list[BagSource] = []
@@ -122,8 +121,9 @@ def ingest_rosbags(paths: Iterable[str | Path], options: IngestOptions, *,
         resolved.add(key)
         name = episode_file_name(src.stem)
         if name in seen:
-            failures.append((i, str(src.path), f"{src.path}: its episode {name} is also the "
-                                               f"episode of {seen[name].path}; rename one"))
+            failures.append((i, Failure(str(src.path), f"{src.path}: its episode {name} is "
+                                                       f"also the episode of "
+                                                       f"{seen[name].path}; rename one")))
             continue
         seen[name] = src
         position[src.path] = i
@@ -131,8 +131,7 @@ def ingest_rosbags(paths: Iterable[str | Path], options: IngestOptions, *,
     fn = functools.partial(ingest_bag, options=options)
     report = run_batch(fn, todo, workers=workers, executor=executor, address=address,
                        desc="ingest", progress=progress)
-    failures += [(position[f.item.path], str(f.item.path), f.describe())
-                 for f in report.failures]
+    failures += [(position[f.item.path], f.failure(str(f.item.path))) for f in report.failed]
     failures.sort(key=lambda f: f[0])
-    return IngestReport(tuple(report.ok), tuple((s, r) for _, s, r in failures), report.wall_s)
+    return IngestReport(tuple(report.done), tuple(f for _, f in failures), report.wall_s)
 

@@ -20,6 +20,7 @@ from hapdata.errors import HapdataError
 from hapdata.executor import Done, default_workers, iter_batch
 from hapdata.inspect.sources import ResultSource, Slot
 from hapdata.mcapio import read_episode, read_result
+from hapdata.reports import Failure
 from hapdata.results import PlanResult
 
 
@@ -34,29 +35,29 @@ class SlotJob:
 @dataclass(frozen=True)
 class SlotData:
     """A slot's files, read: its episode (None when absent or unreadable), its readable
-    results, and one line per file that could not be read."""
+    results, and each file that could not be read."""
 
     slot: Slot
     episode: Episode | None
     results: tuple[tuple[ResultSource, PlanResult], ...] = ()
-    failures: tuple[str, ...] = ()
+    failures: tuple[Failure, ...] = ()
 
 
 def read_slot(job: SlotJob) -> SlotData:
     """Read one slot's episode and results; unreadable files become failure lines."""
-    failures: list[str] = []
+    failures: list[Failure] = []
     episode = None
     if job.slot.episode is not None:
         try:
             episode = read_episode(job.slot.episode.path, frames=job.frames)
         except HapdataError as exc:
-            failures.append(str(exc))
+            failures.append(Failure(str(job.slot.episode.path), str(exc)))
     results = []
     for source in job.slot.results:
         try:
             results.append((source, read_result(source.path)))
         except HapdataError as exc:
-            failures.append(str(exc))
+            failures.append(Failure(str(source.path), str(exc)))
     return SlotData(job.slot, episode, tuple(results), tuple(failures))
 
 
@@ -74,4 +75,12 @@ def read_slots(slots: Sequence[Slot], *, frames: bool, workers: int | None = Non
         if isinstance(outcome, Done):
             yield outcome.value
         else:  # a worker died under the slot, or a bug: report it as the slot's failure
-            yield SlotData(outcome.item.slot, None, (), (outcome.describe(),))
+            failure = outcome.failure(_first_file(outcome.item.slot))
+            yield SlotData(outcome.item.slot, None, (), (failure,))
+
+
+def _first_file(slot: Slot) -> str:
+    """The slot's episode file, else its first result's (what a failure of it names)."""
+    if slot.episode is not None:
+        return str(slot.episode.path)
+    return str(slot.results[0].path) if slot.results else ""

@@ -131,7 +131,8 @@ def _summary(run_dir: Path, curves: RunCurves, samples: list[str], note: str) ->
         rows.append(("best val MSE", f"{np.nanmin(val):.5f}"))
     for path in sorted(run_dir.glob("eval-*.json")):
         scores = _read_json(path).get("scores", {})
-        if isinstance(scores, dict) and "mse" in scores:
+        # NaN scores are written as null (hapdata.files' JSON policy): nothing to show.
+        if isinstance(scores, dict) and isinstance(scores.get("mse"), int | float):
             rows.append((path.stem, f"MSE {float(scores['mse']):.5f}"))
     if samples:
         rows.append(("samples", ", ".join(f"`{s}`" for s in samples)))

@@ -32,23 +32,35 @@ from hapdata.inspect.placement import Placement
 from hapdata.inspect.result import log_result
 from hapdata.inspect.run import log_run
 from hapdata.inspect.sources import Sources, find_sources, plan_slots
+from hapdata.reports import Failure
 
 
 @dataclass(frozen=True)
 class InspectReport:
-    """What went into the recording, and what could not."""
+    """What went into the recording, and what could not (a :class:`hapdata.reports.Report`)."""
 
     episodes: int = 0
     results: int = 0
     runs: int = 0
-    failures: tuple[str, ...] = ()
-    """One line per file that could not be read (``"<file>: <reason>"``)."""
+    failures: tuple[Failure, ...] = ()
+    """Each path or file that could not be used or read (``"<file>: <reason>"``)."""
     notes: tuple[str, ...] = ()
     """Things worth saying that are not failures (a run without sample predictions)."""
     contents: Contents = field(default_factory=Contents)
     """What the default blueprint was built for."""
     counts: dict[str, int] = field(default_factory=dict)
     """Totals of the loggers' counts (``frames``, ``people``, ``tree_segments``, ...)."""
+
+    @property
+    def ok(self) -> bool:
+        """True when every path given was used and every file read."""
+        return not self.failures
+
+    def summary_lines(self) -> list[str]:
+        """What went in: episodes (frames), results, runs, and how many failed."""
+        return [f"{self.episodes} episodes ({self.counts.get('frames', 0)} frames), "
+                f"{self.results} results, {self.runs} runs"
+                + (f"; {len(self.failures)} failed" if self.failures else "")]
 
 
 Progress = Callable[[str], None]
@@ -66,7 +78,7 @@ class _Session:
     frames: bool
     prefix: str
     progress: Progress | None
-    failures: list[str] = field(default_factory=list)
+    failures: list[Failure] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
     plans: dict[str, None] = field(default_factory=dict)
@@ -135,7 +147,7 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
             logged = log_run(run.path, stream, prefix=prefix, samples=samples, name=name,
                              context=False)
         except HapdataError as exc:
-            session.failures.append(str(exc))
+            session.failures.append(Failure(str(run.path), str(exc)))
             continue
         if logged.counts.get("sample_errors"):
             session.notes.append(f"{run.path}: no sample predictions (see the run's summary)")

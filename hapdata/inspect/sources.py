@@ -3,8 +3,9 @@
 :func:`find_sources` classifies each path without reading its messages (an MCAP file's
 hapdata metadata record says whether it is an episode or a result; a folder with
 ``metrics.csv`` and ``config.json`` is a training run; any other folder is searched for
-both, recursively, skipping hidden entries). A path that is none of these, or an MCAP file
-that does not open, becomes one failure line; the rest are kept.
+both, by the rule every command follows: :func:`hapdata.files.find_mcap_files`). A path
+that is none of these, or an MCAP file that does not open, becomes one failure line; the
+rest are kept.
 
 :func:`plan_slots` puts each episode in a slot, in the order found, with the results made on
 it (matched by the episode file they name, else by episode id). A result whose episode was
@@ -16,14 +17,16 @@ its file name next to the result or one folder up), else alone.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from hapdata.errors import HapdataError
+from hapdata.files import walk_mcap
 from hapdata.inspect.entities import plan_name
 from hapdata.inspect.run import is_run_dir
 from hapdata.mcapio import McapFile
+from hapdata.reports import Failure
 
 
 @dataclass(frozen=True)
@@ -60,7 +63,8 @@ class Sources:
     episodes: tuple[EpisodeSource, ...] = ()
     results: tuple[ResultSource, ...] = ()
     runs: tuple[RunSource, ...] = ()
-    failures: tuple[str, ...] = ()
+    failures: tuple[Failure, ...] = ()
+    """Each path that could not be used."""
 
     def __bool__(self) -> bool:
         return bool(self.episodes or self.results or self.runs)
@@ -74,30 +78,12 @@ class Slot:
     results: tuple[ResultSource, ...] = field(default_factory=tuple)
 
 
-def _walk(folder: Path) -> Iterable[Path]:
-    """MCAP files and run directories under ``folder``, sorted, hidden entries skipped."""
-    for root, dirs, files in os.walk(folder):
-        here = Path(root)
-        keep = []
-        for d in sorted(dirs):
-            if d.startswith("."):
-                continue
-            if is_run_dir(here / d):
-                yield here / d
-            else:
-                keep.append(d)
-        dirs[:] = keep
-        for f in sorted(files):
-            if f.endswith(".mcap") and not f.startswith("."):
-                yield here / f
-
-
 @dataclass
 class _Found:
     episodes: list[EpisodeSource] = field(default_factory=list)
     results: list[ResultSource] = field(default_factory=list)
     runs: list[RunSource] = field(default_factory=list)
-    failures: list[str] = field(default_factory=list)
+    failures: list[Failure] = field(default_factory=list)
     seen: set[Path] = field(default_factory=set)
 
     def add(self, path: Path) -> None:
@@ -116,10 +102,10 @@ class _Found:
                     return
                 bias = float(record.get("bias", "0") or 0)
         except HapdataError as exc:
-            self.failures.append(str(exc))
+            self.failures.append(Failure(str(path), str(exc)))
             return
         except ValueError as exc:  # a bias that is not a number
-            self.failures.append(f"{path}: malformed result metadata: {exc}")
+            self.failures.append(Failure(str(path), f"{path}: malformed result metadata: {exc}"))
             return
         name = plan_name(record.get("planner", ""), record.get("cost", ""), bias)
         self.results.append(ResultSource(path, record.get("episode_id", ""),
@@ -132,12 +118,12 @@ def find_sources(paths: Sequence[str | os.PathLike[str]]) -> Sources:
     for raw in paths:
         path = Path(raw)
         if not path.exists():
-            found.failures.append(f"{path}: no such file or folder")
+            found.failures.append(Failure(str(path), f"{path}: no such file or folder"))
         elif path.is_dir() and not is_run_dir(path):
-            items = list(_walk(path))
+            items = walk_mcap(path, claim=is_run_dir)
             if not items:
-                found.failures.append(f"{path}: no episodes, results or training runs in "
-                                      "this folder")
+                found.failures.append(Failure(str(path), f"{path}: no episodes, results or "
+                                                         "training runs in this folder"))
             for item in items:
                 found.add(item)
         else:

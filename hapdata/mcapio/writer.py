@@ -11,13 +11,16 @@ from pathlib import Path
 from typing import BinaryIO
 
 import mcap
+from mcap.exceptions import McapError
 from mcap.writer import CompressionType, Writer
+from rosbags.serde import SerdeError
 
 from hapdata import __version__
 from hapdata.episode import Episode
+from hapdata.errors import EpisodeWriteError
+from hapdata.files import WRITE_ERRORS, atomic_output
 from hapdata.mcapio import messages as msgs
 from hapdata.mcapio import topics
-from hapdata.mcapio.atomic import atomic_output
 from hapdata.mcapio.metadata import Record, episode_record, result_record
 from hapdata.results import PlanResult
 
@@ -27,6 +30,9 @@ CHUNK_SIZE = 1024 * 1024
 """Uncompressed bytes per chunk: the grids and the scene share the first chunk."""
 LIBRARY = f"hapdata/{__version__}; mcap-python/{getattr(mcap, '__version__', '?')}"
 """The MCAP header's library string."""
+MCAP_WRITE_ERRORS = (*WRITE_ERRORS, SerdeError, McapError)
+"""Failures while writing that become :class:`~hapdata.errors.EpisodeWriteError` (others
+propagate as they are, after the temporary file is removed)."""
 
 
 class McapOut:
@@ -144,7 +150,7 @@ def write_episode(episode: Episode, path: str | os.PathLike[str]) -> Path:
     written, e.g. a stamp outside [0, 2**31 s) or an OS error; ``path`` is then untouched.
     """
     target = Path(path)
-    with atomic_output(target) as stream:
+    with atomic_output(target, error=EpisodeWriteError, wrap=MCAP_WRITE_ERRORS) as stream:
         out = McapOut(stream)
         write_episode_to(out, episode)
         out.finish()
@@ -154,7 +160,7 @@ def write_episode(episode: Episode, path: str | os.PathLike[str]) -> Path:
 def write_result(result: PlanResult, path: str | os.PathLike[str]) -> Path:
     """Write a planning result to ``path`` atomically; return the path (errors as above)."""
     target = Path(path)
-    with atomic_output(target) as stream:
+    with atomic_output(target, error=EpisodeWriteError, wrap=MCAP_WRITE_ERRORS) as stream:
         out = McapOut(stream)
         write_result_to(out, result)
         out.finish()

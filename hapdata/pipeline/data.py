@@ -39,7 +39,7 @@ def index_step(steps: Steps, dataset_dir: Path, upstream: str, *, workers: int |
         result = index_dataset(dataset_dir, workers=workers, progress=progress)
         for line in result.failures:
             steps.say(f"       not indexed: {line}")
-        return {"episodes": len(result.table), "failed": list(result.failures)}
+        return {"episodes": len(result.table), "failed": [f.error for f in result.failures]}
 
     return steps.run("index", {"dataset": str(dataset_dir), "upstream": upstream}, work,
                      expect=[dataset_dir / "index.parquet"])

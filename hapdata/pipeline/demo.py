@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from hapdata.errors import ConfigError
-from hapdata.eval.writing import write_json
+from hapdata.files import walk_mcap, write_json
 from hapdata.pipeline.data import index_step
 from hapdata.pipeline.experiment import PAPER_APPROACHES, Layout, RunOptions, run_set
 from hapdata.pipeline.outcome import PipelineResult
@@ -119,8 +119,8 @@ def run_demo(out: str | os.PathLike[str], *, size: str | None = None, seed: int 
         report = generate_dataset(layout.episodes, preset.episodes, seed=seed, config=config,
                                   workers=n_workers, progress=progress)
         for failure in report.failures:
-            say(f"       failed: {failure.describe()}")
-        return {"episodes": len(report.episodes), "incomplete": bool(report.failures)}
+            say(f"       failed: {failure}")
+        return {"episodes": len(report.episodes), "incomplete": not report.ok}
 
     made = steps.run("synth", {"episodes": preset.episodes, "seed": seed,
                                "expert": config.expert}, synth,
@@ -154,7 +154,7 @@ def run_demo(out: str | os.PathLike[str], *, size: str | None = None, seed: int 
 def artefact_lines(result: PipelineResult) -> list[str]:
     """Where each artefact of a demo run is, and how to open it."""
     lay = result.layout
-    first = next(iter(sorted(lay.episodes.glob("*.mcap"))), lay.episodes / "*.mcap")
+    first = next(iter(walk_mcap(lay.episodes)), lay.episodes / "*.mcap")
     model = lay.model(SPLIT)
     rep = lay.report
     return [

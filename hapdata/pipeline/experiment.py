@@ -195,12 +195,11 @@ def plan_step(steps: Steps, layout: Layout, test_set: str, approach: Approach, *
                                     seed=options.seed, device="cpu")
         report = plan_episodes(list(episodes), plan_options, workers=options.workers,
                                progress=options.progress)
-        solved = sum(p.success for p in report.ok)
+        solved = sum(p.success for p in report.done)
         steps.say(f"       {approach.name}: {len(report)} planned, {solved} solved, "
                   f"{report.n_failed} failed ({report.wall_s:.1f} s)")
         return {"results_dir": str(out), "planned": len(report), "solved": solved,
-                "failed": [f.describe() for f in report.failures],
-                "incomplete": report.n_failed > 0}
+                "failed": [f.error for f in report.failures], "incomplete": not report.ok}
 
     if approach.uses_model and model is None:
         raise ConfigError(f"{approach.name} needs a trained model")

@@ -7,11 +7,13 @@ from pathlib import Path
 
 from hapdata.pipeline.experiment import Layout
 from hapdata.pipeline.steps import StepRecord
+from hapdata.reports import Failure
 
 
 @dataclass(frozen=True)
 class PipelineResult:
-    """One run (or resumed run) of ``hapdata reproduce``/``hapdata demo``."""
+    """One run (or resumed run) of ``hapdata reproduce``/``hapdata demo`` (a
+    :class:`hapdata.reports.Report` whose items are the steps)."""
 
     layout: Layout
     steps: tuple[StepRecord, ...]
@@ -31,6 +33,25 @@ class PipelineResult:
     @property
     def skipped(self) -> list[str]:
         return [s.name for s in self.steps if s.skipped]
+
+    @property
+    def failures(self) -> tuple[Failure, ...]:
+        """The steps some of whose items failed (they left no done-marker: the next run
+        does them again); a step that fails as a whole raises instead."""
+        out = []
+        for s in self.steps:
+            if s.outputs.get("incomplete"):
+                failed = s.outputs.get("failed")
+                n = f"{len(failed)} item(s)" if isinstance(failed, list) and failed else \
+                    "some items"
+                out.append(Failure(s.name, f"{s.name}: {n} failed; the next run does them "
+                                           f"again"))
+        return tuple(out)
+
+    @property
+    def ok(self) -> bool:
+        """True when every step finished all its items."""
+        return not self.failures
 
     def summary_lines(self) -> list[str]:
         lines = [f"{len(self.ran)} step(s) run, {len(self.skipped)} already done, in "

@@ -25,7 +25,7 @@ def eval_step(steps: Steps, layout: Layout, results: Sequence[Path], upstream: S
         for line in report.summary_lines()[1:-1]:
             steps.say(f"      {line}")
         return {"report": str(report.files[0]), "evaluated": len(report.table),
-                "failed": list(report.failures), "incomplete": bool(report.failures)}
+                "failed": [f.error for f in report.failures], "incomplete": not report.ok}
 
     return steps.run("report", {"results": [str(p) for p in results],
                                 "upstream": list(upstream), "baseline": baseline,

@@ -25,7 +25,7 @@ from typing import Any
 
 from hapdata import __version__
 from hapdata.errors import FileError
-from hapdata.eval.writing import write_json
+from hapdata.files import write_json
 
 MARKER_FORMAT = "hapdata.step"
 Json = dict[str, Any]

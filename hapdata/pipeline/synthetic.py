@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from hapdata.errors import ConfigError
-from hapdata.eval.writing import write_json
+from hapdata.files import write_json
 from hapdata.pipeline.data import default_recipe, file_digest, index_step
 from hapdata.pipeline.experiment import PAPER_APPROACHES, Layout, RunOptions, run_set
 from hapdata.pipeline.outcome import PipelineResult
@@ -76,12 +76,11 @@ def reproduce_synthetic(options: SyntheticOptions) -> PipelineResult:
                              progress=run.progress)
         report = build.report
         for failure in report.failures:
-            steps.say(f"       failed: {failure.describe()}")
+            steps.say(f"       failed: {failure}")
         sizes = {k: len(v) for k, v in build.split.parts.items()} if build.split else {}
         steps.say(f"       {len(report.episodes)} episodes; split {recipe.split_name}: {sizes}")
         return {"episodes": len(report.episodes), "split": sizes,
-                "failed": [f.describe() for f in report.failures],
-                "incomplete": bool(report.failures)}
+                "failed": [f.error for f in report.failures], "incomplete": not report.ok}
 
     made = steps.run("synth", {"recipe": str(recipe_path),
                                "recipe_sha256": file_digest(recipe_path), "n": options.n,

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from hapdata.errors import ConfigError
-from hapdata.eval.writing import write_json
+from hapdata.files import write_json
 from hapdata.pipeline.data import default_recipe, index_step, recipe_split_step
 from hapdata.pipeline.experiment import PAPER_APPROACHES, Layout, RunOptions, run_set
 from hapdata.pipeline.outcome import PipelineResult
@@ -95,7 +95,7 @@ def reproduce_upo_real(options: UpoRealOptions) -> PipelineResult:
         # Outputs that do not depend on what an earlier run wrote already, so that a re-run
         # of an incomplete ingest keeps the digest the later steps were made with.
         return {"episodes": sorted(o.episode_id for o in report.outcomes),
-                "failed": [r for _, r in report.failures], "incomplete": not report.ok}
+                "failed": [f.error for f in report.failures], "incomplete": not report.ok}
 
     ingested = steps.run("ingest", {"bags": bag_fingerprint(options.bags), "profile": "upo"},
                          ingest, expect=[layout.episodes / "ingest.json"])

@@ -10,7 +10,6 @@ cost that cannot be built is a per-file failure of the batch.
 from __future__ import annotations
 
 import functools
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +18,7 @@ from typing import Any, Protocol
 from hapdata import __version__
 from hapdata.errors import ConfigError, FileError, HapdataError
 from hapdata.executor import BatchReport, ExecutorKind, run_batch
+from hapdata.files import find_mcap_files, write_json
 from hapdata.grid import GridSpec
 from hapdata.mcapio import read_episode, write_result
 from hapdata.plan.config import RRTStarConfig
@@ -140,31 +140,37 @@ def plan_episode(episode_file: str | os.PathLike[str], options: PlanOptions) -> 
                        outcome.stats.iterations)
 
 
-def find_episodes(paths: list[str | os.PathLike[str]]) -> list[Path]:
-    """Episode files from files and folders (a folder's ``*.mcap``, sorted, not recursive)."""
-    found: list[Path] = []
+def check_outputs(files: list[Path], paths: list[str | os.PathLike[str]], out_dir: Path) -> None:
+    """Refuse a batch whose results would land among its inputs or on each other: an
+    ``out_dir`` inside a folder searched for episodes (the next run would find the results
+    there) or holding a named episode, and two episodes of one name (one result each)."""
+    out = out_dir.resolve()
     for raw in paths:
-        p = Path(raw)
-        if p.is_dir():
-            found += sorted(q for q in p.glob("*.mcap") if not q.name.startswith("."))
-        elif p.exists():
-            found.append(p)
-        else:
-            raise PlanError(p, "no such file or folder")
-    return found
+        p = Path(raw).resolve()
+        if p.is_dir() and out.is_relative_to(p):
+            raise ConfigError(f"{raw}: the output folder {out_dir} is inside this folder of "
+                              f"episodes (folders are searched recursively); choose an -o "
+                              f"outside it")
+    names: dict[str, Path] = {}
+    for f in files:
+        if f.resolve().parent == out:
+            raise ConfigError(f"{f}: the output folder holds the episodes; choose another -o")
+        other = names.setdefault(f.name, f)
+        if other != f:
+            raise ConfigError(f"{f}: same file name as {other}; both results would be "
+                              f"{result_path(f, out_dir)}")
 
 
 def plan_episodes(paths: list[str | os.PathLike[str]], options: PlanOptions, *,
                   workers: int | None = None, executor: ExecutorKind = "local",
                   address: str | None = None,
                   progress: ProgressMode = "auto") -> BatchReport[Path, PlannedFile]:
-    """Plan on every episode under ``paths``; one episode's failure never stops the others."""
-    files = find_episodes(paths)
-    for f in files:
-        if f.resolve().parent == options.out_dir.resolve():
-            raise ConfigError(f"{f}: the output folder holds the episodes; choose another -o")
+    """Plan on every episode ``paths`` name (files, and folders searched by the rule of
+    :func:`hapdata.files.find_mcap_files`); one episode's failure never stops the others."""
+    files = find_mcap_files(paths)
+    check_outputs(files, paths, options.out_dir)
     options.out_dir.mkdir(parents=True, exist_ok=True)
-    (options.out_dir / "plan.json").write_text(json.dumps(options.to_dict(), indent=2) + "\n")
+    write_json(options.out_dir / "plan.json", options.to_dict(), what="the planning record")
     if options.model is not None:
         try:  # fail once, before the batch, on a bad model rather than once per episode
             predictor(str(options.model), options.device)

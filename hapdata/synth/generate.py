@@ -18,7 +18,6 @@ places the scene frame in the world map (``source_frame`` ``map``).
 from __future__ import annotations
 
 import functools
-import json
 import math
 import os
 from collections.abc import Sequence
@@ -32,10 +31,12 @@ from hapdata import __version__
 from hapdata.episode import Episode, EpisodeMetadata
 from hapdata.errors import ConfigError, FileError
 from hapdata.executor import BatchReport, ExecutorKind, Failed, run_batch
+from hapdata.files import write_json
 from hapdata.grid import AUTHORS_STYLE, PAPER_GRID
 from hapdata.mcapio import write_episode
 from hapdata.progress import ProgressMode
 from hapdata.raster import clip_path_to_window, rasterize_path, rasterize_scene
+from hapdata.reports import Failure
 from hapdata.scene import Path2D
 from hapdata.social import social_cost_grid
 from hapdata.synth.config import SynthConfig
@@ -197,7 +198,7 @@ def write_one(job: SynthJob, index: int) -> EpisodeSummary:
 
 @dataclass(frozen=True)
 class SynthReport:
-    """What :func:`generate_dataset` did."""
+    """What :func:`generate_dataset` did (a :class:`hapdata.reports.Report`)."""
 
     out_dir: Path
     seed: int
@@ -206,11 +207,25 @@ class SynthReport:
 
     @property
     def episodes(self) -> list[EpisodeSummary]:
-        return self.batch.ok
+        """The episodes written, in index order."""
+        return self.batch.done
 
     @property
-    def failures(self) -> list[Failed[int]]:
+    def failed(self) -> list[Failed[int]]:
+        """The indices that failed, with their errors."""
+        return self.batch.failed
+
+    @property
+    def failures(self) -> tuple[Failure, ...]:
         return self.batch.failures
+
+    @property
+    def ok(self) -> bool:
+        return self.batch.ok
+
+    def summary_lines(self) -> list[str]:
+        """``"N done, M failed in S s -> OUT_DIR"`` (the failures are in :attr:`failures`)."""
+        return [f"{self.batch.summary(max_failures=0).rstrip('.')} -> {self.out_dir}"]
 
 
 def synth_record(config: SynthConfig, seed: int, indices: Sequence[int]) -> dict[str, Any]:
@@ -249,10 +264,7 @@ def generate_dataset(out_dir: str | os.PathLike[str], n: int, *, seed: int,
     indices = range(start, start + n)
     record = synth_record(cfg, seed, indices)
     target = out / CONFIG_FILE
-    try:
-        target.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-    except OSError as exc:
-        raise FileError(target, f"cannot write: {exc.strerror or exc}") from exc
+    write_json(target, record, sort_keys=True)
     job = SynthJob(cfg, seed, str(out))
     batch = run_batch(functools.partial(write_one, job), indices, workers=workers,
                       executor=executor, address=address, desc="synth", progress=progress)

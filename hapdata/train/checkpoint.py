@@ -40,7 +40,7 @@ from torch import nn
 
 from hapdata import __version__
 from hapdata.errors import CheckpointError, ConfigError
-from hapdata.mcapio.atomic import write_atomic
+from hapdata.files import write_atomic, write_json
 from hapdata.train.config import ModelConfig
 
 CHECKPOINT_FORMAT = "hapdata.checkpoint"
@@ -109,16 +109,6 @@ def optimizer_specs(model: nn.Module) -> dict[str, TensorSpec]:
 
 # --- writing -----------------------------------------------------------------------------
 
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    return value
-
-
 def _atomic_bytes(path: Path, data: bytes) -> None:
     write_atomic(path, data, error=CheckpointError)
 
@@ -154,8 +144,7 @@ def save_checkpoint(run_dir: str | os.PathLike[str], name: str, *, model: nn.Mod
         "weights_sha256": hashlib.sha256(data).hexdigest(), "hapdata_version": __version__,
     }
     _atomic_bytes(st_path, data)
-    _atomic_bytes(json_path, (json.dumps(_json_safe(meta), indent=1, allow_nan=False)
-                              + "\n").encode())
+    write_json(json_path, meta, error=CheckpointError)
     return json_path
 
 

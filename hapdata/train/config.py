@@ -17,7 +17,7 @@ from typing import Any, Literal, TypeVar, get_args
 
 from hapdata import __version__
 from hapdata.errors import ConfigError, FileError
-from hapdata.mcapio.atomic import write_atomic
+from hapdata.files import write_json
 
 Head = Literal["relu", "sigmoid"]
 Loss = Literal["mse", "bce", "dice"]
@@ -210,8 +210,7 @@ def save_config(config: TrainConfig, run_dir: str | Path) -> Path:
     path = Path(run_dir) / CONFIG_FILE
     data = {"format": CONFIG_FORMAT, "version": 1, "hapdata_version": __version__,
             "config": config.to_dict()}
-    return write_atomic(path, (json.dumps(data, indent=1) + "\n").encode("utf-8"),
-                        what="the run config")
+    return write_json(path, data, what="the run config")
 
 
 def load_config(run_dir: str | Path) -> TrainConfig:

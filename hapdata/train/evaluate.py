@@ -10,7 +10,6 @@ default to the run's own.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -20,7 +19,7 @@ from typing import Any
 import torch
 
 from hapdata.errors import ConfigError
-from hapdata.mcapio.atomic import write_atomic
+from hapdata.files import write_json
 from hapdata.progress import Progress, ProgressMode
 from hapdata.train.checkpoint import load_checkpoint
 from hapdata.train.config import load_config
@@ -82,8 +81,7 @@ def score_dataset(model: MSFCN8, dataset: GridDataset, runtime: Runtime, loss_fn
 
 
 def write_eval(result: EvalResult, path: Path) -> Path:
-    return write_atomic(path, (json.dumps(result.to_dict(), indent=1) + "\n").encode("utf-8"),
-                        what="the evaluation")
+    return write_json(path, result.to_dict(), what="the evaluation")
 
 
 def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from hapdata.errors import FileError
-from hapdata.mcapio.atomic import write_atomic
+from hapdata.files import write_atomic
 from hapdata.train.scores import SCORE_NAMES
 
 METRICS_FILE = "metrics.csv"

@@ -22,7 +22,7 @@ from torch import nn
 
 from hapdata import __version__
 from hapdata.errors import MissingDependencyError
-from hapdata.mcapio.atomic import write_atomic
+from hapdata.files import write_atomic
 from hapdata.train.model import MSFCN8, set_memory_format
 from hapdata.train.predictor import load_model
 

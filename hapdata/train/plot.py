@@ -7,7 +7,7 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from hapdata.mcapio.atomic import write_atomic
+from hapdata.files import write_atomic
 from hapdata.train.history import Row
 
 PLOT_FILE = "loss.png"

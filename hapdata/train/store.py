@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.errors import ConfigError, EpisodeWriteError, FileError
+from hapdata.errors import ConfigError, FileError
+from hapdata.files import atomic_output, write_json
 from hapdata.mcapio import read_episode
-from hapdata.mcapio.atomic import atomic_output, write_atomic
 from hapdata.progress import Progress, ProgressMode
 
 STORE_FORMAT = "hapdata.gridstore"
@@ -169,8 +169,8 @@ def build_store(dataset_dir: Path, files: Sequence[EpisodeFile], manifest_path: 
     n = rows * cols
     try:
         manifest_path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_output(data_path) as out, Progress(len(files), desc="cache", mode=progress,
-                                                       unit="episode") as bar:
+        with atomic_output(data_path, what="the grid store") as out, \
+                Progress(len(files), desc="cache", mode=progress, unit="episode") as bar:
             pad = bytes(rec - 2 * n)
             for f in files:
                 ep = read_episode(dataset_dir / f.file, frames=False)
@@ -185,16 +185,13 @@ def build_store(dataset_dir: Path, files: Sequence[EpisodeFile], manifest_path: 
                 out.write(ep.label_grid.tobytes())
                 out.write(pad)
                 bar.update()
-    except EpisodeWriteError as exc:
-        raise FileError(data_path, f"cannot write the grid store: {exc.reason}") from exc
     except OSError as exc:  # the folder
         raise FileError(data_path, f"cannot write the grid store: {exc.strerror or exc}"
                         ) from exc
     meta = {"format": STORE_FORMAT, "version": STORE_VERSION, "rows": rows, "cols": cols,
             "record_bytes": rec, "episode_ids": [f.episode_id for f in files],
             "files": [f.to_list() for f in files]}
-    return write_atomic(manifest_path, (json.dumps(meta) + "\n").encode("utf-8"),
-                        what="the grid store")
+    return write_json(manifest_path, meta, what="the grid store")
 
 
 def open_store(dataset_dir: str | os.PathLike[str], episodes: Mapping[str, str], *,

@@ -23,7 +23,8 @@ def test_index_rows(tmp_path: Path) -> None:
     result = index_dataset(tmp_path, progress="never")
     assert result.path == tmp_path / "index.parquet"
     assert len(result.failures) == 1
-    assert result.failures[0].startswith(str(tmp_path / "junk.mcap"))
+    assert result.failures[0].item == str(tmp_path / "junk.mcap")
+    assert result.failures[0].error.startswith(str(tmp_path / "junk.mcap"))
     t = load_index(tmp_path)
     assert list(t.columns) == list(COLUMNS)
     assert t["episode_id"].tolist() == ["img", "sc2-b"]

@@ -102,10 +102,10 @@ def test_bad_results_are_reported_and_the_rest_evaluated(
     assert len(report.table) == 3
     assert len(report.failures) == 4
     for name in ("ep0.mcap", "ep1.mcap", "ep2.mcap"):
-        line = next(f for f in report.failures if name in f)
+        line = next(f.error for f in report.failures if name in f.error)
         assert str(broken / name) in line
         assert "\n" not in line
-    assert any("no results files" in f for f in report.failures)
+    assert any("no results files" in f.error for f in report.failures)
     assert "Not evaluated (4)" in (tmp_path / "r" / "summary.md").read_text()
 
 

@@ -78,7 +78,7 @@ def test_unpaired_images_are_reported(tmp_path: Path) -> None:
     report = ingest_images(tmp_path / "input", tmp_path / "labels",
                            ImageOptions(out_dir=tmp_path / "out"), workers=1, progress="never")
     assert len(report.written) == 1
-    reasons = sorted(r for _, r in report.failures)
+    reasons = sorted(f.error for f in report.failures)
     assert any("broken.jpg: not a readable image" in r for r in reasons)
     assert any(r.startswith(str(tmp_path / "input" / "sc1-x.bag.jpg") + ": no label image")
                for r in reasons)

@@ -213,11 +213,11 @@ def test_batch_goes_on_past_bad_bags(tmp_path: Path) -> None:
     report = ingest_rosbags([tmp_path / "bags"], _options(tmp_path / "out"), workers=2,
                             progress="never")
     assert [o.episode_id for o in report.written] == ["sc1-a"]
-    assert [Path(s).name for s, _ in report.failures] == ["sc2-b.bag", "sc3-c.bag"]
-    for src, reason in report.failures:
-        assert reason.startswith(f"{src}: ")
-        assert "\n" not in reason
-    assert "missing topic 'goal'" in report.failures[1][1]
+    assert [Path(f.item).name for f in report.failures] == ["sc2-b.bag", "sc3-c.bag"]
+    for f in report.failures:
+        assert f.error.startswith(f"{f.item}: ")
+        assert "\n" not in f.error
+    assert "missing topic 'goal'" in report.failures[1].error
     lines = report.summary_lines()
     assert lines[0].startswith("1 episodes written, 0 skipped (already ingested), 2 failed")
     assert read_episode(tmp_path / "out" / "sc1-a.mcap", frames=False).episode_id == "sc1-a"
@@ -234,16 +234,16 @@ def test_same_name_twice_fails_the_second(tmp_path: Path) -> None:
     report = ingest_rosbags([a, missing, b, tmp_path / "a"], _options(tmp_path / "out"),
                             workers=1, progress="never")
     assert len(report.written) == 1  # a, named twice, is ingested once
-    assert [s for s, _ in report.failures] == [str(missing), str(b)]
-    assert report.failures[0][1] == f"{missing}: no such file or folder"
-    assert "also the episode of" in report.failures[1][1]
+    assert [f.item for f in report.failures] == [str(missing), str(b)]
+    assert report.failures[0].error == f"{missing}: no such file or folder"
+    assert "also the episode of" in report.failures[1].error
 
 
 def test_nan_pose_fails_with_one_line(tmp_path: Path) -> None:
     bag = write_upo_bag(tmp_path / NAME, UpoBag(nan_robot_at=3))
     report = ingest_rosbags([bag], _options(tmp_path / "out"), workers=1, progress="never")
-    (_src, reason), = report.failures
-    assert reason.startswith(f"{bag}: topic 'robot' (robot) message 3")
+    (failure,) = report.failures
+    assert failure.error.startswith(f"{bag}: topic 'robot' (robot) message 3")
     assert not (tmp_path / "out" / "sc4-2020-01-01_10:00:00.mcap").exists()
     assert math.isfinite(report.wall_s)
 
@@ -258,7 +258,7 @@ def test_ray_executor_writes_the_same_episodes(tmp_path: Path) -> None:
     ray = ingest_rosbags([bags], _options(tmp_path / "ray"), workers=2, executor="ray",
                          progress="never")
     assert [o.episode_id for o in ray.written] == ["sc1-a", "sc2-b"]
-    assert [Path(s).name for s, _ in ray.failures] == ["sc3-c.bag"]
+    assert [Path(f.item).name for f in ray.failures] == ["sc3-c.bag"]
     for name in ("sc1-a.mcap", "sc2-b.mcap"):
         assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
     assert local.failures == ray.failures

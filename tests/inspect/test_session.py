@@ -37,7 +37,7 @@ def test_folder_of_episodes_and_results(tmp_path: Path) -> None:
     rec, report = _inspect(tmp_path, [tmp_path], progress=seen.append)
     assert (report.episodes, report.results, report.runs) == (3, 1, 0)
     assert len(report.failures) == 1
-    assert "bad.mcap" in report.failures[0]
+    assert "bad.mcap" in report.failures[0].error
     assert report.contents.plans == ("rrtstar_prediction_bias70",)
     assert report.counts["frames"] == 8
     assert len(seen) == 4
@@ -90,7 +90,7 @@ def test_reader_processes_keep_the_order(tmp_path: Path) -> None:
     verify(out)
     assert report.episodes == 8
     assert len(report.failures) == 1
-    assert report.failures[0].startswith(str(folder / "ep-4.mcap"))
+    assert report.failures[0].error.startswith(str(folder / "ep-4.mcap"))
     infos = Recording(out).rows("/info/episode", "TextDocument:text")
     assert [r["episode"] for r in infos] == list(range(8))
     assert [r["TextDocument:text"][0].split("`")[1] for r in infos] == [

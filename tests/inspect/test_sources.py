@@ -21,9 +21,9 @@ def test_classify_folder_with_bad_files_and_runs(tmp_path: Path) -> None:
     assert [r.name for r in sources.results] == ["rrtstar_prediction_bias70"] * 2
     assert [r.path.name for r in sources.runs] == ["r1"]
     assert len(sources.failures) == 2
-    assert sources.failures[0].startswith(str(tmp_path / "episodes" / "broken.mcap"))
-    assert "not an MCAP file" in sources.failures[0]
-    assert sources.failures[1] == f"{tmp_path / 'missing.mcap'}: no such file or folder"
+    assert sources.failures[0].error.startswith(str(tmp_path / "episodes" / "broken.mcap"))
+    assert "not an MCAP file" in sources.failures[0].error
+    assert sources.failures[1].error == f"{tmp_path / 'missing.mcap'}: no such file or folder"
 
 
 def test_empty_folder_and_duplicates(tmp_path: Path) -> None:
@@ -31,8 +31,8 @@ def test_empty_folder_and_duplicates(tmp_path: Path) -> None:
     ep = write_episode(make_episode(), tmp_path / "a.mcap")
     sources = find_sources([tmp_path / "empty", ep, tmp_path])
     assert len(sources.episodes) == 1
-    assert sources.failures == (f"{tmp_path / 'empty'}: no episodes, results or training "
-                                "runs in this folder",)
+    assert [f.error for f in sources.failures] == [
+        f"{tmp_path / 'empty'}: no episodes, results or training runs in this folder"]
 
 
 def test_results_pair_with_their_episodes(tmp_path: Path) -> None:

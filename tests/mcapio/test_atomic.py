@@ -15,9 +15,8 @@ import numpy as np
 import pytest
 
 from hapdata.episode import Episode
-from hapdata.errors import CheckpointError, EpisodeWriteError
+from hapdata.errors import EpisodeWriteError
 from hapdata.mcapio import read_episode, write_episode
-from hapdata.mcapio.atomic import write_atomic
 from hapdata.scene import Frame, People, Pose2D
 from tests.mcapio.factories import assert_episode_exact, random_episode
 
@@ -103,16 +102,3 @@ def test_killed_write_leaves_no_target(tmp_path: Path) -> None:
     assert not target.exists()
     # A killed process cannot clean up: only its hidden temporary file is left.
     assert [p.name.startswith(".big.mcap.tmp-") for p in tmp_path.iterdir()] == [True]
-
-
-def test_write_atomic_writes_whole_files_and_names_the_target(tmp_path: Path) -> None:
-    target = tmp_path / "out.json"
-    assert write_atomic(target, b"{}\n") == target
-    assert target.read_bytes() == b"{}\n"
-    assert [p.name for p in tmp_path.iterdir()] == ["out.json"]  # no temporary left
-    missing = tmp_path / "no-such-folder" / "m.csv"
-    with pytest.raises(CheckpointError) as info:
-        write_atomic(missing, b"x", what="the metrics", error=CheckpointError)
-    message = str(info.value)
-    assert message.startswith(f"{missing}: cannot write the metrics: ")
-    assert "\n" not in message

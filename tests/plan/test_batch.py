@@ -46,8 +46,8 @@ def test_social_baseline_writes_a_solved_result_per_episode(episodes: list[Path]
     options = make_options(tmp_path / "social", cost="social", iterations=3000)
     report = plan_episodes([episodes[0].parent], options, workers=1, progress="never")
     assert report.n_failed == 0
-    assert [p.result_file.name for p in report.ok] == [e.name for e in episodes]
-    for planned in report.ok:
+    assert [p.result_file.name for p in report.done] == [e.name for e in episodes]
+    for planned in report.done:
         result = read_result(planned.result_file)
         assert result.metadata.cost == "social"
         assert result.metadata.bias == 0.0
@@ -150,3 +150,24 @@ def test_with_a_model_the_prediction_is_cost_bias_and_output(episodes: list[Path
     assert result.prediction.values.dtype == np.float32
     # An untrained model's prediction is poor: the 30 % uniform samples still find a path.
     assert result.stats.success
+
+
+def test_folders_are_searched_recursively_and_outputs_kept_apart(episodes: list[Path],
+                                                                  tmp_path: Path) -> None:
+    folder = episodes[0].parent
+    (folder / "more").mkdir()
+    deeper = write_episode(scene_episode("ep9", (3.5, 0.5)), folder / "more" / "ep9.mcap")
+    report = plan_episodes([folder], make_options(tmp_path / "out", iterations=300),
+                           workers=1, progress="never")
+    assert [p.episode_file for p in report.done] == [*episodes, deeper]
+    # Results inside the searched folder would be found as episodes by the next run.
+    with pytest.raises(ConfigError, match="is inside this folder of episodes"):
+        plan_episodes([folder], make_options(folder / "results", iterations=300),
+                      workers=1, progress="never")
+    # Two episodes of one file name would write one result.
+    write_episode(scene_episode("ep0-again", (3.5, 0.5)), folder / "more" / "ep0.mcap")
+    with pytest.raises(ConfigError, match="same file name as"):
+        plan_episodes([folder], make_options(tmp_path / "out2", iterations=300),
+                      workers=1, progress="never")
+    assert not (folder / "results").exists()
+    assert not (tmp_path / "out2").exists()

@@ -128,7 +128,7 @@ def test_impossible_scenes_fail_alone(tmp_path: Path) -> None:
                               progress="never")
     assert len(report.failures) == 2
     assert not report.episodes
-    assert "no valid scene" in report.failures[0].message
-    assert report.failures[0].expected
+    assert "no valid scene" in report.failed[0].message
+    assert report.failed[0].expected
     with pytest.raises(ConfigError, match=r"episode 0 \(seed 0\): no valid scene"):
         generate_episode(config, 0, 0)

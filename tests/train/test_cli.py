@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import pytest
 
 from hapdata.cli.main import main
-from hapdata.cli.train import register_export_onnx
 
 
 def test_train_resume_and_evaluate(tiny_dataset: Path, tmp_path: Path,
@@ -52,10 +50,9 @@ def test_train_usage_errors(tiny_dataset: Path, tmp_path: Path,
     assert "no split 'nope'" in capsys.readouterr().err
 
 
-def test_export_onnx_handler(trained_run: Path, tmp_path: Path) -> None:
+def test_export_onnx_command(trained_run: Path, tmp_path: Path,
+                             capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("onnx")
-    parser = argparse.ArgumentParser()
-    register_export_onnx(parser.add_subparsers(dest="kind"))
-    args = parser.parse_args(["onnx", str(trained_run), "-o", str(tmp_path / "m.onnx")])
-    assert args.handler(args) == 0
+    assert main(["export", "onnx", str(trained_run), "-o", str(tmp_path / "m.onnx")]) == 0
+    assert capsys.readouterr().out == f"wrote {tmp_path / 'm.onnx'}\n"
     assert (tmp_path / "m.onnx").stat().st_size > 100_000
