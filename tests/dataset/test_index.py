@@ -5,20 +5,27 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from hapdata.dataset import IndexStats, index_dataset, load_index
 from hapdata.dataset.rows import COLUMNS, polyline_point_distance
 from hapdata.mcapio import write_episode
-from tests.dataset.episodes import make_episode, write_dataset
+from hapdata.scene import Pose2D
+from tests.dataset.episodes import write_dataset
+from tests.episodes import make_episode
 
 
 def test_index_rows(tmp_path: Path) -> None:
-    write_episode(make_episode("sc2-b", scenario="sc2", n_people=2, length_m=3.0),
-                  tmp_path / "sc2-b.mcap")
+    # A straight 3 m path along +x (11 points, 1 s), people at (1, 1) and (1, 2), a wall at
+    # y = -1.
+    wall = [(float(x), -1.0) for x in np.linspace(-1.0, 3.0, 9)]
+    write_episode(make_episode("sc2-b", scenario="sc2", people=[(1.0, 1.0), (1.0, 2.0)],
+                               goal=Pose2D(3.0, 0.0), path_points=11, frames=0,
+                               obstacles=wall), tmp_path / "sc2-b.mcap")
     (tmp_path / "sub").mkdir()
-    write_episode(make_episode("img", with_scene=False), tmp_path / "sub" / "img.mcap")
+    write_episode(make_episode("img", scene=False), tmp_path / "sub" / "img.mcap")
     (tmp_path / "junk.mcap").write_bytes(b"not an mcap")
     result = index_dataset(tmp_path, progress="never")
     assert result.path == tmp_path / "index.parquet"
@@ -48,8 +55,6 @@ def test_index_rows(tmp_path: Path) -> None:
 
 
 def test_polyline_distance_uses_segments() -> None:
-    import numpy as np
-
     path = np.array([[0.0, 0.0], [10.0, 0.0]])
     assert polyline_point_distance(path, np.array([[5.0, 2.0], [20.0, 0.0]])) == \
         pytest.approx(2.0)

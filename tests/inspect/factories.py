@@ -1,4 +1,5 @@
-"""Episodes, results and run directories with known geometry, for the inspect tests.
+"""Results and run directories with known geometry, for the inspect tests (the episodes
+come from the shared factory, :mod:`tests.episodes`).
 
 Built from the core types and written with ``hapdata.mcapio`` (and, for a trained run,
 ``hapdata.train``), so every test reads back what a real stage would have written.
@@ -13,54 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from hapdata.episode import Episode, EpisodeMetadata
-from hapdata.grid import PAPER_GRID, GridSpec
+from hapdata.grid import PAPER_GRID
 from hapdata.mcapio import write_episode, write_result
-from hapdata.raster import rasterize_path, rasterize_scene
 from hapdata.results import PlanResult, PlanStats, PredictionGrid, ResultMetadata, Tree
-from hapdata.scene import Frame, Path2D, People, Pose2D, Scene
-
-T0_NS = 1_700_000_000 * 10**9
-FRAME_NS = 100_000_000
-PEOPLE_IDS = (7, 42, 1001)
-PEOPLE_XY = ((1.0, 2.0), (-2.5, 0.5), (2.0, -3.0))
-PEOPLE_YAW = (0.0, math.pi / 2, -math.pi / 4)
-GOAL = Pose2D(3.0, -1.0, 0.3)
-OBSTACLES = (*((float(x), 4.0) for x in np.linspace(-4.0, 4.0, 33)), (-4.5, -4.5))
-
-
-def make_episode(episode_id: str = "ep-a", *, people: int = 2, frames: int = 5,
-                 path_points: int = 7, scene: bool = True, grid: GridSpec = PAPER_GRID
-                 ) -> Episode:
-    """An episode whose scene, path and frames are known exactly (see the constants).
-
-    Frame k: robot at (0.2 k, 0.05 k) facing 0.1 k rad, the same people shifted by 0.1 k m
-    in x (person k % people is absent from frame k when there are 2+ people), 10 + k laser
-    points on the line y = 3; stamps ``T0_NS + k * FRAME_NS``.
-    """
-    ppl = People(np.array(PEOPLE_IDS[:people], np.int64), np.array(PEOPLE_XY[:people]),
-                 np.array(PEOPLE_YAW[:people]))
-    sc = Scene(np.array(OBSTACLES), ppl, GOAL, stamp_ns=T0_NS)
-    path_xy = np.linspace([0.0, 0.0], [GOAL.x_m, GOAL.y_m], path_points)
-    path = Path2D(path_xy, T0_NS + np.arange(path_points) * FRAME_NS)
-    frame_list = []
-    for k in range(frames):
-        keep = [i for i in range(people) if people < 2 or i != k % people]
-        frame_people = People(
-            np.array([PEOPLE_IDS[i] for i in keep], np.int64),
-            np.array([(PEOPLE_XY[i][0] + 0.1 * k, PEOPLE_XY[i][1]) for i in keep]),
-            np.array([PEOPLE_YAW[i] for i in keep]))
-        laser = np.column_stack([np.linspace(-3.0, 3.0, 10 + k), np.full(10 + k, 3.0)])
-        frame_list.append(Frame(T0_NS + k * FRAME_NS, Pose2D(0.2 * k, 0.05 * k, 0.1 * k),
-                                frame_people, laser))
-    meta = EpisodeMetadata(episode_id=episode_id, source=f"{episode_id}.bag",
-                           source_kind="test", scenario="sc1", licence="CC0")
-    input_grid = rasterize_scene(sc, grid)
-    label = rasterize_path(path_xy, grid)
-    if not scene:
-        return Episode(meta, input_grid, label, grid=grid)
-    return Episode(meta, input_grid, label, scene=sc, path=path, frames=tuple(frame_list),
-                   grid=grid)
+from hapdata.scene import Path2D
+from tests.episodes import GOAL, make_episode
 
 
 def make_result(episode_id: str = "ep-a", *, episode_file: str = "", segments: int = 25,

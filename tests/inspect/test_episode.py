@@ -14,7 +14,7 @@ from hapdata.inspect import Logged, Placement, log_episode
 from hapdata.inspect import entities as ent
 from hapdata.inspect.palette import CLASS_ID, COLOR, class_ids
 from hapdata.mcapio import read_episode, write_episode
-from tests.inspect.factories import FRAME_NS, GOAL, OBSTACLES, PEOPLE_XY, PEOPLE_YAW, make_episode
+from tests.episodes import FRAME_NS, GOAL, OBSTACLES, PEOPLE_XY, PEOPLE_YAW, make_episode
 from tests.inspect.recording import Recording, verify
 
 Written = tuple[Recording, Path, Logged]

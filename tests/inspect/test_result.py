@@ -14,7 +14,8 @@ from hapdata.inspect import entities as ent
 from hapdata.inspect.result import cost_steps
 from hapdata.mcapio import read_result, write_result
 from hapdata.results import PlanResult
-from tests.inspect.factories import GOAL, make_result
+from tests.episodes import GOAL
+from tests.inspect.factories import make_result
 from tests.inspect.recording import Recording, verify
 
 

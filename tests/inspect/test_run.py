@@ -14,7 +14,8 @@ from hapdata.inspect import Logged, is_run_dir, log_run
 from hapdata.inspect import entities as ent
 from hapdata.inspect.run import curve_entity
 from hapdata.mcapio import write_episode
-from tests.inspect.factories import make_episode, write_run_dir
+from tests.episodes import make_episode
+from tests.inspect.factories import write_run_dir
 from tests.inspect.recording import Recording, verify
 
 

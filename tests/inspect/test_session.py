@@ -11,7 +11,8 @@ import rerun as rr
 from hapdata.inspect import InspectReport, find_sources, inspect_paths, log_sources
 from hapdata.inspect import entities as ent
 from hapdata.mcapio import write_episode
-from tests.inspect.factories import FRAME_NS, make_episode, write_pair
+from tests.episodes import FRAME_NS, make_episode
+from tests.inspect.factories import write_pair
 from tests.inspect.recording import Recording, verify
 
 

@@ -6,7 +6,8 @@ from pathlib import Path
 
 from hapdata.inspect import find_sources, plan_slots
 from hapdata.mcapio import write_episode, write_result
-from tests.inspect.factories import make_episode, make_result, write_pair, write_run_dir
+from tests.episodes import make_episode
+from tests.inspect.factories import make_result, write_pair, write_run_dir
 
 
 def test_classify_folder_with_bad_files_and_runs(tmp_path: Path) -> None:

@@ -13,9 +13,9 @@ import numpy as np
 
 from hapdata.dataset import index_dataset, write_split
 from hapdata.dataset.split import Split
-from hapdata.episode import Episode, EpisodeMetadata
 from hapdata.grid import AUTHORS_STYLE, GridSpec
 from hapdata.mcapio import write_episode
+from tests.episodes import make_episode
 
 SIDE = 48
 
@@ -45,13 +45,6 @@ def synthetic_grids(rng: np.random.Generator, side: int = SIDE
     return grid, label
 
 
-def make_episode(episode_id: str, rng: np.random.Generator, side: int = SIDE) -> Episode:
-    grid, label = synthetic_grids(rng, side)
-    meta = EpisodeMetadata(episode_id=episode_id, source=f"{episode_id}.png",
-                           source_kind="test")
-    return Episode(meta, grid, label, grid=GridSpec(side, side, 0.05))
-
-
 def make_dataset(folder: Path, n: int, *, seed: int = 0, side: int = SIDE,
                  parts: dict[str, int] | None = None, split: str = "tiny") -> Path:
     """``n`` episodes ``ep000..`` in ``folder``, indexed, with split ``split`` whose parts
@@ -60,7 +53,9 @@ def make_dataset(folder: Path, n: int, *, seed: int = 0, side: int = SIDE,
     rng = np.random.default_rng(seed)
     ids = [f"ep{i:03d}" for i in range(n)]
     for eid in ids:
-        write_episode(make_episode(eid, rng, side), folder / f"{eid}.mcap")
+        episode = make_episode(eid, scene=False, grids=synthetic_grids(rng, side),
+                               grid=GridSpec(side, side, 0.05), source=f"{eid}.png")
+        write_episode(episode, folder / f"{eid}.mcap")
     result = index_dataset(folder, progress="never")
     assert not result.failures, result.failures
     counts = parts if parts is not None else {"train": n - 4, "val": 2, "test": 2}
