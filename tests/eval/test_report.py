@@ -166,3 +166,19 @@ def test_descriptions_per_approach_name_the_sets_where_they_differ() -> None:
             ResultsDir(Path("d"), "len", "set2", "length", ())]
     assert approach_descriptions(dirs) == {"fcn": "set1: model set1; set2: model set2",
                                            "len": "length"}
+
+
+def test_a_folder_of_approaches_given_as_one_is_refused(planned: tuple[list[Path], list[Path]],
+                                                        tmp_path: Path) -> None:
+    """Results directories are searched recursively: ``results/setA`` (holding both
+    approaches' folders) is not one approach with two results per episode."""
+    _, dirs = planned
+    set_dir = dirs[0].parent
+    with pytest.raises(ConfigError, match="a second result of episode 'ep0'"):
+        evaluate_results([set_dir], EvalOptions(tmp_path / "r"), progress="never")
+    # A results directory with its results in a sub-folder is read whole.
+    nested = tmp_path / "setB" / "nested"
+    shutil.copytree(dirs[0], nested / "part")
+    report = evaluate_results([nested], EvalOptions(tmp_path / "r2"), progress="never")
+    assert report.ok
+    assert len(report.table) == 3
