@@ -102,10 +102,10 @@ def test_bad_results_are_reported_and_the_rest_evaluated(
     assert len(report.table) == 3
     assert len(report.failures) == 4
     for name in ("ep0.mcap", "ep1.mcap", "ep2.mcap"):
-        line = next(f for f in report.failures if name in f)
+        line = next(f.error for f in report.failures if name in f.error)
         assert str(broken / name) in line
         assert "\n" not in line
-    assert any("no results files" in f for f in report.failures)
+    assert any("no results files" in f.error for f in report.failures)
     assert "Not evaluated (4)" in (tmp_path / "r" / "summary.md").read_text()
 
 
@@ -166,3 +166,19 @@ def test_descriptions_per_approach_name_the_sets_where_they_differ() -> None:
             ResultsDir(Path("d"), "len", "set2", "length", ())]
     assert approach_descriptions(dirs) == {"fcn": "set1: model set1; set2: model set2",
                                            "len": "length"}
+
+
+def test_a_folder_of_approaches_given_as_one_is_refused(planned: tuple[list[Path], list[Path]],
+                                                        tmp_path: Path) -> None:
+    """Results directories are searched recursively: ``results/setA`` (holding both
+    approaches' folders) is not one approach with two results per episode."""
+    _, dirs = planned
+    set_dir = dirs[0].parent
+    with pytest.raises(ConfigError, match="a second result of episode 'ep0'"):
+        evaluate_results([set_dir], EvalOptions(tmp_path / "r"), progress="never")
+    # A results directory with its results in a sub-folder is read whole.
+    nested = tmp_path / "setB" / "nested"
+    shutil.copytree(dirs[0], nested / "part")
+    report = evaluate_results([nested], EvalOptions(tmp_path / "r2"), progress="never")
+    assert report.ok
+    assert len(report.table) == 3
