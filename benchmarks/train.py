@@ -14,10 +14,11 @@ What is measured (200 x 200 grids, fp32 unless named):
   timed on its own with oneDNN (forward, the input gradient where training needs one, the
   weight gradient): what a training step would cost if nothing but its convs took time.
 * Training samples/s at batch 10 (Adam, MSE, dropout on; median of timed steps after warm-up)
-  for: plain PyTorch NCHW, plain PyTorch channels-last, the modules with hapdata's fused
+  for: plain PyTorch NCHW, plain PyTorch channels-last (both with hapdata's CPU speed code
+  switched off, :func:`hapdata.train.cpu.disabled`), the modules with hapdata's fused
   ReLU+dropout and allocator setting, and hapdata's default (that plus the CPU training path,
-  :mod:`hapdata.train.fastpath`), plus bf16 autocast (AMX) as an option; each variant in a
-  fresh process (the allocator setting is process-wide) with its peak RSS. The fraction of
+  :mod:`hapdata.train.cpu.fastpath`), plus bf16 autocast (AMX) as an option; each variant in
+  a fresh process (the allocator setting is process-wide) with its peak RSS. The fraction of
   the roofline is training FLOP/s over roofline FLOP/s.
 * Inference ms per grid at batch 1: eager NCHW, eager channels-last, TorchScript
   freeze + optimize_for_inference, bf16 autocast, and ``load_model(...).predict(grid)``
@@ -59,7 +60,8 @@ import numpy as np
 import torch
 import torch.nn.functional as nnf
 
-from hapdata.train import ModelConfig, build_model, conv_macs
+from hapdata.train import ModelConfig, build_model, conv_macs, cpu
+from hapdata.train.architecture import Conv, Pool, Upsample, msfcn8_layers
 from hapdata.train.model import set_memory_format
 
 BATCH = 10
@@ -96,9 +98,7 @@ def training_flops() -> float:
 # --- one variant per process ----------------------------------------------------------------
 
 def roofline(repeats: int) -> dict[str, Any]:
-    from hapdata.train.allocator import keep_freed_memory
-
-    keep_freed_memory()  # time the convolution, not page faults on its output
+    cpu.keep_freed_memory()  # time the convolution, not page faults on its output
     out: dict[str, Any] = {}
     for ch in (32, 64):
         x = torch.randn(BATCH, ch, SIDE, SIDE).contiguous(memory_format=torch.channels_last)
@@ -121,18 +121,17 @@ def roofline(repeats: int) -> dict[str, Any]:
 
 
 def train_variant(name: str, steps: int) -> dict[str, Any]:
-    if name in ("default", "modules", "bf16"):
-        from hapdata.train.allocator import keep_freed_memory
+    if name.startswith("plain"):  # plain PyTorch: the modules, relu then torch's dropout
+        with cpu.disabled():
+            return train_steps(name, steps)
+    cpu.configure_process(torch.device("cpu"))
+    return train_steps(name, steps)
 
-        keep_freed_memory()
+
+def train_steps(name: str, steps: int) -> dict[str, Any]:
     torch.manual_seed(0)
     model = build_model()
-    if name.startswith("plain"):  # plain PyTorch: the modules, relu then torch's dropout
-        def plain(x: torch.Tensor) -> torch.Tensor:
-            return nnf.dropout(nnf.relu(x), model.config.dropout, model.training)
-
-        model._act = plain  # type: ignore[method-assign]
-    if name.startswith("plain") or name == "modules":  # not the CPU training path
+    if name == "modules":  # not the CPU training path
         model.forward = model.forward_modules  # type: ignore[method-assign]
     cl = name != "plain_nchw"
     x = (torch.rand(BATCH, 1, SIDE, SIDE) * 0.75).round(decimals=2)
@@ -160,21 +159,15 @@ def train_variant(name: str, steps: int) -> dict[str, Any]:
 
 def net_convs() -> list[tuple[int, int, int, int, bool]]:
     """``(c_in, c_out, kernel, side, needs input gradient)`` of every conv of the paper's net."""
-    from hapdata.train.model import COARSE_KERNELS, FINE_KERNELS, POOL_AFTER
-
-    cfg = ModelConfig()
     out = []
-    side, c_in = SIDE, cfg.in_channels
-    for i, k in enumerate(COARSE_KERNELS):
-        out.append((c_in, cfg.coarse_width, k, side, i > 0))
-        c_in = cfg.coarse_width
-        if i in POOL_AFTER:
+    side = SIDE
+    for i, layer in enumerate(msfcn8_layers(ModelConfig())):
+        if isinstance(layer, Conv):  # the first reads the grid, which needs no gradient
+            out.append((layer.in_channels, layer.out_channels, layer.kernel, side, i > 0))
+        elif isinstance(layer, Pool):
             side //= 2
-    c_in = cfg.coarse_width + cfg.in_channels
-    for k in FINE_KERNELS:
-        out.append((c_in, cfg.fine_width, k, SIDE, True))
-        c_in = cfg.fine_width
-    out.append((c_in, 1, 1, SIDE, True))
+        elif isinstance(layer, Upsample):
+            side *= layer.factor
     return out
 
 
@@ -190,9 +183,7 @@ def convs_alone(repeats: int) -> dict[str, Any]:
     """The net's convolutions alone, each timed on its own (oneDNN, channels-last): forward,
     input gradient (where training needs one) and weight + bias gradient. Their sum is what
     a training step costs if everything else were free: the ceiling for the fraction."""
-    from hapdata.train.allocator import keep_freed_memory
-
-    keep_freed_memory()
+    cpu.keep_freed_memory()
     cl = torch.channels_last
     rows: list[dict[str, Any]] = []
     total_s = 0.0
@@ -218,9 +209,7 @@ def convs_alone(repeats: int) -> dict[str, Any]:
 def dense_training(repeats: int) -> dict[str, Any]:
     """The roofline conv's own training cost: forward + input gradient + weight gradient of
     the 64-channel conv; FLOP/s over the three (3x the forward's FLOPs)."""
-    from hapdata.train.allocator import keep_freed_memory
-
-    keep_freed_memory()
+    cpu.keep_freed_memory()
     cl = torch.channels_last
     ch = 64
     x = torch.randn(BATCH, ch, SIDE, SIDE).contiguous(memory_format=cl)

@@ -11,12 +11,13 @@ never unpickled), exact resume. ``evaluate(run_dir, part)`` scores a run on a sp
 torch lives in this package only (the planner imports it lazily through ``load_model``).
 """
 
+from hapdata.train.architecture import conv_macs
 from hapdata.train.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from hapdata.train.config import ModelConfig, TrainConfig, load_config, save_config
 from hapdata.train.data import GridDataset, Parts, carve_validation, resolve_parts
 from hapdata.train.encoding import ENCODING_NAMES, GridEncoder, encoding_channels
 from hapdata.train.evaluate import EvalResult, evaluate
-from hapdata.train.model import MSFCN8, build_model, conv_macs, parameter_count
+from hapdata.train.model import MSFCN8, build_model, parameter_count
 from hapdata.train.onnx_export import export_onnx
 from hapdata.train.predictor import Predictor, load_model
 from hapdata.train.store import GridStore, open_store

@@ -7,12 +7,17 @@ Architecture (Pérez-Higueras et al., ICRA 2018; their Keras code), for ``C`` in
     fine:   concat(coarse, input) -> conv3x3(32) x2 -> conv1x1(1)
 
 Every conv is followed by a ReLU (the last one too, with the paper's ``relu`` head) and all
-but the last by dropout (p = 0.1; fused with the ReLU on CPU, :mod:`hapdata.train.dropout`);
-padding is 'same'. With ``C = 1`` that is 108,161
+but the last by dropout (p = 0.1); padding is 'same'. With ``C = 1`` that is 108,161
 parameters. Pooling is 2x2 max with stride 2; ``ModelConfig.pool_origin`` says where its
 windows start (0: PyTorch/TensorFlow; -1: Keras on Theano, whose 'same' pooling pads one cell
 before the first window, which the authors' published weights need). Grid sides must be
 multiples of 8.
+
+The layers are declared once, as data (:func:`hapdata.train.architecture.msfcn8_layers`):
+the model builds its convolutions from that schedule and walks it in
+:meth:`MSFCN8.forward_modules`; for float32 CPU training :meth:`MSFCN8.forward` hands the
+same schedule to the CPU training path (:mod:`hapdata.train.cpu`), which computes the same
+function with less memory traffic. ReLU + dropout run fused on CPU in both.
 
 The variants keep the interface: more input channels (multi-channel encodings), a
 ``sigmoid`` head (the net then returns logits; :meth:`MSFCN8.activate` applies the head),
@@ -21,19 +26,24 @@ wider branches (``coarse_width``, ``fine_width``).
 
 from __future__ import annotations
 
+from typing import cast
+
 import torch
 import torch.nn.functional as nnf
 from torch import nn
 
-from hapdata.train import fastpath
-from hapdata.train.config import MODEL_DOWNSAMPLE, ModelConfig
-from hapdata.train.dropout import relu_dropout
+from hapdata.train import cpu
+from hapdata.train.architecture import AppendInput, Conv, Layer, Pool, Upsample, msfcn8_layers
+from hapdata.train.config import ModelConfig
 
-COARSE_KERNELS = (3, 5, 7, 7, 9, 9, 9)
-"""Kernel sizes of the coarse branch's convs, in order."""
-POOL_AFTER = (0, 1, 3)
-"""Indices of the coarse convs followed by a 2x2 pooling."""
-FINE_KERNELS = (3, 3)
+
+def max_pool(x: torch.Tensor, origin: int) -> torch.Tensor:
+    """2x2 max pooling, stride 2, windows starting at cell ``origin`` (0 or -1)."""
+    if origin == 0:
+        return nnf.max_pool2d(x, 2, 2)
+    # Theano: one cell of padding before the first window, the extra output cut off.
+    h, w = x.shape[-2] // 2, x.shape[-1] // 2
+    return nnf.max_pool2d(x, 2, 2, padding=1)[..., :h, :w]
 
 
 class MSFCN8(nn.Module):
@@ -43,24 +53,34 @@ class MSFCN8(nn.Module):
     :meth:`predict_tensor` always gives the prediction (about 0 off the path, 1 on it).
     """
 
+    layers: tuple[Layer, ...]
+    """The layer schedule it runs (:func:`~hapdata.train.architecture.msfcn8_layers`)."""
+
     def __init__(self, config: ModelConfig | None = None) -> None:
         super().__init__()
         self.config = config if config is not None else ModelConfig()
-        cfg = self.config
-        coarse: list[nn.Conv2d] = []
-        channels = cfg.in_channels
-        for k in COARSE_KERNELS:
-            coarse.append(nn.Conv2d(channels, cfg.coarse_width, k, padding=k // 2))
-            channels = cfg.coarse_width
-        self.coarse = nn.ModuleList(coarse)
-        channels = cfg.coarse_width + cfg.in_channels
-        fine: list[nn.Conv2d] = []
-        for k in FINE_KERNELS:
-            fine.append(nn.Conv2d(channels, cfg.fine_width, k, padding=k // 2))
-            channels = cfg.fine_width
-        self.fine = nn.ModuleList(fine)
-        self.out = nn.Conv2d(channels, 1, 1)
+        self.layers = msfcn8_layers(self.config)
+        for layer in self.layers:
+            if isinstance(layer, Conv):
+                self._add_conv(layer)
         self.reset_parameters()
+
+    def _add_conv(self, layer: Conv) -> None:
+        # Registered in schedule order under the layer's name ("coarse.0" is entry 0 of the
+        # ModuleList "coarse"): the checkpoint keys and the parameters' (and so Adam's
+        # state's) order follow the schedule.
+        conv = nn.Conv2d(layer.in_channels, layer.out_channels, layer.kernel,
+                         padding=layer.kernel // 2)
+        branch, dot, index = layer.module.partition(".")
+        if not dot:
+            self.add_module(branch, conv)
+            return
+        if branch not in self._modules:
+            self.add_module(branch, nn.ModuleList())
+        convs = self.get_submodule(branch)
+        if not isinstance(convs, nn.ModuleList) or index != str(len(convs)):
+            raise ValueError(f"layer {layer.module!r} out of order in the schedule")
+        convs.append(conv)
 
     def reset_parameters(self) -> None:
         """Keras's defaults, as the authors trained with: Glorot-uniform kernels, zero biases.
@@ -74,34 +94,38 @@ class MSFCN8(nn.Module):
                 if module.bias is not None:
                     nn.init.zeros_(module.bias)
 
-    def _pool(self, x: torch.Tensor) -> torch.Tensor:
-        if self.config.pool_origin == 0:
-            return nnf.max_pool2d(x, 2, 2)
-        # Theano: one cell of padding before the first window, the extra output cut off.
-        h, w = x.shape[-2] // 2, x.shape[-1] // 2
-        return nnf.max_pool2d(x, 2, 2, padding=1)[..., :h, :w]
+    def conv(self, layer: Conv) -> nn.Conv2d:
+        """The module holding ``layer``'s parameters."""
+        return cast(nn.Conv2d, self.get_submodule(layer.module))  # built by _add_conv
 
-    def _act(self, x: torch.Tensor) -> torch.Tensor:
-        return relu_dropout(x, self.config.dropout, self.training)
+    def conv_activation(self, layer: Conv, y: torch.Tensor) -> torch.Tensor:
+        """``layer``'s activation on its fresh output ``y`` (may reuse ``y``'s memory)."""
+        if layer.activation == "relu_dropout":
+            return cpu.relu_dropout(y, self.config.dropout, self.training)
+        return nnf.relu(y) if self.config.head == "relu" else y
+
+    def pool(self, y: torch.Tensor) -> torch.Tensor:
+        """The model's 2x2 pooling (windows from ``config.pool_origin``)."""
+        return max_pool(y, self.config.pool_origin)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        if fastpath.applies(x):  # CPU training: same function, less memory traffic
-            return fastpath.forward(self, x)
+        if cpu.fast_path_applies(x):  # float32 CPU training: same function, less traffic
+            return cpu.fast_forward(self, x)
         return self.forward_modules(x)
 
     def forward_modules(self, x: torch.Tensor) -> torch.Tensor:
         """:meth:`forward` through the modules as declared (every device and precision)."""
         y = x
-        for i, conv in enumerate(self.coarse):
-            y = self._act(conv(y))
-            if i in POOL_AFTER:
-                y = self._pool(y)
-        y = nnf.interpolate(y, scale_factor=float(MODEL_DOWNSAMPLE), mode="nearest")
-        y = torch.cat([y, x], dim=1)
-        for conv in self.fine:
-            y = self._act(conv(y))
-        y = self.out(y)
-        return nnf.relu(y) if self.config.head == "relu" else y
+        for layer in self.layers:
+            if isinstance(layer, Conv):
+                y = self.conv_activation(layer, self.conv(layer)(y))
+            elif isinstance(layer, Pool):
+                y = self.pool(y)
+            elif isinstance(layer, Upsample):
+                y = nnf.interpolate(y, scale_factor=float(layer.factor), mode="nearest")
+            elif isinstance(layer, AppendInput):
+                y = torch.cat([y, x], dim=1)
+        return y
 
     def activate(self, out: torch.Tensor) -> torch.Tensor:
         """The prediction from :meth:`forward`'s output (identity for the relu head)."""
@@ -128,26 +152,3 @@ def build_model(config: ModelConfig | None = None) -> MSFCN8:
 def parameter_count(model: nn.Module) -> int:
     """Number of trainable parameters."""
     return sum(p.numel() for p in model.parameters() if p.requires_grad)
-
-
-def conv_macs(config: ModelConfig, rows: int = 200, cols: int = 200) -> int:
-    """Multiply-accumulates of all convolutions for one ``rows x cols`` grid, forward pass.
-
-    Counted analytically: each conv costs ``out_h * out_w * k * k * c_in * c_out``. Poolings,
-    activations and the upsampling (no multiplies) are left out. The paper's net on a 200 x
-    200 grid: 737 M MACs (1.47 GFLOP).
-    """
-    total = 0
-    h, w = rows, cols
-    c_in = config.in_channels
-    for i, k in enumerate(COARSE_KERNELS):
-        total += h * w * k * k * c_in * config.coarse_width
-        c_in = config.coarse_width
-        if i in POOL_AFTER:
-            h, w = h // 2, w // 2
-    c_in = config.coarse_width + config.in_channels
-    for k in FINE_KERNELS:
-        total += rows * cols * k * k * c_in * config.fine_width
-        c_in = config.fine_width
-    total += rows * cols * c_in * 1
-    return total

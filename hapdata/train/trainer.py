@@ -29,9 +29,9 @@ import torch
 
 from hapdata.errors import ConfigError, HapdataError
 from hapdata.progress import Progress, ProgressMode
-from hapdata.train.allocator import keep_freed_memory
 from hapdata.train.checkpoint import checkpoint_paths, load_checkpoint, save_checkpoint
 from hapdata.train.config import TrainConfig, load_config, save_config
+from hapdata.train.cpu import configure_process
 from hapdata.train.data import GridDataset, Parts, batch_order, episode_files, resolve_parts
 from hapdata.train.encoding import GridEncoder, encoding_channels
 from hapdata.train.evaluate import EvalResult, score_dataset, write_eval
@@ -202,8 +202,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
                           f"takes {config.model.in_channels}")
     if config.threads:
         set_threads(config.threads)
-    if runtime.device.type == "cpu":
-        keep_freed_memory()
+    configure_process(runtime.device)
     if runtime.device.type == "cuda":
         torch.backends.cudnn.benchmark = True
 

@@ -1,4 +1,4 @@
-"""MSFCN8: the paper's parameter count, the variants, the pooling origin, the MAC count."""
+"""MSFCN8: the paper's parameter count, the variants, the pooling origin."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import torch
 import torch.nn.functional as nnf
 
 from hapdata.errors import ConfigError
-from hapdata.train import MSFCN8, ModelConfig, build_model, conv_macs, parameter_count
+from hapdata.train import MSFCN8, ModelConfig, build_model, parameter_count
 from hapdata.train.model import set_memory_format
 
 
@@ -61,14 +61,9 @@ def test_theano_pool_origin_windows_start_at_minus_one() -> None:
     x = torch.arange(16.0).reshape(1, 1, 4, 4)
     # windows [-1, 0], [1, 2] along each axis (the padding never wins a max)
     want = torch.tensor([[[[0.0, 2.0], [8.0, 10.0]]]])
-    assert torch.equal(model._pool(x), want)
-    standard = MSFCN8(ModelConfig())._pool(x)
+    assert torch.equal(model.pool(x), want)
+    standard = MSFCN8(ModelConfig()).pool(x)
     assert torch.equal(standard, nnf.max_pool2d(x, 2))
-
-
-def test_paper_mac_count() -> None:
-    # 5.76 + 64 + 62.7 + 38.9 (coarse) + 195.8 + 368.6 + 1.3 (fine) million
-    assert conv_macs(ModelConfig()) == 737_120_000
 
 
 def test_keras_init_has_zero_biases() -> None:

@@ -9,7 +9,9 @@ import pytest
 import torch
 import torch.nn.functional as nnf
 
-from hapdata.train import ModelConfig, build_model, fastpath
+from hapdata.train import ModelConfig, build_model
+from hapdata.train.architecture import Conv
+from hapdata.train.cpu import fastpath
 from hapdata.train.model import MSFCN8, set_memory_format
 
 CL = torch.channels_last
@@ -40,17 +42,6 @@ def test_same_outputs_and_gradients_as_the_modules(
         torch.testing.assert_close(a, b, rtol=1e-3, atol=1e-6)
 
 
-def test_forward_uses_it_for_cpu_training_only() -> None:
-    x = torch.rand(1, 1, 16, 16)
-    assert fastpath.applies(x.contiguous(memory_format=CL))
-    assert not fastpath.applies(x.expand(1, 2, 16, 16).contiguous())  # NCHW
-    with torch.no_grad():
-        assert not fastpath.applies(x)
-    with torch.autocast("cpu", dtype=torch.bfloat16):
-        assert not fastpath.applies(x)
-    assert not fastpath.applies(x.double())
-
-
 def test_training_with_dropout_is_seeded() -> None:
     def run() -> torch.Tensor:
         torch.manual_seed(3)
@@ -61,7 +52,9 @@ def test_training_with_dropout_is_seeded() -> None:
             opt.zero_grad()
             nnf.mse_loss(model(x), torch.zeros(2, 1, 32, 32)).backward()  # type: ignore[no-untyped-call]
             opt.step()
-        return model.out.weight.detach().clone()
+        out = model.layers[-1]
+        assert isinstance(out, Conv)
+        return model.conv(out).weight.detach().clone()
     assert torch.equal(run(), run())
 
 
@@ -76,3 +69,20 @@ def test_grid_conv_adds_to_an_nchw_addend() -> None:
     out.sum().backward()  # type: ignore[no-untyped-call]
     assert addend.grad is not None
     torch.testing.assert_close(addend.grad, torch.ones_like(addend))
+
+
+def test_upsample_copies_blocks_and_sums_them_back() -> None:
+    x = torch.rand(2, 3, 4, 5).contiguous(memory_format=CL).requires_grad_(True)
+    out = fastpath.upsample(x, 4)
+    torch.testing.assert_close(out, nnf.interpolate(x, scale_factor=4.0, mode="nearest"))
+    g = torch.rand_like(out)
+    out.backward(g)  # type: ignore[no-untyped-call]
+    assert x.grad is not None
+    torch.testing.assert_close(x.grad, nnf.avg_pool2d(g, 4) * 16)
+
+
+def test_pointwise_is_a_1x1_conv() -> None:
+    torch.manual_seed(2)
+    conv = torch.nn.Conv2d(6, 2, 1)
+    y = torch.rand(2, 6, 8, 8).contiguous(memory_format=CL)
+    torch.testing.assert_close(fastpath.pointwise(y, conv), conv(y))

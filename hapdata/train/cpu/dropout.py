@@ -1,8 +1,9 @@
 """ReLU followed by dropout, fused into one pass each way for CPU training.
 
 PyTorch's CPU dropout draws its mask with ``bernoulli_`` from the Mersenne Twister and then
-multiplies twice; on this project's 2-core machine that took longer than the convolutions
-between the dropouts (about 40 % of a training step). :class:`ReluDropout` instead
+multiplies twice: on a 2-core CPU that costs more than the convolutions between the dropouts
+(measured in BENCHMARKS.md, "Why the CPU training code looks as it does").
+:class:`ReluDropout` instead
 
 * makes 16 random bits per element inside the pass from a counter-based generator
   (splitmix64's finaliser of the element's index and a per-call seed; no mask array is
@@ -19,7 +20,8 @@ and rounded to nearest-even, exactly as ``tensor.mul_`` rounds. The drop probabi
 ``round(p * 65536) / 65536`` (0.1 becomes 0.1000061) and the kept values are scaled by the
 inverse keep probability, as in ``torch.nn.functional.dropout``. Each call's seed is one
 draw from torch's default generator, so ``torch.manual_seed`` makes the masks
-reproducible. On CUDA, for other dtypes, without autograd and in eval mode the plain
+reproducible. Where the kernels do not apply (CUDA, other dtypes, no autograd: the decision
+is :func:`~hapdata.train.cpu.switch.fused_dropout_applies`) and in eval mode the plain
 PyTorch ops run instead.
 """
 
@@ -34,6 +36,8 @@ import torch
 import torch.nn.functional as nnf
 from numba import types
 from numba.extending import intrinsic
+
+from hapdata.train.cpu.switch import fused_dropout_applies
 
 _BITS = 65536
 _SEED_HIGH = 2**62
@@ -143,8 +147,8 @@ def _forward_bf16(x: npt.NDArray[np.uint16], seed: np.uint64, below: np.uint64,
 
 
 # One thread: numba's worker threads and torch's OpenMP pool (still spinning after the
-# convolution before) fought over the 2 cores, and the parallel kernel ran at half the
-# serial one's speed inside a training step.
+# convolution before) fight over the cores; a parallel kernel was slower than this serial
+# one inside a training step (BENCHMARKS.md).
 _KERNELS: dict[torch.dtype, Any] = {torch.float32: _forward_f32, torch.bfloat16: _forward_bf16}
 
 
@@ -189,16 +193,11 @@ class ReluDropout(torch.autograd.Function):
         return out.mul_(ctx.scale), None
 
 
-def _dense(x: torch.Tensor) -> bool:
-    return x.storage_offset() == 0 and (
-        x.is_contiguous() or x.is_contiguous(memory_format=torch.channels_last))
-
-
 def relu_dropout(x: torch.Tensor, p: float, training: bool) -> torch.Tensor:
     """``dropout(relu(x))``; may reuse ``x``'s memory (pass only a conv's fresh output)."""
     if not training or p == 0.0:
         return nnf.relu(x, inplace=True)
-    if x.device.type == "cpu" and x.dtype in _KERNELS and _dense(x) and x.requires_grad:
+    if fused_dropout_applies(x):
         out: torch.Tensor = ReluDropout.apply(x, p)  # type: ignore[no-untyped-call]
         return out
     return nnf.dropout(nnf.relu(x, inplace=True), p, training=True)

@@ -6,7 +6,8 @@ import pytest
 import torch
 import torch.nn.functional as nnf
 
-from hapdata.train.dropout import drop_threshold, keep_scale, relu_dropout
+from hapdata.train.cpu.dropout import drop_threshold, keep_scale, relu_dropout
+from hapdata.train.cpu.switch import disabled
 
 
 def conv_out(seed: int, channels_last: bool, side: int = 20
@@ -91,3 +92,17 @@ def test_masks_differ_between_calls_and_layouts_agree() -> None:
     a = relu_dropout(x.clone().requires_grad_(True) * 1.0, 0.5, training=True).detach()
     b = relu_dropout(x.clone().requires_grad_(True) * 1.0, 0.5, training=True).detach()
     assert not torch.equal(a > 0, b > 0)  # a fresh seed per call
+
+
+def test_disabled_runs_torch_dropout() -> None:
+    # torch's dropout draws its mask from the same generator differently: a different mask
+    x = torch.rand(4096) + 0.1
+    torch.manual_seed(7)
+    fused = relu_dropout(x.clone().requires_grad_(True) * 1.0, 0.5, training=True).detach()
+    torch.manual_seed(7)
+    with disabled():
+        plain = relu_dropout(x.clone().requires_grad_(True) * 1.0, 0.5, training=True)
+    torch.manual_seed(7)
+    want = nnf.dropout(x.clone().requires_grad_(True) * 1.0, 0.5, training=True)
+    assert torch.equal(plain, want)
+    assert not torch.equal(fused > 0, plain.detach() > 0)

@@ -2,13 +2,14 @@
 
 glibc serves every allocation above its mmap threshold (at most 32 MiB) with a fresh
 ``mmap`` and returns it to the kernel on free; a training step at batch 10 allocates dozens
-of 25-50 MB activations, and touching each fresh page costs a page fault. On this project's
-machine a ReLU over a (10, 32, 200, 200) tensor took 22 ms that way and 3.5 ms from reused
-heap memory; the whole step was about a third faster. :func:`keep_freed_memory` tells glibc
-(``mallopt``) to serve large blocks from the heap and to keep up to 1 GiB of freed memory,
-so the next step reuses the same pages. The cost: the process's RSS stays at its peak instead
-of shrinking between steps (the peak itself does not change). A process-wide setting; the
-train command applies it, library callers opt in. No effect (returns False) off glibc.
+of 25-50 MB activations, and touching each fresh page costs a page fault (what that cost a
+step is measured in BENCHMARKS.md, "Why the CPU training code looks as it does").
+:func:`keep_freed_memory` tells glibc (``mallopt``) to serve large blocks from the heap and
+to keep up to 1 GiB of freed memory, so the next step reuses the same pages. The cost: the
+process's RSS stays at its peak instead of shrinking between steps (the peak itself does not
+change). A process-wide setting; training on the CPU applies it
+(:func:`~hapdata.train.cpu.switch.configure_process`), other library callers opt in. No
+effect (returns False) off glibc.
 """
 
 from __future__ import annotations
