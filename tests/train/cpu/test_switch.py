@@ -5,8 +5,8 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as nnf
 
-from hapdata.train import build_model
-from hapdata.train.cpu import switch
+from hapdata.train import ModelConfig, build_model
+from hapdata.train.cpu import fastpath, switch
 from hapdata.train.model import set_memory_format
 
 CL = torch.channels_last
@@ -46,14 +46,12 @@ def test_disabled_turns_everything_off_in_its_block_only() -> None:
     assert not switch.configure_process(torch.device("cuda"))
 
 
-def test_disabled_training_step_is_the_modules() -> None:
+def test_forward_dispatches_on_the_switch() -> None:
     torch.manual_seed(0)
-    model = set_memory_format(build_model()).train()
+    model = set_memory_format(build_model(ModelConfig(head="sigmoid", dropout=0.0))).train()
     x = torch.rand(2, 1, 32, 32).contiguous(memory_format=CL)
-    torch.manual_seed(1)
+    fast, modules = fastpath.forward(model, x), model.forward_modules(x)
+    assert not torch.equal(fast, modules)  # the same function, rounded differently
+    assert torch.equal(model(x), fast)
     with switch.disabled():
-        plain = model(x)
-    torch.manual_seed(1)
-    with switch.disabled():
-        modules = model.forward_modules(x)
-    assert torch.equal(plain, modules)
+        assert torch.equal(model(x), modules)
