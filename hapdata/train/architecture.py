@@ -1,5 +1,11 @@
 """MSFCN8's layer schedule: the network declared once, as data.
 
+The authors' network (Pérez-Higueras et al., ICRA 2018), for ``C`` input channels::
+
+    coarse: conv3x3(16) -> pool -> conv5x5(16) -> pool -> conv7x7(16) x2 -> pool
+            -> conv9x9(16) x3 -> upsample x8 (nearest)
+    fine:   concat(coarse, input) -> conv3x3(32) x2 -> conv1x1(1)
+
 :func:`msfcn8_layers` lists the layers of the authors' network (and of hapdata's variants,
 by :class:`~hapdata.train.config.ModelConfig` field) in the order they run. Everything else
 walks that tuple: :class:`~hapdata.train.model.MSFCN8` builds its convolutions from it and

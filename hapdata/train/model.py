@@ -1,20 +1,15 @@
 """The authors' fully convolutional network (MSFCN8) and hapdata's variants of it.
 
-Architecture (Pérez-Higueras et al., ICRA 2018; their Keras code), for ``C`` input channels::
+The architecture is Pérez-Higueras et al.'s (ICRA 2018; their Keras code), its layers
+declared once, as data, in :mod:`hapdata.train.architecture`. Every conv is followed by a
+ReLU (the last one too, with the paper's ``relu`` head) and all but the last by dropout
+(p = 0.1); padding is 'same'. With one input channel that is 108,161 parameters. Pooling is
+2x2 max with stride 2; ``ModelConfig.pool_origin`` says where its windows start (0:
+PyTorch/TensorFlow; -1: Keras on Theano, whose 'same' pooling pads one cell before the first
+window, which the authors' published weights need). Grid sides must be multiples of 8.
 
-    coarse: conv3x3(16) -> pool -> conv5x5(16) -> pool -> conv7x7(16) x2 -> pool
-            -> conv9x9(16) x3 -> upsample x8 (nearest)
-    fine:   concat(coarse, input) -> conv3x3(32) x2 -> conv1x1(1)
-
-Every conv is followed by a ReLU (the last one too, with the paper's ``relu`` head) and all
-but the last by dropout (p = 0.1); padding is 'same'. With ``C = 1`` that is 108,161
-parameters. Pooling is 2x2 max with stride 2; ``ModelConfig.pool_origin`` says where its
-windows start (0: PyTorch/TensorFlow; -1: Keras on Theano, whose 'same' pooling pads one cell
-before the first window, which the authors' published weights need). Grid sides must be
-multiples of 8.
-
-The layers are declared once, as data (:func:`hapdata.train.architecture.msfcn8_layers`):
-the model builds its convolutions from that schedule and walks it in
+The model builds its convolutions from that layer schedule
+(:func:`~hapdata.train.architecture.msfcn8_layers`) and walks it in
 :meth:`MSFCN8.forward_modules`; for float32 CPU training :meth:`MSFCN8.forward` hands the
 same schedule to the CPU training path (:mod:`hapdata.train.cpu`), which computes the same
 function with less memory traffic. ReLU + dropout run fused on CPU in both.
