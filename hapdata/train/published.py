@@ -42,6 +42,7 @@ import numpy as np
 import torch
 
 from hapdata.errors import CheckpointError, MissingDependencyError
+from hapdata.train.architecture import Conv, msfcn8_layers
 from hapdata.train.checkpoint import Checkpoint
 from hapdata.train.config import ModelConfig
 from hapdata.train.encoding import encoding_channels
@@ -217,7 +218,7 @@ def load_published(path: str | os.PathLike[str], *, encoding: str | None = None)
                                fine_width=int(arrays[7][0].shape[3]), dropout=rate,
                                head=head,  # type: ignore[arg-type]
                                pool_origin=-1 if theano else 0)
-    names = [f"coarse.{i}" for i in range(7)] + ["fine.0", "fine.1", "out"]
+    names = [layer.module for layer in msfcn8_layers(model_config) if isinstance(layer, Conv)]
     state: dict[str, torch.Tensor] = {}
     for name, (kernel, bias) in zip(names, arrays, strict=True):
         w = kernel.transpose(3, 2, 0, 1)  # (k, k, in, out) -> (out, in, k, k)

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from hapdata.train.architecture import Conv
 from hapdata.train.model import MSFCN8
 
 _KERNELS = (3, 5, 7, 7, 9, 9, 9, 3, 3, 1)
@@ -67,7 +68,7 @@ def write_keras_h5(path: Path, model: MSFCN8, *, backend: str = "theano",
     import h5py
 
     cfg = model.config
-    convs = [*model.coarse, *model.fine, model.out]
+    convs = [model.conv(layer) for layer in model.layers if isinstance(layer, Conv)]
     with h5py.File(path, "w") as f:
         f.attrs["keras_version"] = b"2.0.5"
         f.attrs["backend"] = backend.encode()
@@ -82,5 +83,5 @@ def write_keras_h5(path: Path, model: MSFCN8, *, backend: str = "theano",
                 w = w[:, :, ::-1, ::-1]
             g = weights.create_group(name).create_group(name)
             g["kernel"] = np.ascontiguousarray(w.transpose(2, 3, 1, 0))
-            g["bias"] = conv.bias.detach().numpy()
+            g["bias"] = conv.bias.detach().numpy()  # type: ignore[union-attr]
     return path
