@@ -51,6 +51,7 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from hapdata import kernels
 from hapdata.errors import ConfigError
 from hapdata.grid import PAPER_GRID, GridSpec
 from hapdata.scene import Scene
@@ -194,85 +195,37 @@ DEFAULT_SHAPE = SocialShape()
 # --- the obstacle index: exact nearest-point distances -------------------------------------
 
 
-@dataclass(frozen=True)
-class _PointIndex:
-    """Obstacle points sorted into square buckets (an empty index has no points)."""
-
-    xs: FloatArray
-    ys: FloatArray
-    starts: npt.NDArray[np.int64]
-    """Bucket ``b`` (row-major, ``b = iy * nbx + ix``) holds points ``starts[b]:starts[b+1]``."""
-    x0: float
-    y0: float
-    nbx: int
-    nby: int
-
-
-def _point_index(points: FloatArray) -> _PointIndex:
-    if len(points) == 0:
-        return _PointIndex(np.zeros(0), np.zeros(0), np.zeros(2, np.int64), 0.0, 0.0, 1, 1)
+def _nearest_distances(q: FloatArray, points: FloatArray) -> FloatArray:
+    """Distance from each query ``(N, 2)`` to the closest of ``points`` (inf: none), through
+    a bucket grid of :data:`_BUCKET_M` over the points (:func:`hapdata.kernels.bucket_nearest`)."""
+    out = np.full(len(q), np.inf)
+    if len(points) == 0 or len(q) == 0:
+        return out
     x0 = float(points[:, 0].min())
     y0 = float(points[:, 1].min())
-    ix = np.floor((points[:, 0] - x0) / _BUCKET_M).astype(np.int64)
-    iy = np.floor((points[:, 1] - y0) / _BUCKET_M).astype(np.int64)
-    nbx = int(ix.max()) + 1
-    nby = int(iy.max()) + 1
-    key = iy * nbx + ix
-    order = np.argsort(key, kind="stable")
-    counts = np.bincount(key, minlength=nbx * nby)
-    starts = np.zeros(nbx * nby + 1, np.int64)
-    np.cumsum(counts, out=starts[1:])
-    return _PointIndex(np.ascontiguousarray(points[order, 0]),
-                       np.ascontiguousarray(points[order, 1]), starts, x0, y0, nbx, nby)
+    nbx = math.floor((float(points[:, 0].max()) - x0) / _BUCKET_M) + 1
+    nby = math.floor((float(points[:, 1].max()) - y0) / _BUCKET_M) + 1
+    xs = np.ascontiguousarray(points[:, 0])
+    ys = np.ascontiguousarray(points[:, 1])
+    bhead = np.full(nbx * nby, -1, np.int64)
+    bnext = np.full(len(points), -1, np.int64)
+    ccount = np.zeros(kernels.coarse_cells(nbx, nby), np.int64)
+    kernels.bucket_rebuild(len(points), xs, ys, bhead, bnext, ccount, x0, y0, _BUCKET_M, nbx, nby)
+    _nearest_all(q, xs, ys, bhead, bnext, ccount, x0, y0, _BUCKET_M, nbx, nby, out)
+    return out
 
 
 @numba.njit(cache=True)
-def _scan_bucket(qx: float, qy: float, b: int, xs: FloatArray, ys: FloatArray,  # noqa: PLR0917
-                 starts: npt.NDArray[np.int64], best2: float) -> float:
-    for i in range(starts[b], starts[b + 1]):
-        dx = xs[i] - qx
-        dy = ys[i] - qy
-        d2 = dx * dx + dy * dy
-        best2 = min(best2, d2)
-    return best2
-
-
-@numba.njit(cache=True)
-def _nearest(qx: float, qy: float, xs: FloatArray, ys: FloatArray,  # noqa: PLR0917
-             starts: npt.NDArray[np.int64], x0: float, y0: float, nbx: int, nby: int,
-             bsize: float) -> float:
-    """Distance from (qx, qy) to the closest indexed point (inf when there is none).
-
-    Rings of buckets around the query's bucket, until the next ring cannot hold a closer
-    point: a bucket ``k`` rings away is at least ``(k - 1) * bsize`` from the query.
-    """
-    if xs.shape[0] == 0:
-        return math.inf
-    cx = math.floor((qx - x0) / bsize)
-    cy = math.floor((qy - y0) / bsize)
-    k_max = max(abs(cx), abs(cx - (nbx - 1)), abs(cy), abs(cy - (nby - 1)))
-    best2 = math.inf
-    for k in range(k_max + 1):
-        if k == 0:
-            if 0 <= cx < nbx and 0 <= cy < nby:
-                best2 = _scan_bucket(qx, qy, cy * nbx + cx, xs, ys, starts, best2)
-        else:
-            lo_x = max(cx - k, 0)
-            hi_x = min(cx + k, nbx - 1)
-            for iy in (cy - k, cy + k):
-                if 0 <= iy < nby:
-                    for ix in range(lo_x, hi_x + 1):
-                        best2 = _scan_bucket(qx, qy, iy * nbx + ix, xs, ys, starts, best2)
-            lo_y = max(cy - k + 1, 0)
-            hi_y = min(cy + k - 1, nby - 1)
-            for ix in (cx - k, cx + k):
-                if 0 <= ix < nbx:
-                    for iy in range(lo_y, hi_y + 1):
-                        best2 = _scan_bucket(qx, qy, iy * nbx + ix, xs, ys, starts, best2)
-        reach = k * bsize
-        if best2 <= reach * reach:
-            break
-    return math.sqrt(best2)
+def _nearest_all(q: FloatArray, xs: FloatArray, ys: FloatArray,  # noqa: PLR0917
+                 bhead: npt.NDArray[np.int64], bnext: npt.NDArray[np.int64],
+                 ccount: npt.NDArray[np.int64], x0: float, y0: float, bsize: float, nbx: int,
+                 nby: int, out: FloatArray) -> None:
+    for i in range(q.shape[0]):
+        j = kernels.bucket_nearest(q[i, 0], q[i, 1], xs, ys, bhead, bnext, ccount, x0, y0,
+                                   bsize, nbx, nby)
+        dx = xs[j] - q[i, 0]
+        dy = ys[j] - q[i, 1]
+        out[i] = math.sqrt(dx * dx + dy * dy)
 
 
 _EXP_CUTOFF = 60.0
@@ -283,73 +236,6 @@ _EXP_CUTOFF = 60.0
 def _gauss(x: float, y: float, sx: float, sy: float) -> float:
     e = x * x / (2.0 * sx * sx) + y * y / (2.0 * sy * sy)
     return math.exp(-e) if e < _EXP_CUTOFF else 0.0
-
-
-@numba.njit(cache=True)
-def _nearest_all(q: FloatArray, xs: FloatArray, ys: FloatArray,  # noqa: PLR0917
-                 starts: npt.NDArray[np.int64], x0: float, y0: float, nbx: int, nby: int,
-                 bsize: float, out: FloatArray) -> None:
-    for i in range(q.shape[0]):
-        out[i] = _nearest(q[i, 0], q[i, 1], xs, ys, starts, x0, y0, nbx, nby, bsize)
-
-
-@numba.njit(cache=True)
-def _nearest_lattice(xs: FloatArray, ys: FloatArray, col_x: FloatArray,
-                     row_y: FloatArray, out: FloatArray) -> None:
-    """Nearest-point distances at every lattice point ``(row_y[r], col_x[c])`` into
-    ``out[r, c]``, row by row: the lower envelope of the parabolas ``(x - px)² + (y - py)²``
-    over the points (``xs`` sorted ascending), as in Felzenszwalb & Huttenlocher's distance
-    transform with real-valued apexes; the winner's distance is then computed exactly as
-    the point query computes it (``col_x`` ascending)."""
-    n = xs.shape[0]
-    v = np.empty(n, np.int64)
-    z = np.empty(n + 1)
-    h = np.empty(n)
-    for r in range(row_y.shape[0]):
-        y = row_y[r]
-        for i in range(n):
-            dy = ys[i] - y
-            h[i] = dy * dy
-        k = -1
-        for i in range(n):
-            if k < 0:
-                k = 0
-                v[0] = i
-                z[0] = -math.inf
-                z[1] = math.inf
-                continue
-            while True:
-                j = v[k]
-                if xs[i] == xs[j]:
-                    if h[i] >= h[j]:
-                        break  # the same column, farther: never below j
-                    if k == 0:
-                        v[0] = i  # the same column, nearer: replaces j
-                        break
-                    k -= 1
-                    continue
-                s = ((h[i] + xs[i] * xs[i]) - (h[j] + xs[j] * xs[j])) / (2.0 * (xs[i] - xs[j]))
-                if s <= z[k]:
-                    if k == 0:
-                        v[0] = i
-                        z[1] = math.inf
-                        break
-                    k -= 1
-                    continue
-                k += 1
-                v[k] = i
-                z[k] = s
-                z[k + 1] = math.inf
-                break
-        k = 0
-        for c in range(col_x.shape[0]):
-            x = col_x[c]
-            while z[k + 1] < x:
-                k += 1
-            j = v[k]
-            dx = xs[j] - x
-            dy = ys[j] - y
-            out[r, c] = math.sqrt(dx * dx + dy * dy)
 
 
 @numba.njit(cache=True)
@@ -408,11 +294,7 @@ def obstacle_distances(xy_m: npt.ArrayLike, scene: Scene,
                        shape: SocialShape = DEFAULT_SHAPE) -> FloatArray:
     """Distance from points ``(N, 2)`` to the closest obstacle point (``inf``: none)."""
     q = np.ascontiguousarray(np.asarray(xy_m, dtype=np.float64).reshape(-1, 2))
-    index = _point_index(_obstacle_points(scene, shape))
-    out = np.empty(len(q))
-    _nearest_all(q, index.xs, index.ys, index.starts, index.x0, index.y0, index.nbx,
-                 index.nby, _BUCKET_M, out)
-    return out
+    return _nearest_distances(q, _obstacle_points(scene, shape))
 
 
 def _features(q: FloatArray, dist: FloatArray, scene: Scene, shape: SocialShape) -> FloatArray:
@@ -453,9 +335,9 @@ def grid_features(scene: Scene, grid: GridSpec = PAPER_GRID,
     dist = np.full(grid.shape, np.inf)
     if len(pts):
         order = np.argsort(pts[:, 0], kind="stable")
-        _nearest_lattice(np.ascontiguousarray(pts[order, 0]),
-                         np.ascontiguousarray(pts[order, 1]), np.ascontiguousarray(col_x),
-                         np.ascontiguousarray(row_y), dist)
+        kernels.lattice_nearest(np.ascontiguousarray(pts[order, 0]),
+                                np.ascontiguousarray(pts[order, 1]),
+                                np.ascontiguousarray(col_x), np.ascontiguousarray(row_y), dist)
     feats = _features(centres, dist.reshape(-1), scene, shape)
     return feats.reshape(*grid.shape, N_FEATURES)
 

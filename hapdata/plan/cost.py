@@ -3,7 +3,8 @@
 A cost grid is a float64 array of the grid's shape holding a cost per metre for each cell
 (dimensionless, ≥ :data:`MIN_CELL_COST`). The cost of a segment is its line integral over
 the grid, ``Σ cell cost x length of the segment inside the cell``, computed exactly for the
-piecewise-constant field (not by sampling). With no grid, the cost is the length in metres.
+piecewise-constant field (not by sampling) by the same cell walk the planners check their
+edges with (:mod:`hapdata.kernels`). With no grid, the cost is the length in metres.
 
 The prediction transform (documented choice): ``cost = 1 + α (1 − clip(p, 0, 1))``. The 1
 keeps every metre at a positive price (RRT*'s rewiring needs strictly positive edge costs,
@@ -22,6 +23,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from hapdata import kernels
 from hapdata.errors import ConfigError
 from hapdata.grid import GridSpec
 from hapdata.results import PredictionGrid
@@ -45,8 +47,8 @@ def prediction_cost_grid(prediction: PredictionGrid, alpha: float) -> FloatArray
 def check_cost_grid(cost: npt.ArrayLike, grid: GridSpec, name: str = "cost grid") -> FloatArray:
     """A float64 copy of ``cost``, checked: the grid's shape, finite, ≥ :data:`MIN_CELL_COST`.
 
-    This is the contract for any externally supplied cost (e.g. the synth issue's social
-    cost grid); a violation raises :class:`ConfigError`.
+    This is the contract for any externally supplied cost (e.g. a social cost grid from
+    :func:`hapdata.social.social_cost_grid`); a violation raises :class:`ConfigError`.
     """
     arr = np.asarray(cost)
     if arr.shape != grid.shape:
@@ -63,47 +65,40 @@ def check_cost_grid(cost: npt.ArrayLike, grid: GridSpec, name: str = "cost grid"
     return out
 
 
-def segment_cells(a_xy_m: npt.ArrayLike, b_xy_m: npt.ArrayLike,
-                  grid: GridSpec) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64],
-                                           FloatArray]:
-    """The cells a segment crosses, in order, with the length of the segment in each.
+def segment_costs(xy_m: npt.ArrayLike, cost: npt.ArrayLike | None, grid: GridSpec, *,
+                  blocked: npt.ArrayLike | None = None) -> FloatArray:
+    """The cost of each segment of a polyline ``(K, 2)``: ``K - 1`` values.
 
-    Returns ``rows, cols, lengths_m``. The segment is cut at every crossing of a grid line;
-    each piece's cell is the one containing its midpoint. Cells may lie outside the grid.
+    A segment's cost is its line integral over ``cost`` (its length when ``cost`` is None),
+    computed exactly by walking the cells it crosses (:func:`hapdata.kernels.segment`, the
+    planners' own check); ``inf`` where it enters a ``blocked`` cell (the cells the robot
+    may not enter, already inflated; none when None) or leaves the grid.
     """
-    a = np.asarray(a_xy_m, dtype=np.float64).reshape(2)
-    b = np.asarray(b_xy_m, dtype=np.float64).reshape(2)
-    res = grid.resolution_m
-    # Continuous column / row coordinates of the ends (row grows downwards, as in GridSpec).
-    g0 = np.array([(grid.half_width_m + a[0]) / res, (grid.half_height_m - a[1]) / res])
-    g1 = np.array([(grid.half_width_m + b[0]) / res, (grid.half_height_m - b[1]) / res])
-    ts = [np.array([0.0, 1.0])]
-    for k in range(2):
-        lo, hi = sorted((g0[k], g1[k]))
-        lines = np.arange(math.floor(lo) + 1, math.ceil(hi), dtype=np.float64)
-        if len(lines) and g1[k] != g0[k]:
-            ts.append((lines - g0[k]) / (g1[k] - g0[k]))
-    t = np.unique(np.clip(np.concatenate(ts), 0.0, 1.0))
-    mid = 0.5 * (t[:-1] + t[1:])
-    cols = np.floor(g0[0] + mid * (g1[0] - g0[0])).astype(np.int64)
-    rows = np.floor(g0[1] + mid * (g1[1] - g0[1])).astype(np.int64)
-    lengths: FloatArray = np.diff(t) * float(np.linalg.norm(b - a))
-    return rows, cols, lengths
+    xy = np.ascontiguousarray(np.asarray(xy_m, dtype=np.float64).reshape(-1, 2))
+    b = np.zeros(grid.shape, np.uint8) if blocked is None else \
+        np.ascontiguousarray(blocked, dtype=np.uint8)
+    c = np.ones((1, 1)) if cost is None else np.ascontiguousarray(cost, dtype=np.float64)
+    out: FloatArray = kernels.segment_costs(xy, b, c, cost is not None,
+                                            float(grid.half_width_m), float(grid.half_height_m),
+                                            float(grid.resolution_m))
+    return out
 
 
-def path_cost(xy_m: npt.ArrayLike, cost: npt.ArrayLike | None, grid: GridSpec) -> float:
-    """The cost of a polyline ``(K, 2)``: its line integral over ``cost``, or its length.
+def path_cost(xy_m: npt.ArrayLike, cost: npt.ArrayLike | None, grid: GridSpec, *,
+              blocked: npt.ArrayLike | None = None) -> float:
+    """The cost of a polyline ``(K, 2)``: the sum of its :func:`segment_costs` (``inf``
+    when a segment enters a ``blocked`` cell); 0 for fewer than two points.
 
-    Segments leaving the grid raise ``ValueError`` (a cost is only defined inside).
+    With no cost and nothing blocked it is the length, wherever the path runs. Otherwise a
+    segment leaving the grid raises ``ValueError`` (a cost is only defined inside).
     """
     xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
-    if cost is None:
+    if cost is None and blocked is None:
         return float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum()) if len(xy) > 1 else 0.0
-    c = np.asarray(cost, dtype=np.float64)
-    total = 0.0
-    for i in range(len(xy) - 1):
-        rows, cols, lengths = segment_cells(xy[i], xy[i + 1], grid)
-        if not grid.inside(rows, cols).all():
-            raise ValueError(f"path segment {i} leaves the grid")
-        total += float((c[rows, cols] * lengths).sum())
-    return total
+    # The window is convex: a segment leaves it exactly when one of its ends lies outside.
+    rows, cols = grid.cells(xy)
+    outside = ~grid.inside(rows, cols)
+    if len(xy) > 1 and (outside[:-1] | outside[1:]).any():
+        i = int(np.flatnonzero(outside[:-1] | outside[1:])[0])
+        raise ValueError(f"path segment {i} leaves the grid")
+    return float(segment_costs(xy, cost, grid, blocked=blocked).sum())

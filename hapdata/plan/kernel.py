@@ -1,19 +1,19 @@
 """The compiled inner loop of RRT* (numba, ``cache=True``): no Python per iteration.
 
-Three parts, plain functions over arrays so that a test can call each directly:
+:func:`grow` runs RRT* iterations over a chunk of pre-drawn uniforms (4 per iteration), the
+tree in flat arrays; the driver (:mod:`hapdata.plan.rrtstar`) draws the uniforms, grows the
+arrays between chunks and turns the arrays into results. Its geometry comes from
+:mod:`hapdata.kernels`: the exact segment check and cost (:func:`~hapdata.kernels.segment`),
+and the bucket grid for nearest / near queries, which grows with the tree. The bucket edge
+starts at 4x the rewiring cap and halves (the nodes re-filed) while the tree holds at least
+one node per bucket and the edge exceeds half the rewiring radius, so a near query scans
+about 5 x 5 buckets of r/4..r/2 holding a bounded number of nodes; a nearest query grows
+rings of buckets, then rings of coarse cells, until no closer node can exist.
 
-- :func:`segment`: exact grid traversal of one segment (Amanatides & Woo), returning whether
-  it crosses only free cells and its cost (length, or the line integral of the cost grid).
-  Exact, so a path the planner accepts is collision-free at any sampling resolution.
-- a uniform bucket grid over the window for nearest / near queries. The bucket edge starts
-  at 4x the rewiring cap and halves (the nodes re-filed) while the tree holds at least one
-  node per bucket and the edge exceeds half the rewiring radius, so a near query scans
-  about 5 x 5 buckets of r/4..r/2 holding a bounded number of nodes. A nearest query
-  grows rings of buckets, then rings of coarse cells (8 x 8 buckets that count their
-  nodes, so empty space is skipped wholesale), until no closer node can exist.
-- :func:`grow`: RRT* iterations over a chunk of pre-drawn uniforms (4 per iteration), the
-  tree in flat arrays. The driver (:mod:`hapdata.plan.rrtstar`) draws the uniforms, grows
-  the arrays between chunks and turns the arrays into results.
+:func:`grow`'s arguments come in groups (numba-compatible named tuples): what is asked
+(:class:`Search`), the tree (:class:`TreeArrays`), its bucket grid (:class:`Buckets`), the
+record of improvements (:class:`Record`), per-iteration scratch space (:class:`Scratch`),
+and two state vectors carried from chunk to chunk (``ist``, ``fst``; slots below).
 
 Every choice is independent of the bucket layout (ties go to the lowest node index, and the
 few near nodes that may be rewired are visited in index order), so the tree is a function
@@ -24,11 +24,19 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
 import numpy.typing as npt
+
+from hapdata.kernels import (
+    bucket_insert,
+    bucket_near,
+    bucket_nearest,
+    bucket_rebuild,
+    segment,
+)
 
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
@@ -58,15 +66,95 @@ F_PROGRESS_COST = 2  # best cost at the last progress (convergence)
 F_BSIZE = 3  # bucket edge, metres
 N_FSTATE = 4
 
-# The kernels take many positional parameters (PLR0917): numba has no keyword-only ones.
-
-# Edge states of the near set (``near_state``).
+# Edge states of the near set (``Scratch.near_state``).
 _UNKNOWN = -1  # not traversed: its lower bound ruled it out so far
 _BLOCKED = 0
 _FREE = 1
 
 _TIME_CHECK_EVERY = 64
 """Iterations between two clock reads (each one leaves nopython mode for ~1 µs)."""
+
+
+class Search(NamedTuple):
+    """What the search is asked: the grid, the objective, the ends and the settings.
+
+    Floats must be Python floats (numba compiles one signature per argument type)."""
+
+    blocked: Arr
+    """uint8 grid of the cells the robot may not enter (row 0 at the top)."""
+    cost: F64
+    """Cost per metre per cell (a 1 x 1 dummy when ``use_cost`` is False)."""
+    use_cost: bool
+    """Line integral of ``cost`` (True) or length (False)."""
+    lb_per_m: float
+    """A lower bound of the cost per metre (the grid's minimum, a hair lower against
+    rounding; exactly 1 for length): edges whose bound already loses are not traversed."""
+    cdf: F64
+    """Cumulative sampling weights of the cells (row-major); empty: uniform only."""
+    half_w: float
+    half_h: float
+    res: float
+    start_x: float
+    start_y: float
+    goal_x: float
+    goal_y: float
+    goal_r: float
+    goal_bias: float
+    bias: float
+    step: float
+    """Steering step, metres."""
+    r_rrt: float
+    """γ of the rewiring radius ``min(r_cap, γ sqrt(log n / n))``."""
+    r_cap: float
+    max_time_s: float
+    """Time budget; 0: none."""
+    conv_iters: int
+    """Stop after this many iterations without progress beyond ``conv_tol``; 0: never."""
+    conv_tol: float
+
+
+class TreeArrays(NamedTuple):
+    """The tree, one entry per node: position, parent, cost, child lists, goal flag."""
+
+    nx: F64
+    ny: F64
+    parent: I64
+    cc: F64
+    """Cost from the root."""
+    inc: F64
+    """Cost of the edge from the parent."""
+    first_child: I64
+    next_sib: I64
+    prev_sib: I64
+    is_goal: I8
+
+
+class Buckets(NamedTuple):
+    """The tree's bucket grid (:mod:`hapdata.kernels`); its size and edge live in the state."""
+
+    bhead: I64
+    bnext: I64
+    """One entry per node."""
+    ccount: I64
+
+
+class Record(NamedTuple):
+    """Each improvement of the best cost: iteration, seconds since the start, cost."""
+
+    imp_iter: I64
+    imp_time: F64
+    imp_cost: F64
+
+
+class Scratch(NamedTuple):
+    """Per-iteration work space: the near set and its edges, rewiring candidates, a stack."""
+
+    near_idx: I64
+    near_state: I8
+    near_c: F64
+    near_lb: F64
+    cand: I64
+    stack: I64
 
 
 @numba.njit(cache=True)
@@ -76,247 +164,9 @@ def _now() -> float:
     return t  # noqa: RET504 (objmode hands values out only through assigned names)
 
 
-@numba.njit(cache=True, inline="always")
-def segment(ax: float, ay: float, bx: float, by: float, blocked: Arr,  # noqa: PLR0917
-            cost: F64, use_cost: bool, half_w: float, half_h: float,
-            res: float) -> tuple[bool, float]:
-    """``(free, cost)`` of the segment a→b: free when every cell it crosses is unblocked
-    and inside the grid; cost = length (metres) or ∫ cost ds over the crossed cells."""
-    rows, cols = blocked.shape
-    gx0 = (half_w + ax) / res
-    gy0 = (half_h - ay) / res
-    gx1 = (half_w + bx) / res
-    gy1 = (half_h - by) / res
-    c = math.floor(gx0)
-    r = math.floor(gy0)
-    c1 = math.floor(gx1)
-    r1 = math.floor(gy1)
-    dx = bx - ax
-    dy = by - ay
-    length = math.sqrt(dx * dx + dy * dy)
-    dgx = gx1 - gx0
-    dgy = gy1 - gy0
-    if dgx > 0.0:
-        sc = 1
-        tmx = (c + 1 - gx0) / dgx
-        tdx = 1.0 / dgx
-    elif dgx < 0.0:
-        sc = -1
-        tmx = (c - gx0) / dgx
-        tdx = -1.0 / dgx
-    else:
-        sc = 0
-        tmx = math.inf
-        tdx = math.inf
-    if dgy > 0.0:
-        sr = 1
-        tmy = (r + 1 - gy0) / dgy
-        tdy = 1.0 / dgy
-    elif dgy < 0.0:
-        sr = -1
-        tmy = (r - gy0) / dgy
-        tdy = -1.0 / dgy
-    else:
-        sr = 0
-        tmy = math.inf
-        tdy = math.inf
-    t = 0.0
-    acc = 0.0
-    while True:
-        if r < 0 or r >= rows or c < 0 or c >= cols or blocked[r, c]:
-            return False, math.inf
-        last = c == c1 and r == r1
-        # Step along the axis whose grid line comes first, both at once through a vertex
-        # (the cells touching it only there are not crossed); once an axis has reached
-        # the end cell's index only the other may move, so rounding cannot overshoot.
-        step_x = c != c1 and (r == r1 or tmx <= tmy)
-        step_y = r != r1 and (c == c1 or tmy <= tmx)
-        if last:
-            t_next = 1.0
-        elif step_x:
-            t_next = min(tmx, 1.0)
-        else:
-            t_next = min(tmy, 1.0)
-        if use_cost:
-            acc += cost[r, c] * (t_next - t)
-        if last:
-            break
-        t = t_next
-        if step_x:
-            c += sc
-            tmx += tdx
-        if step_y:
-            r += sr
-            tmy += tdy
-    if use_cost:
-        return True, acc * length
-    return True, length
-
-
-@numba.njit(cache=True, inline="always")
-def _bucket_of(x: float, y: float, x0: float, y0: float, bsize: float, nbx: int,  # noqa: PLR0917
-               nby: int) -> tuple[int, int]:
-    bi = int((x - x0) / bsize)
-    bj = int((y - y0) / bsize)
-    bi = min(max(bi, 0), nbx - 1)
-    bj = min(max(bj, 0), nby - 1)
-    return bi, bj
-
-
-COARSE = 8
-"""Fine buckets per side of a coarse cell; coarse cells count their nodes, so a nearest
-query far from the tree skips empty space 64 buckets at a time."""
-
-
-@numba.njit(cache=True, inline="always")
-def _scan(b: int, px: float, py: float, nx: F64, ny: F64, bhead: I64,  # noqa: PLR0917
-          bnext: I64, best: int, bestd: float) -> tuple[int, float]:
-    """The closest of bucket ``b``'s nodes and (best, bestd); lowest index on ties."""
-    n = bhead[b]
-    while n >= 0:
-        ddx = nx[n] - px
-        ddy = ny[n] - py
-        d2 = ddx * ddx + ddy * ddy
-        if d2 < bestd or (d2 == bestd and n < best):
-            bestd = d2
-            best = n
-        n = bnext[n]
-    return best, bestd
-
-
-@numba.njit(cache=True, inline="always")
-def _gap(px: float, py: float, i0: int, i1: int, j0: int, j1: int, n_i: int,  # noqa: PLR0917
-         n_j: int, x0: float, y0: float, size: float) -> float:
-    """Distance from (px, py) to the nearest inner side of the block of cells [i0, i1] x
-    [j0, j1] of edge ``size``; sides at the grid's border hide nothing (inf)."""
-    gap = math.inf
-    if i0 > 0:
-        gap = min(gap, px - (x0 + i0 * size))
-    if i1 < n_i - 1:
-        gap = min(gap, x0 + (i1 + 1) * size - px)
-    if j0 > 0:
-        gap = min(gap, py - (y0 + j0 * size))
-    if j1 < n_j - 1:
-        gap = min(gap, y0 + (j1 + 1) * size - py)
-    return gap
-
-
 @numba.njit(cache=True)
-def nearest(px: float, py: float, nx: F64, ny: F64, bhead: I64,  # noqa: PLR0917
-            bnext: I64, ccount: I64, x0: float, y0: float, bsize: float, nbx: int,
-            nby: int) -> int:
-    """Index of the node closest to (px, py) (lowest index on exact ties); -1 if none.
-
-    Rings of buckets at Chebyshev distance k = 0, 1, ... around the query's bucket. After
-    ring k every unvisited node lies outside the block of scanned buckets, so at least as
-    far as the block's nearest inner side: once the best is strictly closer, it is final.
-    Past :data:`COARSE` rings the same search continues over coarse cells, skipping
-    empty ones (the rescan of the first rings' area is cheap: it was sparse).
-    """
-    bi, bj = _bucket_of(px, py, x0, y0, bsize, nbx, nby)
-    best = -1
-    bestd = math.inf
-    for k in range(COARSE + 1):
-        for j in range(max(bj - k, 0), min(bj + k, nby - 1) + 1):
-            edge_row = j == bj - k or j == bj + k
-            i = bi - k
-            while i <= bi + k:
-                if 0 <= i < nbx:
-                    best, bestd = _scan(j * nbx + i, px, py, nx, ny, bhead, bnext, best, bestd)
-                # Inner rows of the ring: only its two end columns.
-                i += 1 if edge_row else 2 * k
-        gap = _gap(px, py, bi - k, bi + k, bj - k, bj + k, nbx, nby, x0, y0, bsize)
-        if gap == math.inf or (best >= 0 and bestd < gap * gap):
-            return best
-    csize = COARSE * bsize
-    ncx = (nbx + COARSE - 1) // COARSE
-    ncy = (nby + COARSE - 1) // COARSE
-    ci = bi // COARSE
-    cj = bj // COARSE
-    for k in range(max(ncx, ncy)):
-        for j in range(max(cj - k, 0), min(cj + k, ncy - 1) + 1):
-            edge_row = j == cj - k or j == cj + k
-            i = ci - k
-            while i <= ci + k:
-                if 0 <= i < ncx and ccount[j * ncx + i] > 0:
-                    for fj in range(j * COARSE, min((j + 1) * COARSE, nby)):
-                        # Skip the buckets wholly farther than the best so far (strictly:
-                        # a node at exactly that distance may still win on its index).
-                        ylo = y0 + fj * bsize
-                        dy = max(ylo - py, py - (ylo + bsize), 0.0)
-                        if dy * dy > bestd:
-                            continue
-                        for fi in range(i * COARSE, min((i + 1) * COARSE, nbx)):
-                            xlo = x0 + fi * bsize
-                            dx = max(xlo - px, px - (xlo + bsize), 0.0)
-                            if dx * dx + dy * dy > bestd:
-                                continue
-                            best, bestd = _scan(fj * nbx + fi, px, py, nx, ny, bhead, bnext,
-                                                best, bestd)
-                i += 1 if edge_row else 2 * k
-        gap = _gap(px, py, ci - k, ci + k, cj - k, cj + k, ncx, ncy, x0, y0, csize)
-        if gap == math.inf or (best >= 0 and bestd < gap * gap):
-            break
-    return best
-
-
-@numba.njit(cache=True, inline="always")
-def _insert(q: int, x: float, y: float, bhead: I64, bnext: I64, ccount: I64,  # noqa: PLR0917
-            x0: float, y0: float, bsize: float, nbx: int, nby: int) -> None:
-    """File node ``q`` at (x, y) into its bucket and count it in its coarse cell."""
-    bi, bj = _bucket_of(x, y, x0, y0, bsize, nbx, nby)
-    b = bj * nbx + bi
-    bnext[q] = bhead[b]
-    bhead[b] = q
-    ccount[(bj // COARSE) * ((nbx + COARSE - 1) // COARSE) + bi // COARSE] += 1
-
-
-@numba.njit(cache=True)
-def near(px: float, py: float, radius: float, nx: F64, ny: F64,  # noqa: PLR0917
-         bhead: I64, bnext: I64, x0: float, y0: float, bsize: float,
-         nbx: int, nby: int, out: I64) -> int:
-    """Nodes within ``radius`` of (px, py) into ``out`` (in bucket order); their count.
-
-    Scans the buckets that meet the square around the disc."""
-    i0, j0 = _bucket_of(px - radius, py - radius, x0, y0, bsize, nbx, nby)
-    i1, j1 = _bucket_of(px + radius, py + radius, x0, y0, bsize, nbx, nby)
-    r2 = radius * radius
-    m = 0
-    for j in range(j0, j1 + 1):
-        for i in range(i0, i1 + 1):
-            n = bhead[j * nbx + i]
-            while n >= 0:
-                ddx = nx[n] - px
-                ddy = ny[n] - py
-                if ddx * ddx + ddy * ddy <= r2:
-                    out[m] = n
-                    m += 1
-                n = bnext[n]
-    return m
-
-
-@numba.njit(cache=True)
-def _rebuild(n: int, nx: F64, ny: F64, bhead: I64, bnext: I64,  # noqa: PLR0917
-             ccount: I64, x0: float, y0: float, bsize: float, nbx: int, nby: int) -> None:
-    """Re-file nodes ``0..n-1`` into a bucket grid of ``nbx x nby`` buckets of ``bsize``."""
-    bhead[:nbx * nby] = -1
-    ccount[:] = 0
-    for q in range(n):
-        _insert(q, nx[q], ny[q], bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
-
-
-@numba.njit(cache=True)
-def grow(u: F64, blocked: Arr, cost: F64, use_cost: bool, lb_per_m: float,  # noqa: PLR0917
-         cdf: F64, half_w: float, half_h: float, res: float,
-         start_x: float, start_y: float, goal_x: float, goal_y: float, goal_r: float,
-         goal_bias: float, bias: float, step: float, r_rrt: float, r_cap: float,
-         max_time_s: float, conv_iters: int, conv_tol: float,
-         nx: F64, ny: F64, parent: I64, cc: F64, inc: F64,
-         first_child: I64, next_sib: I64, prev_sib: I64,
-         bhead: I64, bnext: I64, ccount: I64, is_goal: I8,
-         imp_iter: I64, imp_time: F64, imp_cost: F64,
-         near_idx: I64, near_state: I8, near_c: F64, near_lb: F64, cand: I64,
-         stack: I64, ist: I64, fst: F64) -> int:
+def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PLR0917
+         record: Record, scratch: Scratch, ist: I64, fst: F64) -> int:
     """Run one RRT* iteration per row of ``u`` (uniforms in [0, 1), shape ``(K, 4)``).
 
     Node arrays must have room for ``K`` more nodes (one per iteration at most); the
@@ -327,10 +177,26 @@ def grow(u: F64, blocked: Arr, cost: F64, use_cost: bool, lb_per_m: float,  # no
     prediction cell by inverse CDF; ``u2, u3`` place the point), steer from the nearest node
     by at most ``step``, keep the new node if that edge is free, choose the cheapest free
     parent among the nodes within ``r = min(r_cap, r_rrt sqrt(log n / n))``, then rewire
-    each near node through the new one when that is strictly cheaper. ``lb_per_m`` is a
-    lower bound of the cost per metre (the cost grid's minimum, a hair lower against
-    rounding; exactly 1 for length): edges whose bound already loses are not traversed.
+    each near node through the new one when that is strictly cheaper. Edges whose cost
+    bound (``lb_per_m`` x length) already loses are not traversed.
     """
+    blocked, cost, use_cost, lb_per_m, cdf = (search.blocked, search.cost, search.use_cost,
+                                              search.lb_per_m, search.cdf)
+    half_w, half_h, res = search.half_w, search.half_h, search.res
+    start_x, start_y = search.start_x, search.start_y
+    goal_x, goal_y, goal_r = search.goal_x, search.goal_y, search.goal_r
+    goal_bias, bias, step = search.goal_bias, search.bias, search.step
+    r_rrt, r_cap, max_time_s = search.r_rrt, search.r_cap, search.max_time_s
+    conv_iters, conv_tol = search.conv_iters, search.conv_tol
+    nx, ny, parent, cc, inc = tree.nx, tree.ny, tree.parent, tree.cc, tree.inc
+    first_child, next_sib, prev_sib, is_goal = (tree.first_child, tree.next_sib,
+                                                tree.prev_sib, tree.is_goal)
+    bhead, bnext, ccount = buckets.bhead, buckets.bnext, buckets.ccount
+    imp_iter, imp_time, imp_cost = record.imp_iter, record.imp_time, record.imp_cost
+    near_idx, near_state, near_c, near_lb, cand, stack = (
+        scratch.near_idx, scratch.near_state, scratch.near_c, scratch.near_lb, scratch.cand,
+        scratch.stack)
+
     x0 = -half_w
     y0 = -half_h
     width = 2.0 * half_w
@@ -357,7 +223,7 @@ def grow(u: F64, blocked: Arr, cost: F64, use_cost: bool, lb_per_m: float,  # no
         first_child[0] = -1
         next_sib[0] = -1
         prev_sib[0] = -1
-        _insert(0, start_x, start_y, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+        bucket_insert(0, start_x, start_y, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
         ist[I_NODES] = 1
         ddx = start_x - goal_x
         ddy = start_y - goal_y
@@ -392,7 +258,7 @@ def grow(u: F64, blocked: Arr, cost: F64, use_cost: bool, lb_per_m: float,  # no
 
         # --- extend
         n_nodes = ist[I_NODES]
-        nn = nearest(sx, sy, nx, ny, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+        nn = bucket_nearest(sx, sy, nx, ny, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
         ddx = sx - nx[nn]
         ddy = sy - ny[nn]
         d = math.sqrt(ddx * ddx + ddy * ddy)
@@ -421,11 +287,11 @@ def grow(u: F64, blocked: Arr, cost: F64, use_cost: bool, lb_per_m: float,  # no
             bsize *= 0.5
             nbx = math.ceil(width / bsize)
             nby = math.ceil(height / bsize)
-            _rebuild(n_nodes, nx, ny, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+            bucket_rebuild(n_nodes, nx, ny, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
             fst[F_BSIZE] = bsize
             ist[I_NBX] = nbx
             ist[I_NBY] = nby
-        m = near(qx, qy, radius, nx, ny, bhead, bnext, x0, y0, bsize, nbx, nby, near_idx)
+        m = bucket_near(qx, qy, radius, nx, ny, bhead, bnext, x0, y0, bsize, nbx, nby, near_idx)
         # The winner is the cheapest candidate; on a tie the nearest node, then the lowest
         # index: a rule that does not depend on the order of the near set.
         best_p = nn
@@ -467,7 +333,7 @@ def grow(u: F64, blocked: Arr, cost: F64, use_cost: bool, lb_per_m: float,  # no
         if first_child[best_p] >= 0:
             prev_sib[first_child[best_p]] = q
         first_child[best_p] = q
-        _insert(q, qx, qy, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+        bucket_insert(q, qx, qy, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
         ist[I_NODES] = n_nodes + 1
         best = ist[I_BEST]
         best_cost = fst[F_BEST]

@@ -2,8 +2,10 @@
 
 Planners are interchangeable behind :func:`plan` (as in Neural A*): each takes a
 :class:`PlanningProblem`, its own config and a seed, and returns a :class:`PlanOutcome`.
-RRT* is registered here; another planner (e.g. the synth issue's grid planner) registers
-itself with :func:`register_planner` under its config's ``planner`` name.
+The built-in planners are the table below, by their config's ``planner`` name:
+``rrtstar`` (:func:`~hapdata.plan.rrtstar.plan_rrtstar`) and ``grid``
+(:func:`~hapdata.plan.gridplan.plan_grid`). A planner from outside hapdata joins them with
+:func:`register_planner`.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from typing import Any, ClassVar, Protocol
 
 from hapdata.errors import ConfigError
 from hapdata.plan.config import RRTStarConfig
+from hapdata.plan.gridplan import GridPlannerConfig, plan_grid
 from hapdata.plan.outcome import PlanOutcome
 from hapdata.plan.problem import PlanningProblem
 from hapdata.plan.rrtstar import plan_rrtstar
@@ -28,11 +31,16 @@ class PlannerConfig(Protocol):
 
 PlannerFn = Callable[[PlanningProblem, Any, int], PlanOutcome]
 
-_PLANNERS: dict[str, PlannerFn] = {RRTStarConfig.planner: plan_rrtstar}
+_PLANNERS: dict[str, PlannerFn] = {
+    RRTStarConfig.planner: plan_rrtstar,
+    GridPlannerConfig.planner: plan_grid,
+}
+"""Every planner :func:`plan` can run, by name: the built-in ones, then those registered."""
 
 
 def register_planner(name: str, planner: PlannerFn) -> None:
-    """Make ``planner`` the one :func:`plan` runs for configs whose ``planner`` is ``name``."""
+    """Make ``planner`` the one :func:`plan` runs for configs whose ``planner`` is ``name``
+    (the extension hook for planners from outside hapdata; a built-in name is replaced)."""
     _PLANNERS[name] = planner
 
 

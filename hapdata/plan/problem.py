@@ -27,7 +27,7 @@ import numpy.typing as npt
 from hapdata.episode import Episode
 from hapdata.errors import ConfigError
 from hapdata.grid import AUTHORS_STYLE, PAPER_GRID, GridSpec, RasterStyle
-from hapdata.plan.cost import check_cost_grid
+from hapdata.plan.cost import check_cost_grid, prediction_cost_grid
 from hapdata.results import PredictionGrid
 from hapdata.scene import frozen_array
 
@@ -217,3 +217,30 @@ def problem_from_episode(episode: Episode, prediction: PredictionGrid | None = N
         episode.input_grid, grid=episode.grid, style=episode.style, goal_xy_m=goal,
         prediction=prediction, social_cost=social_cost, episode_id=episode.episode_id,
     )
+
+
+# --- what every planner on the grid derives from a problem ------------------------------------
+
+
+def blocked_cells(problem: PlanningProblem, robot_radius_m: float,
+                  people_as_obstacles: bool) -> npt.NDArray[np.bool_]:
+    """The cells the robot's centre may not enter: obstacles (and people, if asked)
+    inflated by the robot radius."""
+    mask = np.array(problem.obstacles, dtype=np.bool_)
+    if people_as_obstacles and problem.people is not None:
+        mask |= problem.people
+    return inflate(mask, robot_radius_m, problem.grid)
+
+
+def objective_grid(problem: PlanningProblem, cost: str,
+                   prediction_alpha: float) -> FloatArray | None:
+    """The per-metre cost grid of an objective; None for plain length."""
+    if cost == "length":
+        return None
+    if cost == "prediction":
+        if problem.prediction is None:
+            raise ConfigError("cost 'prediction' needs a prediction in the planning problem")
+        return prediction_cost_grid(problem.prediction, prediction_alpha)
+    if problem.social_cost is None:
+        raise ConfigError("cost 'social' needs a social cost grid in the planning problem")
+    return np.asarray(problem.social_cost, dtype=np.float64)

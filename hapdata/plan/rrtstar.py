@@ -27,11 +27,11 @@ import numpy.typing as npt
 
 from hapdata.errors import ConfigError
 from hapdata.grid import GridSpec
+from hapdata.kernels import COARSE
 from hapdata.plan import kernel
 from hapdata.plan.config import RRTStarConfig
-from hapdata.plan.cost import prediction_cost_grid
 from hapdata.plan.outcome import PlanOutcome
-from hapdata.plan.problem import PlanningProblem, inflate
+from hapdata.plan.problem import PlanningProblem, blocked_cells, objective_grid
 from hapdata.results import PlanStats, Tree
 from hapdata.scene import Path2D
 
@@ -59,31 +59,6 @@ def rewire_gamma(config: RRTStarConfig, grid: GridSpec) -> float:
     d = 2.0
     area = (2.0 * grid.half_width_m) * (2.0 * grid.half_height_m)
     return float(config.rewire_factor * (2.0 * (1.0 + 1.0 / d) * area / math.pi) ** (1.0 / d))
-
-
-def blocked_cells(problem: PlanningProblem, robot_radius_m: float,
-                  people_as_obstacles: bool) -> npt.NDArray[np.bool_]:
-    """The cells the robot's centre may not enter: obstacles (and people, if asked)
-    inflated by the robot radius. Shared by every planner on the grid."""
-    mask = np.array(problem.obstacles, dtype=np.bool_)
-    if people_as_obstacles and problem.people is not None:
-        mask |= problem.people
-    return inflate(mask, robot_radius_m, problem.grid)
-
-
-def objective_grid(problem: PlanningProblem, cost: str,
-                   prediction_alpha: float) -> FloatArray | None:
-    """The per-metre cost grid of an objective; None for plain length. Shared by every
-    planner on the grid."""
-    if cost == "length":
-        return None
-    if cost == "prediction":
-        if problem.prediction is None:
-            raise ConfigError("cost 'prediction' needs a prediction in the planning problem")
-        return prediction_cost_grid(problem.prediction, prediction_alpha)
-    if problem.social_cost is None:
-        raise ConfigError("cost 'social' needs a social cost grid in the planning problem")
-    return np.asarray(problem.social_cost, dtype=np.float64)
 
 
 def blocked_grid(problem: PlanningProblem, config: RRTStarConfig) -> npt.NDArray[np.bool_]:
@@ -196,8 +171,7 @@ def plan_rrtstar(problem: PlanningProblem, config: RRTStarConfig, seed: int = 0)
     # Room for the bucket grid to halve _BUCKET_HALVINGS times as the radius shrinks.
     bhead = np.full((nbx << _BUCKET_HALVINGS) * (nby << _BUCKET_HALVINGS) + 4, -1, np.int64)
     # Coarse cells: a 64th of the buckets, plus a partial row and column at the borders.
-    ccount = np.zeros(len(bhead) // kernel.COARSE ** 2 + ((nbx + nby) << _BUCKET_HALVINGS) + 4,
-                      np.int64)
+    ccount = np.zeros(len(bhead) // COARSE ** 2 + ((nbx + nby) << _BUCKET_HALVINGS) + 4, np.int64)
     first = config.max_iterations + 1 if config.max_iterations else _INITIAL_CAPACITY
     tree = _Tree.empty(min(first, _INITIAL_CAPACITY))
     ist = np.zeros(kernel.N_ISTATE, np.int64)
@@ -211,12 +185,16 @@ def plan_rrtstar(problem: PlanningProblem, config: RRTStarConfig, seed: int = 0)
     # Length is computed by the same expression as the bound: exact. A grid cost sums
     # cells, so its bound gives up a relative 1e-9 against rounding.
     lb_per_m = 1.0 if cost is None else float(cost_arr.min()) * (1.0 - 1e-9)
-    geometry = (float(grid.half_width_m), float(grid.half_height_m), float(grid.resolution_m),
-                float(start[0]), float(start[1]), float(problem.goal_xy_m[0]),
-                float(problem.goal_xy_m[1]))
-    floats = (float(config.goal_radius_m), float(config.goal_bias), float(config.bias),
-              float(config.steer_step_m), rewire_gamma(config, grid), float(cap),
-              float(config.max_time_s))
+    search = kernel.Search(
+        blocked=blocked_u8, cost=cost_arr, use_cost=cost is not None, lb_per_m=lb_per_m,
+        cdf=cdf, half_w=float(grid.half_width_m), half_h=float(grid.half_height_m),
+        res=float(grid.resolution_m), start_x=float(start[0]), start_y=float(start[1]),
+        goal_x=float(problem.goal_xy_m[0]), goal_y=float(problem.goal_xy_m[1]),
+        goal_r=float(config.goal_radius_m), goal_bias=float(config.goal_bias),
+        bias=float(config.bias), step=float(config.steer_step_m),
+        r_rrt=rewire_gamma(config, grid), r_cap=float(cap), max_time_s=float(config.max_time_s),
+        conv_iters=int(config.convergence_iterations),
+        conv_tol=float(config.convergence_rel_tol))
 
     reason = kernel.CHUNK_DONE
     while True:
@@ -229,12 +207,14 @@ def plan_rrtstar(problem: PlanningProblem, config: RRTStarConfig, seed: int = 0)
         need = int(ist[kernel.I_NODES]) + k + 1
         tree.reserve(max(need, int(ist[kernel.I_IMPROVED]) + k + 1))
         reason = kernel.grow(
-            u, blocked_u8, cost_arr, cost is not None, lb_per_m, cdf, *geometry, *floats,
-            config.convergence_iterations, float(config.convergence_rel_tol),
-            tree.nx, tree.ny, tree.parent, tree.cc, tree.inc, tree.first_child, tree.next_sib,
-            tree.prev_sib, bhead, tree.bnext, ccount, tree.is_goal, tree.imp_iter,
-            tree.imp_time, tree.imp_cost, tree.near_idx, tree.near_state, tree.near_c,
-            tree.near_lb, tree.cand, tree.stack, ist, fst,
+            u, search,
+            kernel.TreeArrays(tree.nx, tree.ny, tree.parent, tree.cc, tree.inc,
+                              tree.first_child, tree.next_sib, tree.prev_sib, tree.is_goal),
+            kernel.Buckets(bhead, tree.bnext, ccount),
+            kernel.Record(tree.imp_iter, tree.imp_time, tree.imp_cost),
+            kernel.Scratch(tree.near_idx, tree.near_state, tree.near_c, tree.near_lb,
+                           tree.cand, tree.stack),
+            ist, fst,
         )
         if reason != kernel.CHUNK_DONE:
             break

@@ -4,14 +4,16 @@
 (MCAP, the same format as ingested ones) in parallel; ``generate_episode(config, seed, i)``
 makes one. Scenes come from ROS map_server maps (:func:`load_map`) or procedural worlds
 (:func:`procedural_map`); obstacles reach the grid as simulated laser points
-(:func:`cast_laser`); the expert is the plan stage's RRT* or the optimal grid planner
-(:class:`GridPlannerConfig`, registered with :func:`hapdata.plan.plan` as ``grid``) on
+(:func:`cast_laser`); the expert is one of the plan stage's planners, RRT* or the optimal
+grid planner (:class:`hapdata.plan.GridPlannerConfig`, re-exported here), on
 :mod:`hapdata.social`'s cost. Recipes (:func:`load_synth_recipe`) build whole datasets with
 their split; :func:`write_contact_sheet` previews episodes. See docs/synth.md.
 """
 
+from hapdata.plan import (
+    GridPlannerConfig,  # kept here: docs named it hapdata.synth's before it moved
+)
 from hapdata.synth.config import EXPERTS, PeopleConfig, SynthConfig
-from hapdata.synth.distance import distance_to
 from hapdata.synth.expert import ExpertPath, expert_path, planning_problem
 from hapdata.synth.generate import (
     CONFIG_FILE,
@@ -24,7 +26,6 @@ from hapdata.synth.generate import (
     generate_episode,
     resolve_maps,
 )
-from hapdata.synth.gridplan import GridPlannerConfig, plan_grid, reachable
 from hapdata.synth.maps import OccupancyMap, load_map, parse_map_yaml
 from hapdata.synth.preview import contact_sheet, preview_indices, write_contact_sheet
 from hapdata.synth.procedural import PROCEDURAL_KINDS, procedural_map
@@ -37,7 +38,6 @@ from hapdata.synth.recipe import (
     recipe_split,
 )
 from hapdata.synth.sampler import Scenario, World, prepare_world, sample_scenario
-from hapdata.synth.smooth import shortcut
 from hapdata.synth.window import window_masks
 
 __all__ = [
@@ -60,7 +60,6 @@ __all__ = [
     "build_recipe",
     "cast_laser",
     "contact_sheet",
-    "distance_to",
     "episode_id",
     "episode_rng",
     "expert_path",
@@ -69,16 +68,13 @@ __all__ = [
     "load_map",
     "load_synth_recipe",
     "parse_map_yaml",
-    "plan_grid",
     "planning_problem",
     "prepare_world",
     "preview_indices",
     "procedural_map",
-    "reachable",
     "recipe_split",
     "resolve_maps",
     "sample_scenario",
-    "shortcut",
     "window_masks",
     "write_contact_sheet",
 ]

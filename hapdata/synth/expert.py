@@ -8,13 +8,13 @@ the social cost grid of the scene (:func:`hapdata.social.social_cost_grid`).
 - ``rrtstar``: the plan stage's RRT* (:func:`hapdata.plan.plan`, ``cost="social"``), run for
   ``rrt_iterations`` iterations (deterministic for its seed); its path ends inside the 0.2 m
   goal region and is extended to the goal point itself.
-- ``grid``: the optimal 8-connected grid planner (:mod:`hapdata.synth.gridplan`).
+- ``grid``: the optimal 8-connected grid planner (:class:`hapdata.plan.GridPlannerConfig`).
 
-With ``smooth`` both paths are shortcut (:mod:`hapdata.synth.smooth`), never at a higher
+With ``smooth`` both paths are shortcut (:func:`hapdata.plan.shortcut`), never at a higher
 cost; with ``round_corners_m`` their corners are then rounded where that is free and costs
 at most 2 % more (and never more than a free straight line). A path is accepted only if it
 starts at the robot, ends at the goal and every segment is free of the inflated obstacles
-(the RRT* kernel's exact traversal).
+(the planners' exact cell walk, :func:`hapdata.plan.segment_costs`).
 """
 
 from __future__ import annotations
@@ -25,11 +25,19 @@ import numpy as np
 import numpy.typing as npt
 
 from hapdata.grid import PAPER_GRID, GridSpec
-from hapdata.plan import PlanningProblem, RRTStarConfig, blocked_cells, plan
+from hapdata.plan import (
+    GridPlannerConfig,
+    PlanningProblem,
+    RRTStarConfig,
+    blocked_cells,
+    path_cost,
+    plan,
+    round_corners,
+    segment_costs,
+    shortcut,
+)
 from hapdata.synth.config import SynthConfig
-from hapdata.synth.gridplan import GridPlannerConfig
 from hapdata.synth.sampler import Scenario
-from hapdata.synth.smooth import path_cost_exact, round_corners, segment_costs, shortcut
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -41,8 +49,8 @@ def _rounding_budget(xy: FloatArray, blocked: npt.NDArray[np.uint8], cost: Float
                      grid: GridSpec) -> float:
     """The most a rounded path may cost: 2 % over the path, and below the straight line
     from start to goal when that line is free (the expert stays cheaper than it)."""
-    budget = path_cost_exact(xy, blocked, cost, True, grid) * (1.0 + ROUNDING_COST_TOLERANCE)
-    straight = path_cost_exact(np.stack([xy[0], xy[-1]]), blocked, cost, True, grid)
+    budget = path_cost(xy, cost, grid, blocked=blocked) * (1.0 + ROUNDING_COST_TOLERANCE)
+    straight = path_cost(np.stack([xy[0], xy[-1]]), cost, grid, blocked=blocked)
     return min(budget, straight)
 
 
@@ -96,11 +104,11 @@ def expert_path(scenario: Scenario, cost_grid: npt.ArrayLike, config: SynthConfi
         if np.any(xy[-1] != goal):
             xy = np.vstack([xy, goal])
         if config.smooth:
-            xy = shortcut(xy, blocked, cost, True, grid)
+            xy = shortcut(xy, cost, grid, blocked=blocked)
     if config.round_corners_m > 0 and len(xy) > 2:
-        xy = round_corners(xy, blocked, cost, True, grid, radius_m=config.round_corners_m,
+        xy = round_corners(xy, cost, grid, radius_m=config.round_corners_m, blocked=blocked,
                            max_cost=_rounding_budget(xy, blocked, cost, grid))
-    seg = segment_costs(xy, blocked, cost, True, grid)
+    seg = segment_costs(xy, cost, grid, blocked=blocked)
     if len(xy) < 2 or not np.isfinite(seg).all() or np.any(xy[0] != 0.0) \
             or np.any(xy[-1] != goal):
         return None

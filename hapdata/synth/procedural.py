@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hapdata.errors import ConfigError
+from hapdata.kernels import distance_to
 from hapdata.synth.maps import OccupancyMap
 
 BoolGrid = npt.NDArray[np.bool_]
@@ -236,8 +237,6 @@ def _corridors(rng: np.random.Generator, n: int, res: float) -> BoolGrid:
 
 def _core(corridor: BoolGrid, res: float) -> BoolGrid:
     """The middle of each corridor (cells ≥ 0.7 m from its sides), kept free of clutter."""
-    from hapdata.synth.distance import distance_to
-
     clear = distance_to(~corridor, res)
     out: BoolGrid = clear >= 0.7
     return out

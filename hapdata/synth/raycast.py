@@ -13,11 +13,13 @@ the default noise is 0. People are in the cloud: every tracked person has laser 
 0.05-0.23 m from their centre, on an outline of about 0.12 m (along the heading) by 0.24 m
 (across) half-axes, which the raster's 0.3 m person disc then covers.
 
-The cast is exact on the grid (Amanatides & Woo traversal): a beam stops where it enters
-the first opaque cell, so every point lies on the boundary of an opaque cell that borders
-the free cell the beam came from. Opaque: occupied cells and, by default, unknown cells
-(outside the image too): in the authors' SLAM maps some walls are unknown rather than
-occupied pixels, and a beam through such a gap would otherwise hit nothing.
+The cast is exact on the grid: a beam is the planners' cell walk
+(:func:`hapdata.kernels.walk`, Amanatides & Woo) of the segment to its maximum range, and
+stops where it enters the first opaque cell, so every point lies on the boundary of an
+opaque cell that borders the free cell the beam came from. Opaque: occupied cells and, by
+default, unknown cells (outside the image too): in the authors' SLAM maps some walls are
+unknown rather than occupied pixels, and a beam through such a gap would otherwise hit
+nothing.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hapdata.errors import ConfigError
+from hapdata.kernels import WALK_BLOCKED, WALK_OUTSIDE, walk
 from hapdata.scene import Pose2D
 from hapdata.synth.maps import OccupancyMap
 
@@ -109,59 +112,26 @@ class LaserConfig:
 
 
 def opaque_grid(world: OccupancyMap, unknown_blocks: bool) -> UInt8Grid:
-    """1 where a beam stops, image row order."""
+    """1 where a beam stops; rows bottom-up (row 0 is the image's last row), so that a
+    cell's row grows with the image frame's ``v`` as :func:`hapdata.kernels.walk` needs."""
     mask = ~world.free if unknown_blocks else world.occupied
-    return np.ascontiguousarray(mask, dtype=np.uint8)
+    return np.ascontiguousarray(mask[::-1], dtype=np.uint8)
+
+
+_NO_COST = np.ones((1, 1))
+"""The walk's cost grid, unused by a beam."""
 
 
 @numba.njit(cache=True)
 def _cast_grid(opaque: UInt8Grid, u0: float, v0: float, dx: float, dy: float,  # noqa: PLR0917
-               res: float, max_t: float, outside_blocks: bool) -> float:
-    """Distance (metres) along the ray from image-frame (u0, v0) in direction (dx, dy)
-    to the first opaque cell, or inf within ``max_t``."""
-    rows, cols = opaque.shape
-    gx = u0 / res
-    gy = v0 / res
-    ix = math.floor(gx)
-    iy = math.floor(gy)
-    if dx > 0.0:
-        sx = 1
-        t_x = (ix + 1 - gx) * res / dx
-        dt_x = res / dx
-    elif dx < 0.0:
-        sx = -1
-        t_x = (gx - ix) * res / -dx
-        dt_x = res / -dx
-    else:
-        sx = 0
-        t_x = math.inf
-        dt_x = math.inf
-    if dy > 0.0:
-        sy = 1
-        t_y = (iy + 1 - gy) * res / dy
-        dt_y = res / dy
-    elif dy < 0.0:
-        sy = -1
-        t_y = (gy - iy) * res / -dy
-        dt_y = res / -dy
-    else:
-        sy = 0
-        t_y = math.inf
-        dt_y = math.inf
-    t = 0.0
-    while t <= max_t:
-        if ix < 0 or ix >= cols or iy < 0 or iy >= rows:
-            return t if outside_blocks else math.inf
-        if opaque[rows - 1 - iy, ix]:
-            return t
-        if t_x < t_y:
-            t = t_x
-            t_x += dt_x
-            ix += sx
-        else:
-            t = t_y
-            t_y += dt_y
-            iy += sy
+               res: float, max_t: float, outside_blocks: bool, no_cost: FloatArray) -> float:
+    """Distance (metres) along the ray from image-frame (u0, v0) in the unit direction
+    (dx, dy) to the first opaque cell, or inf within ``max_t``: the walk of the segment to
+    the ray's end, ``t`` in metres."""
+    status, t, _ = walk(u0 / res, v0 / res, (u0 + max_t * dx) / res, (v0 + max_t * dy) / res,
+                        dx, dy, res, max_t, opaque, no_cost, False)
+    if status == WALK_BLOCKED or (status == WALK_OUTSIDE and outside_blocks):
+        return t
     return math.inf
 
 
@@ -198,10 +168,10 @@ def _cast_ellipses(ox: float, oy: float, dx: float, dy: float,  # noqa: PLR0917
 def _cast_all(opaque: UInt8Grid, u0: float, v0: float, ox: float, oy: float,  # noqa: PLR0917
               angles_img: FloatArray, angles_world: FloatArray, res: float, max_t: float,
               outside_blocks: bool, people: FloatArray, a: float, b: float,
-              out: FloatArray) -> None:
+              no_cost: FloatArray, out: FloatArray) -> None:
     for k in range(angles_img.shape[0]):
         t = _cast_grid(opaque, u0, v0, math.cos(angles_img[k]), math.sin(angles_img[k]), res,
-                       max_t, outside_blocks)
+                       max_t, outside_blocks, no_cost)
         if people.shape[0]:
             t = min(t, _cast_ellipses(ox, oy, math.cos(angles_world[k]),
                                       math.sin(angles_world[k]), people, a, b))
@@ -233,7 +203,7 @@ def cast_laser(world: OccupancyMap, sensor: Pose2D, people_xy_m: npt.ArrayLike,
     _cast_all(grid, float(uv[0]), float(uv[1]), sensor.x_m, sensor.y_m,
               np.ascontiguousarray(angles_img), np.ascontiguousarray(angles_world),
               world.resolution_m, config.max_range_m, config.unknown_blocks, people,
-              float(a), float(b), ranges)
+              float(a), float(b), _NO_COST, ranges)
     if config.range_noise_m > 0:
         if rng is None:
             raise ConfigError("cast_laser: range noise needs a random generator")

@@ -31,11 +31,10 @@ import numpy as np
 import numpy.typing as npt
 
 from hapdata.grid import PAPER_GRID, GridSpec
-from hapdata.plan import inflate
+from hapdata.kernels import distance_to
+from hapdata.plan import inflate, reachable
 from hapdata.scene import IDENTITY, People, Pose2D, Scene, wrap_angle
 from hapdata.synth.config import SynthConfig
-from hapdata.synth.distance import distance_to
-from hapdata.synth.gridplan import reachable
 from hapdata.synth.maps import OccupancyMap
 from hapdata.synth.raycast import cast_laser, opaque_grid
 from hapdata.synth.window import window_masks

@@ -3,8 +3,8 @@
 It follows the same algorithm and the same random-stream contract as
 :mod:`hapdata.plan.kernel` (iteration ``i`` uses row ``i`` of ``random_stream(seed)``), but
 with brute-force nearest / near queries over all nodes, an independent segment check
-(:func:`hapdata.plan.cost.segment_cells`, which cuts the segment at every grid line instead
-of walking cells) and whole-subtree cost recomputation with plain Python lists.
+(:func:`tests.kernel_reference.segment_reference`, which cuts the segment at every grid line
+instead of walking cells) and whole-subtree cost recomputation with plain Python lists.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from hapdata.plan import (
     random_stream,
     rewire_gamma,
     sampling_cdf,
-    segment_cells,
 )
+from tests.kernel_reference import segment_reference
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -66,16 +66,7 @@ def reference_rrtstar(problem: PlanningProblem, config: RRTStarConfig, seed: int
     r_rrt = rewire_gamma(config, grid)
 
     def edge(a: tuple[float, float], b: tuple[float, float]) -> tuple[bool, float]:
-        rows, cols, lengths = segment_cells(a, b, grid)
-        # The cells holding the ends count too, even where the segment only touches them.
-        er, ec = grid.cells([a, b])
-        rows_all, cols_all = np.concatenate([rows, er]), np.concatenate([cols, ec])
-        if not grid.inside(rows_all, cols_all).all() or blocked[rows_all, cols_all].any():
-            return False, math.inf
-        if cgrid is None:
-            dx, dy = b[0] - a[0], b[1] - a[1]
-            return True, math.sqrt(dx * dx + dy * dy)
-        return True, float((cgrid[rows, cols] * lengths).sum())
+        return segment_reference(a, b, blocked, cgrid, grid)
 
     def in_goal(p: tuple[float, float]) -> bool:
         dx, dy = p[0] - gx, p[1] - gy

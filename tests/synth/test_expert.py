@@ -1,4 +1,4 @@
-"""hapdata.synth.expert and .smooth: labels start at the robot, end at the goal, are free of
+"""hapdata.synth.expert: labels start at the robot, end at the goal, are free of
 the inflated true map and people, and are no costlier than a free straight line."""
 
 from __future__ import annotations
@@ -10,13 +10,12 @@ import numpy as np
 import pytest
 
 from hapdata.grid import PAPER_GRID
-from hapdata.plan import blocked_cells
+from hapdata.plan import blocked_cells, path_cost
 from hapdata.social import social_cost_grid
 from hapdata.synth.config import EXPERTS, SynthConfig
 from hapdata.synth.expert import expert_path, planning_problem
 from hapdata.synth.procedural import procedural_map
 from hapdata.synth.sampler import Scenario, World, prepare_world, sample_scenario
-from hapdata.synth.smooth import path_cost_exact, round_corners, segment_costs, shortcut
 from tests.synth.worlds import polyline_blocked
 
 
@@ -55,31 +54,9 @@ def test_expert_paths_are_feasible_and_no_worse_than_a_straight_line(expert: str
             clearance = world.clearance_at(s.robot_in_map.apply(dense))
             assert clearance.min() >= config.robot_radius_m - 3 * PAPER_GRID.resolution_m
             c64 = np.asarray(cost, dtype=np.float64)
-            assert path.cost == pytest.approx(path_cost_exact(xy, blocked, c64, True,
-                                                              PAPER_GRID))
-            straight = path_cost_exact(np.stack([xy[0], goal]), blocked, c64, True, PAPER_GRID)
+            assert path.cost == pytest.approx(path_cost(xy, c64, PAPER_GRID, blocked=blocked))
+            straight = path_cost(np.stack([xy[0], goal]), c64, PAPER_GRID, blocked=blocked)
             if math.isfinite(straight):
                 assert path.cost <= straight * (1 + 1e-9)
                 strictly_better += path.cost < 0.99 * straight
     assert strictly_better >= 2  # people in the way: the expert goes round them
-
-
-def test_shortcut_and_rounding_never_cost_more_than_allowed() -> None:
-    rng = np.random.default_rng(0)
-    blocked = np.zeros(PAPER_GRID.shape, np.uint8)
-    blocked[60:140, 95:105] = 1
-    cost = 0.05 + rng.random(PAPER_GRID.shape)
-    xy = np.array([[0.0, -2.5], [1.0, -2.5], [1.5, 0.0], [2.5, 1.0], [3.0, 3.0], [4.0, 4.0]])
-    before = path_cost_exact(xy, blocked, cost, True, PAPER_GRID)
-    short = shortcut(xy, blocked, cost, True, PAPER_GRID)
-    assert np.array_equal(short[0], xy[0])
-    assert np.array_equal(short[-1], xy[-1])
-    assert path_cost_exact(short, blocked, cost, True, PAPER_GRID) <= before * (1 + 1e-12)
-    rounded = round_corners(xy, blocked, cost, True, PAPER_GRID, radius_m=0.5,
-                            max_cost=before * 1.02)
-    assert len(rounded) > len(xy)
-    assert np.isfinite(segment_costs(rounded, blocked, cost, True, PAPER_GRID)).all()
-    assert path_cost_exact(rounded, blocked, cost, True, PAPER_GRID) <= before * 1.02
-    # Over budget: unchanged.
-    same = round_corners(xy, blocked, cost, True, PAPER_GRID, radius_m=0.5, max_cost=0.0)
-    np.testing.assert_array_equal(same, xy)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hapdata.errors import ConfigError
-from hapdata.synth.gridplan import reachable
+from hapdata.plan import reachable
 from hapdata.synth.procedural import PROCEDURAL_KINDS, procedural_map
 
 

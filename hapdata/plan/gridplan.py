@@ -1,6 +1,6 @@
 """The optimal grid planner: 8-connected Dijkstra over a cost grid (numba), as a planner.
 
-Registered with :func:`hapdata.plan.register_planner` under ``grid``, so
+One of the planners behind :func:`hapdata.plan.plan` (``grid``), so
 ``plan(problem, GridPlannerConfig())`` runs it like RRT*. It finds the cheapest path between
 the centres of the start's and the goal's cells over the cells the robot may enter (the
 problem's obstacles, and people if asked, inflated by the robot radius, exactly as RRT*
@@ -9,7 +9,7 @@ blocks them), moving to the 8 neighbours; a diagonal move needs both cells besid
 between the two centres, which for neighbours is exactly ``length · (c_a + c_b) / 2``, the
 value :func:`hapdata.plan.path_cost` gives it. The path is the robot's position, the cell
 centres, and the goal point; with ``smooth`` it is then shortcut
-(:mod:`hapdata.synth.smooth`), never at a higher cost.
+(:func:`hapdata.plan.shortcut`), never at a higher cost.
 
 Deterministic (no random numbers; ties broken by cell index). ``iterations`` in the stats is
 the number of cells expanded.
@@ -28,16 +28,13 @@ import numpy.typing as npt
 
 from hapdata.errors import ConfigError
 from hapdata.grid import GridSpec
-from hapdata.plan import (
-    DEFAULT_PREDICTION_ALPHA,
-    PlanningProblem,
-    PlanOutcome,
-    register_planner,
-)
-from hapdata.plan.rrtstar import blocked_cells, objective_grid
+from hapdata.plan.config import DEFAULT_PREDICTION_ALPHA
+from hapdata.plan.cost import path_cost
+from hapdata.plan.outcome import PlanOutcome
+from hapdata.plan.problem import PlanningProblem, blocked_cells, objective_grid
+from hapdata.plan.smooth import shortcut
 from hapdata.results import COST_KINDS, PlanStats, Tree
 from hapdata.scene import Path2D
-from hapdata.synth.smooth import path_cost_exact, shortcut
 
 FloatArray = npt.NDArray[np.float64]
 BoolGrid = npt.NDArray[np.bool_]
@@ -265,8 +262,8 @@ def plan_grid(problem: PlanningProblem, config: GridPlannerConfig,
     keep[1:] = np.any(np.diff(xy, axis=0) != 0, axis=1)
     xy = xy[keep]
     if config.smooth:
-        xy = shortcut(xy, b8, cost_arr, cost is not None, grid)
-    total = path_cost_exact(xy, b8, cost_arr, cost is not None, grid)
+        xy = shortcut(xy, cost, grid, blocked=b8)
+    total = path_cost(xy, cost, grid, blocked=b8)
     elapsed = time.perf_counter() - t0
     path = Path2D(xy)
     stats = PlanStats(success=True, iterations=expanded, planning_time_s=elapsed,
@@ -274,6 +271,3 @@ def plan_grid(problem: PlanningProblem, config: GridPlannerConfig,
                       path_length_m=path.length_m, cost_curve_time_s=np.array([elapsed]),
                       cost_curve_cost=np.array([total]))
     return PlanOutcome(stats=stats, path=path, tree=Tree(), status="solved", **common)
-
-
-register_planner(GridPlannerConfig.planner, plan_grid)

@@ -1,4 +1,4 @@
-"""hapdata.synth.gridplan: optimal against a plain Dijkstra, a planner behind plan()."""
+"""hapdata.plan.gridplan: optimal against a plain Dijkstra, a planner behind plan()."""
 
 from __future__ import annotations
 
@@ -11,8 +11,15 @@ import pytest
 
 from hapdata.errors import ConfigError
 from hapdata.grid import GridSpec
-from hapdata.plan import PlanningProblem, blocked_cells, path_cost, plan, planner_names
-from hapdata.synth.gridplan import GridPlannerConfig, reachable
+from hapdata.plan import (
+    GridPlannerConfig,
+    PlanningProblem,
+    blocked_cells,
+    path_cost,
+    plan,
+    planner_names,
+    reachable,
+)
 from tests.synth.worlds import polyline_blocked
 
 FloatArray = npt.NDArray[np.float64]
