@@ -1,4 +1,4 @@
-"""Path metrics shared by plan (its tests and benchmark) and eval.
+"""Path metrics shared by plan (its tests and benchmark), dataset (the index) and eval.
 
 μ is the paper's path distance: μ(ζ1, ζ2) = (D(ζ1, ζ2) + D(ζ2, ζ1)) / 2, where D is the
 mean, over the points of ζ1, of the Euclidean distance to the closest point of ζ2. The
@@ -113,3 +113,26 @@ def length_within(path_xy_m: npt.ArrayLike, centres_xy_m: npt.ArrayLike,
               ).any(axis=2)
     frac = (np.diff(cuts, axis=1) * inside).sum(axis=1)
     return float((frac * seg).sum())
+
+
+def polyline_point_distance(path_xy: FloatArray, points_xy: FloatArray) -> float:
+    """Smallest distance from a polyline ``(K, 2)`` (its segments, exactly) to any of
+    ``points_xy`` ``(N, 2)``; NaN when either is empty."""
+    if len(path_xy) == 0 or len(points_xy) == 0:
+        return math.nan
+    if len(path_xy) == 1:
+        return float(np.linalg.norm(points_xy - path_xy[0], axis=1).min())
+    a, b = path_xy[:-1], path_xy[1:]
+    ab = b - a
+    denom = np.einsum("ij,ij->i", ab, ab)
+    best = math.inf
+    for start in range(0, len(points_xy), 512):  # bounded memory for large clouds
+        p = points_xy[start:start + 512]
+        ap = p[:, None, :] - a[None, :, :]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.where(denom > 0, np.einsum("nij,ij->ni", ap, ab) / denom, 0.0)
+        t = np.clip(t, 0.0, 1.0)
+        closest = a[None, :, :] + t[:, :, None] * ab[None, :, :]
+        d = np.linalg.norm(p[:, None, :] - closest, axis=2)
+        best = min(best, float(d.min()))
+    return best

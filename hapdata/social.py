@@ -2,7 +2,8 @@
 
 One implementation for every stage: synth plans its expert paths on it, plan uses it as the
 ``social`` cost, eval counts features along paths with it (``F(ζ)``). Everything is in the
-scene frame (robot at (0, 0) facing +x, y to the left), metres.
+scene frame (robot at (0, 0) facing +x, y to the left), metres. This docstring is the
+specification (docs/synth.md points here).
 
 The five features of a point ``x`` (each in [0, 1]), after the authors' published code
 (``navigation_features/src/nav_features.cpp`` of robotics-upo/upo_robot_navigation, feature
@@ -24,21 +25,34 @@ paper's synthetic expert used):
    ``stddev_person_aside`` 1.2/1.5 = 0.8); the maximum over people.
 4. **person back**: the same Gaussian turned by π, σ = (0.8, 0.8) m, only behind the person.
 5. **person side**: the Gaussian turned by -π/2 (the person's right), σ = (0.8, 0.8/2.5 =
-   0.32) m, only on that side. The authors' feature set has the right side only (passing on
-   a person's right costs more); ``sides="both"`` adds the mirrored left Gaussian to the
-   same feature (the maximum of the two) for a left/right-symmetric cost.
+   0.32) m (``stddev_person_right`` 0.8), only on that side.
 
 Cost (per metre, dimensionless): ``c(x) = Σ_i w_i f_i(x)`` with the authors' weights for
-this feature set (``params_sim/navigation_params.yaml``): goal 0.1, obstacle 0.2, front
-0.25, back 0.15, side 0.3 (they sum to 1). Where the obstacle feature is 1 (the robot would
-touch an obstacle) the cost is the sum of the weights, as the authors return 1 there. The
-cost is floored at ``min_cost`` = 0.01 (``hapdata.plan.cost.MIN_CELL_COST``): far from
-everything near the goal the sum approaches 0, and a free metre would let paths wander.
+this feature set (``upo_launchers/params_sim/navigation_params.yaml``): goal 0.1, obstacle
+0.2, front 0.25, back 0.15, side 0.3 (they sum to 1). A path's cost is the line integral
+``∫ c ds`` (what the planners minimise, exactly; the authors used the mean of the end costs
+times the edge length, the same in the limit).
 
-A path's cost is the line integral ``∫ c ds`` (what the planners minimise; the authors used
-the mean of the end costs times the edge length, the same in the limit). The grid version
-is the point function at the cell centres (its nearest-obstacle search runs row by row over
-the lattice, which is faster and gives the same distances, tested to 1e-12).
+Choices made here, each a :class:`SocialShape` field:
+
+- The side Gaussian is on the person's right only, as in the authors' feature set (passing
+  on a person's right costs more; the real demonstrations pass people on the left 80 times,
+  on the right 66). ``sides="both"`` adds the mirrored left Gaussian to the same feature
+  (the maximum of the two) for a left/right-symmetric cost.
+- Where the obstacle feature is 1 (the robot would touch an obstacle point) the cost is the
+  sum of the weights, as the authors return 1 there (their weights sum to 1).
+- The cost is floored at ``min_cost`` = 0.01 (``hapdata.plan.MIN_CELL_COST``), also as a
+  float32: near the goal, far from everything, the sum tends to 0 and a free metre would
+  let paths wander.
+- Robot radius 0.30 m (the authors' robot: 0.345 m): the paper's published synthetic labels
+  keep their 5-px band 0.22 m from the nearest obstacle pixel, i.e. ~0.32 m for the path's
+  centre line; 0.345 m would not fit its own labels.
+
+The grid version (:func:`social_cost_grid`) is the point function at the cell centres; its
+nearest-obstacle search runs row by row over the lattice
+(:func:`hapdata.kernels.lattice_nearest`, a lower envelope of distance parabolas) instead of
+the point queries' bucket grid: the same distances (tested to 1e-12), and faster
+(BENCHMARKS.md, geometry kernels).
 """
 
 from __future__ import annotations
@@ -123,7 +137,7 @@ class SocialShape:
     """``offset`` of the obstacle feature ``offset / (d + offset)``, metres."""
     robot_radius_m: float = 0.30
     """Subtracted from the obstacle distance (the authors' inscribed radius, 0.345 m for their
-    robot; 0.30 m here, the clearance of the paper's synthetic labels, see docs/synth.md)."""
+    robot; 0.30 m here, the clearance of the paper's synthetic labels: module docstring)."""
     front_sigma_m: tuple[float, float] = (1.2, 0.8)
     """σ along and across the heading of the Gaussian in front of a person, metres."""
     back_sigma_m: tuple[float, float] = (0.8, 0.8)
@@ -135,7 +149,7 @@ class SocialShape:
     people_clear_radius_m: float = 0.6
     """Obstacle points this close to a person are ignored (they are the person), metres."""
     min_cost: float = 0.01
-    """Floor of the cost (``hapdata.plan.cost.MIN_CELL_COST``)."""
+    """Floor of the cost (``hapdata.plan.MIN_CELL_COST``)."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -325,7 +339,7 @@ def grid_features(scene: Scene, grid: GridSpec = PAPER_GRID,
 
     The same values as :func:`social_features` at the cell centres (to rounding: the
     nearest obstacle comes from a per-row lower envelope instead of a bucket search, the
-    same distance whenever both pick the same point, ~10x faster over a whole grid).
+    same distance whenever both pick the same point).
     """
     pts = _obstacle_points(scene, shape)
     rows, cols = np.indices(grid.shape)

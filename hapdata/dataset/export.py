@@ -20,9 +20,9 @@ import numpy.typing as npt
 from PIL import Image
 
 from hapdata.executor import ExecutorKind, run_batch
-from hapdata.ingest.naming import WINDOWS_FORBIDDEN
 from hapdata.mcapio import read_episode
 from hapdata.mcapio.atomic import write_atomic
+from hapdata.naming import WINDOWS_FORBIDDEN
 from hapdata.progress import ProgressMode
 
 INPUT_DIR = "input"

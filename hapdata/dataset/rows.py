@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hapdata.episode import Episode
+from hapdata.metrics import polyline_point_distance
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -24,28 +25,6 @@ COLUMNS = ("episode_id", "source", "source_sha256", "source_kind", "scenario", "
            "min_obstacle_distance_m", "duration_s", "grid_rows", "grid_cols", "resolution_m",
            "style", "licence", "hapdata_version", "file")
 """The index's columns, in order."""
-
-
-def polyline_point_distance(path_xy: FloatArray, points_xy: FloatArray) -> float:
-    """Smallest distance from a polyline ``(K, 2)`` to any of ``points_xy`` ``(N, 2)``."""
-    if len(path_xy) == 0 or len(points_xy) == 0:
-        return math.nan
-    if len(path_xy) == 1:
-        return float(np.linalg.norm(points_xy - path_xy[0], axis=1).min())
-    a, b = path_xy[:-1], path_xy[1:]
-    ab = b - a
-    denom = np.einsum("ij,ij->i", ab, ab)
-    best = math.inf
-    for start in range(0, len(points_xy), 512):  # bounded memory for large clouds
-        p = points_xy[start:start + 512]
-        ap = p[:, None, :] - a[None, :, :]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = np.where(denom > 0, np.einsum("nij,ij->ni", ap, ab) / denom, 0.0)
-        t = np.clip(t, 0.0, 1.0)
-        closest = a[None, :, :] + t[:, :, None] * ab[None, :, :]
-        d = np.linalg.norm(p[:, None, :] - closest, axis=2)
-        best = min(best, float(d.min()))
-    return best
 
 
 def episode_row(episode: Episode, file: str) -> dict[str, Any]:

@@ -38,7 +38,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.dataset.rows import polyline_point_distance
 from hapdata.episode import Episode
 from hapdata.eval.catalog import (
     FEATURE_COUNT_COLUMNS,
@@ -46,7 +45,14 @@ from hapdata.eval.catalog import (
     INTIMATE_ZONE_M,
     PERSONAL_ZONE_M,
 )
-from hapdata.metrics import DEFAULT_SPACING_M, length_within, mu, path_length, resample_polyline
+from hapdata.metrics import (
+    DEFAULT_SPACING_M,
+    length_within,
+    mu,
+    path_length,
+    polyline_point_distance,
+    resample_polyline,
+)
 from hapdata.raster import clip_path_to_window, encode_label
 from hapdata.results import PathMetrics, PlanResult
 from hapdata.scene import Scene

@@ -10,7 +10,6 @@ inside this package.
 
 from hapdata.ingest.frames import FramePairing, pair_frames
 from hapdata.ingest.images import ImageOptions, ImagePair, find_pairs, ingest_images, ingest_pair
-from hapdata.ingest.naming import episode_file_name
 from hapdata.ingest.outcome import IngestOutcome, IngestReport
 from hapdata.ingest.profile import (
     BUILTIN_PROFILES,
@@ -38,7 +37,6 @@ __all__ = [
     "Profile",
     "RobotRole",
     "TopicRole",
-    "episode_file_name",
     "find_pairs",
     "find_sources",
     "ingest_bag",

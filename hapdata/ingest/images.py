@@ -30,9 +30,9 @@ from hapdata.errors import ConfigError, EpisodeWriteError, IngestError
 from hapdata.executor import ExecutorKind, run_batch
 from hapdata.grid import AUTHORS_STYLE, GridSpec, RasterStyle
 from hapdata.ingest.hashing import sha256_file
-from hapdata.ingest.naming import episode_file_name
 from hapdata.ingest.outcome import IngestOutcome, IngestReport, existing_source_hash
 from hapdata.mcapio import write_episode
+from hapdata.naming import episode_file_name
 from hapdata.progress import ProgressMode
 from hapdata.raster import INPUT_CLASSES, classify_grey
 

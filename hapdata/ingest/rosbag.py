@@ -23,13 +23,13 @@ from hapdata.ingest.assemble import build_episode
 from hapdata.ingest.bagread import read_bag
 from hapdata.ingest.frames import pair_frames
 from hapdata.ingest.hashing import sha256_source
-from hapdata.ingest.naming import episode_file_name
 from hapdata.ingest.outcome import IngestOutcome, IngestReport, existing_source_hash
 from hapdata.ingest.profile import Profile
 from hapdata.ingest.sources import BagSource, find_sources
 from hapdata.ingest.typestore import DefinitionKey
 from hapdata.mcapio import write_episode
 from hapdata.mcapio.atomic import write_atomic
+from hapdata.naming import episode_file_name
 from hapdata.progress import ProgressMode
 
 

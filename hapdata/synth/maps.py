@@ -9,13 +9,13 @@ A map_server map is a small YAML file naming an image (PGM, or PNG...) and how t
     occupied_thresh: 0.65      # occupancy probability above which a pixel is occupied
     free_thresh: 0.196         # ... below which it is free (between: unknown)
 
-The YAML is parsed here (PyYAML is no dependency of hapdata): flat ``key: value`` lines,
-``#`` comments, numbers, plain or quoted strings and one-line ``[a, b, c]`` lists, which is
-all map_server writes. As map_server does in its default ``trinary`` mode, a pixel's
-occupancy probability is ``(255 - v) / 255`` (``v / 255`` with ``negate``; colour images
-are averaged over their channels): above ``occupied_thresh`` occupied, below
-``free_thresh`` free, otherwise unknown. ``mode: scale`` and ``mode: raw`` only change how
-unknown and intermediate values are published by map_server, so they are read the same way.
+The YAML is read with ruamel.yaml (YAML 1.2, safe loading) and must be what map_server
+writes: a flat mapping of numbers, strings and ``[a, b, c]`` lists. As map_server does in
+its default ``trinary`` mode, a pixel's occupancy probability is ``(255 - v) / 255``
+(``v / 255`` with ``negate``; colour images are averaged over their channels): above
+``occupied_thresh`` occupied, below ``free_thresh`` free, otherwise unknown. ``mode: scale``
+and ``mode: raw`` only change how unknown and intermediate values are published by
+map_server, so they are read the same way.
 
 Image rows run top (largest y) to bottom, as in the file; a pixel's centre in the world is
 ``origin ∘ ((col + 0.5) res, (rows - row - 0.5) res)``.
@@ -27,13 +27,14 @@ import hashlib
 import io
 import math
 import os
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from ruamel.yaml import YAML
+from ruamel.yaml.error import MarkedYAMLError, YAMLError
 
 from hapdata.errors import MapError
 from hapdata.scene import IDENTITY, Pose2D, frozen_array
@@ -48,8 +49,6 @@ MAP_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_
 
 MODES = ("trinary", "scale", "raw")
 
-_LINE = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\s*:\s*(.*)$")
-_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
 
 
 @dataclass(frozen=True)
@@ -149,61 +148,38 @@ class OccupancyMap:
 # --- map_server YAML -------------------------------------------------------------------------
 
 
-def _scalar(text: str, path: Path, key: str) -> Any:
-    """A YAML scalar: number, quoted or plain string, true/false."""
-    t = text.strip()
-    if len(t) >= 2 and t[0] == t[-1] and t[0] in "'\"":
-        return t[1:-1]
-    if _NUMBER.match(t):
-        return float(t) if any(ch in t for ch in ".eE") else int(t)
-    if t.lower() in ("true", "false"):
-        return t.lower() == "true"
-    if not t or t[0] in "[]{}&*!|>%@`":
-        raise MapError(path, f"{key}: cannot read the value {text.strip()!r}")
-    return t
-
-
-def _strip_comment(line: str) -> str:
-    """The line without a trailing ``# comment`` (a ``#`` inside quotes stays)."""
-    quote = ""
-    for i, ch in enumerate(line):
-        if quote:
-            if ch == quote:
-                quote = ""
-        elif ch in "'\"":
-            quote = ch
-        elif ch == "#" and (i == 0 or line[i - 1].isspace()):
-            return line[:i]
-    return line
+def _flat(value: Any) -> bool:
+    """A scalar, or a list of scalars: all a map_server map holds."""
+    scalar = (str, int, float, bool)
+    return isinstance(value, scalar) or (isinstance(value, list)
+                                         and all(isinstance(v, scalar) for v in value))
 
 
 def parse_map_yaml(text: str, path: str | os.PathLike[str] = "<map>") -> dict[str, Any]:
-    """The key/value pairs of a map_server YAML (the flat subset described above).
+    """The key/value pairs of a map_server YAML: a flat mapping of scalars and lists.
 
-    Raises :class:`MapError` naming ``path`` for anything outside that subset.
+    Raises :class:`MapError` naming ``path`` (one line) for text that is not YAML or not
+    such a mapping.
     """
     p = Path(path)
-    out: dict[str, Any] = {}
-    for n, raw in enumerate(text.splitlines(), start=1):
-        line = _strip_comment(raw).rstrip()
-        if not line.strip() or line.strip() in ("---", "..."):
-            continue
-        if line[0].isspace():
-            raise MapError(p, f"line {n}: nested or indented YAML is not a map_server map")
-        m = _LINE.match(line)
-        if m is None:
-            raise MapError(p, f"line {n}: expected 'key: value', got {raw.strip()!r}")
-        key, value = m.group(1), m.group(2).strip()
-        if key in out:
-            raise MapError(p, f"line {n}: {key!r} is given twice")
-        if value.startswith("["):
-            if not value.endswith("]"):
-                raise MapError(p, f"line {n}: {key}: a list must end on the same line")
-            inner = value[1:-1].strip()
-            out[key] = [_scalar(v, p, key) for v in inner.split(",")] if inner else []
-        else:
-            out[key] = _scalar(value, p, key)
-    return out
+    try:
+        data = YAML(typ="safe", pure=True).load(text)
+    except MarkedYAMLError as exc:
+        where = f"line {exc.problem_mark.line + 1}: " if exc.problem_mark is not None else ""
+        problem = " ".join(str(exc.problem or exc.context or "").split())
+        raise MapError(p, f"{where}not valid YAML: {problem}") from exc
+    except YAMLError as exc:
+        raise MapError(p, f"not valid YAML: {' '.join(str(exc).split())}") from exc
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise MapError(p, f"expected 'key: value' lines, got {' '.join(str(data).split())!r}")
+    for key, value in data.items():
+        if not isinstance(key, str):
+            raise MapError(p, f"expected 'key: value' lines, got the key {key!r}")
+        if not _flat(value):
+            raise MapError(p, f"{key}: nested or indented YAML is not a map_server map")
+    return dict(data)
 
 
 def _number(data: dict[str, Any], key: str, path: Path, default: float | None = None) -> float:

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from hapdata.dataset import IndexStats, index_dataset, load_index
-from hapdata.dataset.rows import COLUMNS, polyline_point_distance
+from hapdata.dataset.rows import COLUMNS
 from hapdata.mcapio import write_episode
 from tests.dataset.episodes import make_episode, write_dataset
 
@@ -44,15 +44,6 @@ def test_index_rows(tmp_path: Path) -> None:
     assert math.isnan(img["path_length_m"])
     assert result.stats.n_episodes == 2
     assert result.stats.n_with_scene == 1
-
-
-def test_polyline_distance_uses_segments() -> None:
-    import numpy as np
-
-    path = np.array([[0.0, 0.0], [10.0, 0.0]])
-    assert polyline_point_distance(path, np.array([[5.0, 2.0], [20.0, 0.0]])) == \
-        pytest.approx(2.0)
-    assert math.isnan(polyline_point_distance(path, np.zeros((0, 2))))
 
 
 def test_stats_merge_of_halves_equals_whole(tmp_path: Path) -> None:

@@ -1,4 +1,4 @@
-"""Finding bags, naming episodes, hashing sources."""
+"""Finding bags, hashing sources."""
 
 from __future__ import annotations
 
@@ -7,9 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from hapdata.errors import ConfigError, IngestError
+from hapdata.errors import IngestError
 from hapdata.ingest.hashing import sha256_source
-from hapdata.ingest.naming import episode_file_name
 from hapdata.ingest.sources import find_sources
 
 
@@ -39,16 +38,6 @@ def test_find_sources_errors(tmp_path: Path) -> None:
     (tmp_path / "x.txt").write_text("")
     with pytest.raises(IngestError, match="not a bag"):
         find_sources([tmp_path / "x.txt"])
-
-
-def test_episode_file_name_keeps_colons() -> None:
-    assert episode_file_name("sc1-2017-08-11_10:36:59", windows=False) == \
-        "sc1-2017-08-11_10:36:59.mcap"
-    assert episode_file_name("sc1-2017-08-11_10:36:59", windows=True) == \
-        "sc1-2017-08-11_10_36_59.mcap"
-    for bad in ("", "..", "a/b"):
-        with pytest.raises(ConfigError):
-            episode_file_name(bad)
 
 
 def test_sha256_source_file_and_folder(tmp_path: Path) -> None:

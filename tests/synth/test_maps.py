@@ -56,8 +56,10 @@ def test_yaml_subset() -> None:
     ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\n", "'origin' must be a list of three"),
     ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 2\n", "'negate' must be 0"),
     ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\ncolour: red\n", "unknown key"),
-    ("image: m.pgm\nresolution: 0.05\norigin: [0, 0,\n  0]\n", "same line"),
-    ("image: m.pgm\n  nested: 1\n", "nested or indented"),
+    ("image: m.pgm\nresolution: 0.05\norigin: [0, 0,\n", "line 4: not valid YAML"),
+    ("image: m.pgm\n  nested: 1\n", "line 2: not valid YAML"),
+    ("image:\n  nested: 1\n", "nested or indented"),
+    ("image: a.pgm\nimage: b.pgm\n", "duplicate key"),
     ("just some text\n", "expected 'key: value'"),
     ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.9\n", "thresholds"),
 ])

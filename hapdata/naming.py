@@ -1,4 +1,4 @@
-"""Episode ids and file names from source names.
+"""Episode ids and file names from source names: the naming rules every stage follows.
 
 An episode is named after its source: the id is the source's stem (the name without its
 ``.bag`` / ``.mcap`` / ``.db3`` / image suffix) and the file is ``<id>.mcap``. The authors' bag
