@@ -45,6 +45,18 @@ WALK_OUTSIDE = 2
 
 
 @numba.njit(cache=True, inline="always")
+def _axis(i: int, g: float, d: float, cell: float) -> tuple[int, float, float]:
+    """One axis of a walk from coordinate ``g`` (in cell ``i``) moving by ``d`` per unit of
+    ``t``: the step (-1, 0, 1), the ``t`` of the first grid line crossed, the ``t`` between
+    two lines."""
+    if d > 0.0:
+        return 1, (i + 1 - g) * cell / d, cell / d
+    if d < 0.0:
+        return -1, (i - g) * cell / d, -cell / d
+    return 0, math.inf, math.inf
+
+
+@numba.njit(cache=True, inline="always")
 def walk(gx0: float, gy0: float, gx1: float, gy1: float, dx: float, dy: float,  # noqa: PLR0917
          cell: float, t_end: float, blocked: Arr, cost: F64,
          use_cost: bool) -> tuple[int, float, float]:
@@ -70,30 +82,8 @@ def walk(gx0: float, gy0: float, gx1: float, gy1: float, dx: float, dy: float,  
     r = math.floor(gy0)
     c1 = math.floor(gx1)
     r1 = math.floor(gy1)
-    if dx > 0.0:
-        sc = 1
-        tmx = (c + 1 - gx0) * cell / dx
-        tdx = cell / dx
-    elif dx < 0.0:
-        sc = -1
-        tmx = (c - gx0) * cell / dx
-        tdx = -cell / dx
-    else:
-        sc = 0
-        tmx = math.inf
-        tdx = math.inf
-    if dy > 0.0:
-        sr = 1
-        tmy = (r + 1 - gy0) * cell / dy
-        tdy = cell / dy
-    elif dy < 0.0:
-        sr = -1
-        tmy = (r - gy0) * cell / dy
-        tdy = -cell / dy
-    else:
-        sr = 0
-        tmy = math.inf
-        tdy = math.inf
+    sc, tmx, tdx = _axis(c, gx0, dx, cell)
+    sr, tmy, tdy = _axis(r, gy0, dy, cell)
     t = 0.0
     acc = 0.0
     while True:

@@ -24,13 +24,16 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numba
 import numpy as np
 import numpy.typing as npt
 
 from hapdata.kernels import (
+    F64,
+    I64,
+    Arr,
     bucket_insert,
     bucket_near,
     bucket_nearest,
@@ -38,10 +41,7 @@ from hapdata.kernels import (
     segment,
 )
 
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
 I8 = npt.NDArray[np.int8]
-Arr = npt.NDArray[Any]
 
 # Why grow() returned.
 CHUNK_DONE = 0
