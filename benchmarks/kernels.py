@@ -14,7 +14,8 @@ each case times hapdata and its scipy anchor in the same process, alternating, b
   vs ``scipy.spatial.cKDTree`` built on the points and queried at the centres;
 - ``points``: the same points queried at 200 points of a path (eval's feature counts,
   :func:`hapdata.social.obstacle_distances`: a bucket grid built and queried) vs a
-  ``cKDTree`` built and queried.
+  ``cKDTree`` built and queried; ``points-at-cells``: the same at the 40,000 cell centres
+  (what ``lattice`` saves).
 
 scipy is the ``bench`` extra's anchor only; hapdata does not import it.
 
@@ -118,6 +119,10 @@ def main(argv: list[str] | None = None) -> int:
     path = np.stack([np.linspace(0.0, 3.0, 200), np.sin(np.linspace(0.0, 3.0, 200))], axis=1)
     cases["points"] = (lambda: obstacle_distances(path, scene),
                        lambda: cKDTree(pts).query(path)[0], f"{len(pts)} points, 200 queries")
+    # The bucket grid at every cell centre: what the lattice search saves over point queries.
+    cases["points-at-cells"] = (lambda: obstacle_distances(centres, scene),
+                                lambda: cKDTree(pts).query(centres)[0],
+                                f"{len(pts)} points, {len(centres)} queries")
 
     print(f"load average {os.getloadavg()[0]:.2f}; best of {2 * args.repeat}")
     print(f"{'case':22s} {'size':>26s} {'hapdata ms':>11s} {'scipy ms':>9s} {'ratio':>6s}"

@@ -157,17 +157,24 @@ def segment_costs(xy: F64, blocked: Arr, cost: F64, use_cost: bool,  # noqa: PLR
 # --- lower envelope of parabolas: distance transforms --------------------------------------
 
 
+_NO_SITE = 1e20
+"""Squared distance standing for "no site": far above any real grid's squared extent."""
+
+
 @numba.njit(cache=True, inline="always")
 def lower_envelope(pos: F64, height: F64, n: int, v: I64, z: F64) -> int:
     """The lower envelope of the parabolas ``(x - pos[i])² + height[i]``, ``i < n``, with
-    ``pos`` ascending (equal positions allowed): its pieces are the parabolas ``v[0..k]``,
-    piece ``j`` over ``[z[j], z[j + 1]]`` (``z[0] = -inf``, ``z[k + 1] = inf``). Returns
-    ``k`` (-1 when ``n`` is 0). ``v`` needs room for ``n``, ``z`` for ``n + 1``.
+    ``pos`` ascending (equal positions allowed; a height ≥ ``_NO_SITE`` means no parabola
+    there): its pieces are the parabolas ``v[0..k]``, piece ``j`` over ``[z[j], z[j + 1]]``
+    (``z[0] = -inf``, ``z[k + 1] = inf``). Returns ``k`` (-1 when there is no parabola).
+    ``v`` needs room for ``n``, ``z`` for ``n + 1``.
 
     Query it at ascending ``x`` with ``while z[j + 1] < x: j += 1``: ``v[j]`` is then the
     lowest parabola at ``x``."""
     k = -1
     for i in range(n):
+        if height[i] >= _NO_SITE:
+            continue
         if k < 0:
             k = 0
             v[0] = i
@@ -201,22 +208,12 @@ def lower_envelope(pos: F64, height: F64, n: int, v: I64, z: F64) -> int:
     return k
 
 
-_NO_SITE = 1e20
-"""Squared distance standing for "no site": far above any real grid's squared extent."""
-
-
 @numba.njit(cache=True)
-def _edt_1d(f: F64, n: int, d: F64, pos: F64, height: F64, v: I64,  # noqa: PLR0917
-            z: F64) -> None:
+def _edt_1d(f: F64, n: int, d: F64, ramp: F64, v: I64, z: F64) -> None:  # noqa: PLR0917
     """Squared distance transform of the sampled function ``f[:n]`` into ``d[:n]``: the
-    lower envelope of the finite samples (``< _NO_SITE``); ``_NO_SITE`` everywhere if none."""
-    m = 0
-    for q in range(n):
-        if f[q] < _NO_SITE:
-            pos[m] = q
-            height[m] = f[q]
-            m += 1
-    k = lower_envelope(pos, height, m, v, z)
+    lower envelope of the parabolas at ``ramp[q] = q`` of the finite samples (``f[q] <
+    _NO_SITE``); ``_NO_SITE`` everywhere if none."""
+    k = lower_envelope(ramp, f, n, v, z)
     if k < 0:
         for q in range(n):
             d[q] = _NO_SITE
@@ -225,8 +222,8 @@ def _edt_1d(f: F64, n: int, d: F64, pos: F64, height: F64, v: I64,  # noqa: PLR0
     for q in range(n):
         while z[j + 1] < q:
             j += 1
-        p = pos[v[j]]
-        d[q] = (q - p) * (q - p) + height[v[j]]
+        p = ramp[v[j]]
+        d[q] = (q - p) * (q - p) + f[v[j]]
 
 
 @numba.njit(cache=True)
@@ -235,20 +232,19 @@ def _edt_2d(mask: npt.NDArray[np.bool_], out: F64) -> None:
     n = max(rows, cols)
     f = np.empty(n)
     d = np.empty(n)
-    pos = np.empty(n)
-    height = np.empty(n)
+    ramp = np.arange(n).astype(np.float64)
     v = np.zeros(n, np.int64)
     z = np.empty(n + 1)
     for c in range(cols):
         for r in range(rows):
             f[r] = 0.0 if mask[r, c] else _NO_SITE
-        _edt_1d(f, rows, d, pos, height, v, z)
+        _edt_1d(f, rows, d, ramp, v, z)
         for r in range(rows):
             out[r, c] = d[r]
     for r in range(rows):
         for c in range(cols):
             f[c] = out[r, c]
-        _edt_1d(f, cols, d, pos, height, v, z)
+        _edt_1d(f, cols, d, ramp, v, z)
         for c in range(cols):
             out[r, c] = d[c]
 
