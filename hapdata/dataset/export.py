@@ -21,8 +21,8 @@ from PIL import Image
 
 from hapdata.executor import ExecutorKind, run_batch
 from hapdata.files import find_mcap_files, write_atomic
-from hapdata.ingest.naming import WINDOWS_FORBIDDEN
 from hapdata.mcapio import read_episode
+from hapdata.naming import WINDOWS_FORBIDDEN
 from hapdata.progress import ProgressMode
 from hapdata.reports import Failure
 
