@@ -259,7 +259,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
 
     rerun = None
     if config.rerun:
-        from hapdata.train.rerun_log import RerunLog
+        from hapdata.inspect.training_log import RerunLog  # rerun lives in inspect
 
         rerun = RerunLog(config.rerun, run_dir.name)
     train_dict = config.to_dict()

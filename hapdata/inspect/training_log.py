@@ -1,9 +1,10 @@
-"""Optional Rerun logging of a run (``hapdata train --rerun FILE.rrd``).
+"""Optional Rerun logging of a training run (``hapdata train --rerun FILE.rrd``).
 
-Per epoch (timeline ``epoch``): the scalars ``loss/train``, ``loss/val``, ``mse/train``,
-``mse/val``, and one validation sample as images ``sample/input`` (the uint8 grid),
-``sample/label`` and ``sample/prediction`` (0..1 scaled to 0..255). rerun is imported here
-only, when asked for.
+rerun lives in the inspect stage only: the trainer imports this module lazily, when a run
+asks for a recording, so training never needs rerun otherwise. Per epoch (timeline
+``epoch``): the scalars ``loss/train``, ``loss/val``, ``mse/train``, ``mse/val``, and one
+validation sample as images ``sample/input`` (the uint8 grid), ``sample/label`` and
+``sample/prediction`` (0..1 scaled to 0..255).
 """
 
 from __future__ import annotations
