@@ -8,5 +8,6 @@ neither ``datasets`` nor ``lerobot`` installed (only to load the result).
 """
 
 from hapdata.exports.huggingface import HfExportReport, export_hf
+from hapdata.exports.lerobot import LeRobotExportReport, export_lerobot
 
-__all__ = ["HfExportReport", "export_hf"]
+__all__ = ["HfExportReport", "LeRobotExportReport", "export_hf", "export_lerobot"]

@@ -1,0 +1,597 @@
+"""A dataset folder's demonstrations as a LeRobot dataset, format v3.0.
+
+``export_lerobot(DIR, OUT)`` writes what ``lerobot.datasets.lerobot_dataset.LeRobotDataset``
+(``CODEBASE_VERSION = "v3.0"``) reads, every path and field as LeRobot's source defines it
+(``lerobot/datasets/utils.py``: ``INFO_PATH``, ``STATS_PATH``, ``DEFAULT_TASKS_PATH``,
+``DEFAULT_EPISODES_PATH``, ``DEFAULT_DATA_PATH``, ``DEFAULT_FEATURES``; the metadata written
+by ``LeRobotDatasetMetadata.save_episode``)::
+
+    OUT/meta/info.json                          format, fps, features, counts, splits, paths
+    OUT/meta/stats.json                         per-feature statistics (lerobot_stats)
+    OUT/meta/tasks.parquet                      task string (index "task") -> task_index
+    OUT/meta/episodes/chunk-000/file-000.parquet  one row per episode: length, tasks, where
+                                                its frames are, its statistics
+    OUT/data/chunk-000/file-000.parquet         one row per frame, one row group per episode
+    OUT/meta/hapdata.json                       how the export was made (LeRobot ignores it)
+    OUT/README.md                               the dataset card
+
+One frame of an episode (see :mod:`hapdata.exports.timeseries` for the definitions):
+
+========================================  ==============================================
+``observation.state`` float32 (3)          robot x, y, yaw, scene frame
+``observation.goal`` float32 (3)           goal x, y, yaw, scene frame (also the task)
+``observation.environment_state`` (4K)     K people slots: x, y, yaw, present
+``observation.images.raster`` image        the frame's robot-centred raster, 200x200x3
+``action`` float32 (3)                     linear.x, linear.y, angular.z (body frame),
+                                           **derived from the poses**
+``stamp_ns`` int64                         the frame's stamp in the source
+``timestamp``, ``frame_index``, ...        LeRobot's own columns
+========================================  ==============================================
+
+``timestamp`` is ``frame_index / fps`` (LeRobot checks frames are ``1/fps`` apart): ``fps``
+is the recording's rate, the median over the episodes of (frames - 1) / duration, rounded
+(10 for the authors' bags, whose header stamps are quantised to 0.1 s and repeat, which is
+why the stamps are kept in ``stamp_ns`` rather than used as the time). An episode recorded
+at a rate more than :data:`RATE_TOLERANCE` away from ``fps`` fails.
+
+Images, not videos: a video codec (LeRobot's default is AV1 in yuv420p) would blur the grey
+levels that are the classes; PNGs keep them exactly and cost ~1 kB a frame. The three
+channels are equal (LeRobot's image statistics and vision backbones expect three).
+"""
+
+from __future__ import annotations
+
+import functools
+import io
+import json
+import math
+import statistics
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+import pyarrow as pa
+from PIL import Image
+
+from hapdata import __version__
+from hapdata.episode import Episode
+from hapdata.errors import ConfigError, FileError
+from hapdata.executor import Done, ExecutorKind, iter_batch
+from hapdata.exports import card
+from hapdata.exports import lerobot_stats as st
+from hapdata.exports.selection import Selection, select, stale
+from hapdata.exports.shards import MIB, ShardWriter
+from hapdata.exports.staging import staged_folder
+from hapdata.exports.timeseries import (
+    ACTION_NAMES,
+    PERSON_FIELDS,
+    STATE_NAMES,
+    episode_series,
+    frame_raster,
+    frame_rate_hz,
+    people_ids,
+)
+from hapdata.files import write_json, write_text
+from hapdata.mcapio import read_episode
+from hapdata.progress import ProgressMode
+from hapdata.reports import Failure
+
+CODEBASE_VERSION = "v3.0"
+INFO_PATH = "meta/info.json"
+STATS_PATH = "meta/stats.json"
+TASKS_PATH = "meta/tasks.parquet"
+EPISODES_DIR = "meta/episodes"
+DATA_DIR = "data"
+CHUNK_FILE_PATTERN = "chunk-{chunk_index:03d}/file-{file_index:03d}"
+DATA_PATH = DATA_DIR + "/" + CHUNK_FILE_PATTERN + ".parquet"
+EPISODES_PATH = EPISODES_DIR + "/" + CHUNK_FILE_PATTERN + ".parquet"
+VIDEO_PATH = "videos/{video_key}/" + CHUNK_FILE_PATTERN + ".mp4"
+PROVENANCE_PATH = "meta/hapdata.json"
+CARD_FILE = "README.md"
+DEFAULT_CHUNK_SIZE = 1000
+"""Files per chunk folder (LeRobot's ``DEFAULT_CHUNK_SIZE``)."""
+DEFAULT_DATA_FILE_SIZE_IN_MB = 100
+"""Data file size bound (LeRobot's ``DEFAULT_DATA_FILE_SIZE_IN_MB``)."""
+DEFAULT_VIDEO_FILE_SIZE_IN_MB = 200
+"""LeRobot's ``DEFAULT_VIDEO_FILE_SIZE_IN_MB`` (info.json states it; no video is written)."""
+EPISODES_BLOCK = 100
+"""Episode rows per row group of ``meta/episodes``."""
+RATE_TOLERANCE = 0.25
+"""Largest relative difference between an episode's rate and the dataset's fps."""
+
+IMAGE_KEY = "observation.images.raster"
+IMAGE_TYPE = pa.struct([("bytes", pa.binary()), ("path", pa.string())])
+
+DEFAULT_FEATURES: dict[str, dict[str, Any]] = {
+    "timestamp": {"dtype": "float32", "shape": [1], "names": None},
+    "frame_index": {"dtype": "int64", "shape": [1], "names": None},
+    "episode_index": {"dtype": "int64", "shape": [1], "names": None},
+    "index": {"dtype": "int64", "shape": [1], "names": None},
+    "task_index": {"dtype": "int64", "shape": [1], "names": None},
+}
+"""LeRobot's ``DEFAULT_FEATURES``: every dataset has them, after its own."""
+
+ACTION_SOURCE = ("derived from the poses: the body-frame velocity (linear.x, linear.y, "
+                 "angular.z) that takes the robot from each frame's pose to the next one's "
+                 "in 1/fps s; zero at the last frame. hapdata's episodes keep no commanded "
+                 "velocity (ingest does not read the bags' velocity topic)")
+"""How the action was made: recorded in ``meta/hapdata.json`` and the card."""
+
+
+def features_of(rows: int, cols: int, slots: int) -> dict[str, dict[str, Any]]:
+    """The ``features`` of ``info.json``, for ``rows x cols`` rasters and ``slots`` people."""
+    people = [f"person{i}.{f}" for i in range(slots) for f in PERSON_FIELDS]
+    own: dict[str, dict[str, Any]] = {
+        "observation.state": {"dtype": "float32", "shape": [3], "names": list(STATE_NAMES)},
+        "observation.goal": {"dtype": "float32", "shape": [3], "names": list(STATE_NAMES)},
+        "observation.environment_state": {"dtype": "float32", "shape": [len(people)],
+                                          "names": people},
+        IMAGE_KEY: {"dtype": "image", "shape": [rows, cols, 3],
+                    "names": ["height", "width", "channels"]},
+        "action": {"dtype": "float32", "shape": [3], "names": list(ACTION_NAMES)},
+        "stamp_ns": {"dtype": "int64", "shape": [1], "names": None},
+    }
+    return {**own, **DEFAULT_FEATURES}
+
+
+def _arrow_type(ft: dict[str, Any]) -> pa.DataType:
+    if ft["dtype"] == "image":
+        return IMAGE_TYPE
+    scalar = pa.from_numpy_dtype(np.dtype(ft["dtype"]))
+    return scalar if ft["shape"] == [1] else pa.list_(scalar, ft["shape"][0])
+
+
+def _hf_feature(ft: dict[str, Any]) -> dict[str, Any]:
+    """The ``datasets`` feature of a LeRobot feature (``get_hf_features_from_features``),
+    as ``datasets`` writes it into parquet metadata (``Sequence``: read by every version)."""
+    if ft["dtype"] == "image":
+        return {"_type": "Image"}
+    value = {"dtype": ft["dtype"], "_type": "Value"}
+    if ft["shape"] == [1]:
+        return value
+    return {"feature": value, "length": ft["shape"][0], "_type": "Sequence"}
+
+
+def data_schema(features: dict[str, dict[str, Any]]) -> pa.Schema:
+    """The frames' parquet schema, with ``datasets``' feature metadata."""
+    hf = {k: _hf_feature(v) for k, v in features.items()}
+    meta = {b"huggingface": json.dumps({"info": {"features": hf}}).encode()}
+    return pa.schema([pa.field(k, _arrow_type(v)) for k, v in features.items()], metadata=meta)
+
+
+def task_text(goal_x_m: float, goal_y_m: float, goal_yaw_rad: float) -> str:
+    """An episode's task: reach its goal, given in the scene frame (the robot starts at the
+    origin facing +x)."""
+    return (f"go to the goal at x = {goal_x_m:.2f} m, y = {goal_y_m:.2f} m, heading "
+            f"{goal_yaw_rad:.2f} rad (the robot starts at the origin facing +x)")
+
+
+# --- work on one episode (in a worker) -----------------------------------------------------
+
+@dataclass(frozen=True)
+class EpisodeScan:
+    """What the export needs to know of an episode before writing any of it."""
+
+    episode_id: str
+    n_frames: int
+    rate_hz: float
+    n_people: int
+
+
+@dataclass(frozen=True)
+class EpisodeFrames:
+    """One episode's frames, ready for the data file (a worker's result)."""
+
+    stamps_ns: npt.NDArray[np.int64]
+    state: npt.NDArray[np.float32]
+    goal: npt.NDArray[np.float32]
+    people: npt.NDArray[np.float32]
+    action: npt.NDArray[np.float32]
+    pngs: list[bytes]
+    image_stats: st.FeatureStats
+    task: str
+
+
+def _read(path: str) -> Episode:
+    episode = read_episode(path, frames=True)
+    if not episode.frames or episode.scene is None:
+        raise FileError(path, "no frames: a grid-only or synthetic episode has no time "
+                              "series to export")
+    return episode
+
+
+def scan_episode(path: str) -> EpisodeScan:
+    """Id, frame count, rate and people of an episode file."""
+    episode = _read(path)
+    return EpisodeScan(episode.episode_id, len(episode.frames),
+                       frame_rate_hz(len(episode.frames), episode.duration_s),
+                       len(people_ids(episode.frames)))
+
+
+def _rgb_png(grid: npt.NDArray[np.uint8]) -> bytes:
+    out = io.BytesIO()
+    Image.fromarray(np.repeat(grid[:, :, None], 3, axis=2), mode="RGB").save(out, format="PNG")
+    return out.getvalue()
+
+
+def episode_frames(path: str, *, fps: float, slots: int,
+                   shape: tuple[int, int]) -> EpisodeFrames:
+    """The frames of an episode file at ``fps``, with ``slots`` people slots and rasters
+    of ``shape``."""
+    episode = _read(path)
+    if episode.grid.shape != shape:
+        raise FileError(path, f"grid {episode.grid.shape}, the export's is {shape}")
+    try:
+        series = episode_series(episode, fps=fps, slots=slots)
+    except ValueError as exc:
+        raise FileError(path, str(exc)) from exc
+    goal = series.goal
+    grey = np.stack([frame_raster(f, goal, episode.grid, episode.style)
+                     for f in episode.frames])
+    grey_stats = st.image_stats(grey[..., None])
+    rgb_stats = {k: v if k == "count" else np.repeat(v, 3, axis=0)
+                 for k, v in grey_stats.items()}
+    n = len(series)
+    return EpisodeFrames(
+        stamps_ns=series.stamps_ns, state=series.state.astype(np.float32),
+        goal=np.tile(np.array([goal.x_m, goal.y_m, goal.yaw_rad], np.float32), (n, 1)),
+        people=series.people.astype(np.float32), action=series.action.astype(np.float32),
+        pngs=[_rgb_png(g) for g in grey], image_stats=rgb_stats,
+        task=task_text(goal.x_m, goal.y_m, goal.yaw_rad))
+
+
+# --- the export ----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class LeRobotExportReport:
+    """What :func:`export_lerobot` wrote (a :class:`hapdata.reports.Report`)."""
+
+    out_dir: Path
+    episodes: int
+    frames: int
+    fps: int
+    splits: dict[str, str]
+    """LeRobot's ``splits``: part name to ``"from:to"`` episode indices."""
+    failures: tuple[Failure, ...] = ()
+    left_out: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return not self.failures
+
+    def summary_lines(self) -> list[str]:
+        parts = ", ".join(f"{k} {v}" for k, v in self.splits.items()) or "none"
+        lines = [f"wrote {self.out_dir}: {self.episodes} episodes, {self.frames} frames at "
+                 f"{self.fps} fps (episodes {parts}), {len(self.failures)} failed"]
+        if self.left_out:
+            lines.append(f"{self.left_out} indexed episodes are in no part of the split")
+        return lines
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """What the scan decided: the episodes to write, in order, and the dataset's shape."""
+
+    selection: Selection
+    order: list[tuple[str, int]]
+    """(part, index position) of every selected episode, in export order."""
+    items: list[str]
+    """The episode file of each, parallel to :attr:`order`."""
+    keep: list[int]
+    """The positions in :attr:`order` that passed the scan."""
+    fps: int
+    fps_given: bool
+    rates: list[float]
+    """The scanned episodes' own rates, Hz."""
+    slots: int
+    shape: tuple[int, int]
+
+
+@dataclass
+class _Writing:
+    """The state of an export as episodes are written, in order."""
+
+    data: ShardWriter
+    episodes: ShardWriter
+    chunks_size: int
+    tasks: dict[str, int] = field(default_factory=dict)
+    frames: int = 0
+    n_episodes: int = 0
+    stats: dict[str, st.FeatureStats] = field(default_factory=dict)
+    pending: list[dict[str, Any]] = field(default_factory=list)
+    licences: Counter[str] = field(default_factory=Counter)
+    splits: dict[str, str] = field(default_factory=dict)
+
+    def chunk_file(self, index: int) -> tuple[int, int]:
+        return index // self.chunks_size, index % self.chunks_size
+
+
+def _episode_table(ep: EpisodeFrames, episode_index: int, task_index: int, first: int,
+                   fps: int) -> tuple[pa.Table, dict[str, st.FeatureStats]]:
+    """The frames of an episode as a table of the data schema, and their statistics."""
+    n = len(ep.stamps_ns)
+    frame_index = np.arange(n, dtype=np.int64)
+    columns: dict[str, npt.NDArray[Any]] = {
+        "observation.state": ep.state, "observation.goal": ep.goal,
+        "observation.environment_state": ep.people, "action": ep.action,
+        "stamp_ns": ep.stamps_ns, "timestamp": (frame_index / fps).astype(np.float32),
+        "frame_index": frame_index,
+        "episode_index": np.full(n, episode_index, np.int64),
+        "index": first + frame_index, "task_index": np.full(n, task_index, np.int64),
+    }
+    stats = {k: st.vector_stats(v) for k, v in columns.items()}
+    stats[IMAGE_KEY] = ep.image_stats
+    arrays: dict[str, pa.Array] = {
+        k: (pa.FixedSizeListArray.from_arrays(pa.array(v.reshape(-1)), v.shape[1])
+            if v.ndim == 2 else pa.array(v))
+        for k, v in columns.items()}
+    arrays[IMAGE_KEY] = pa.array([{"bytes": b, "path": None} for b in ep.pngs], IMAGE_TYPE)
+    return pa.table(arrays), stats
+
+
+def _flush_episodes(w: _Writing) -> None:
+    """Write the pending rows of ``meta/episodes``, which must name their own file."""
+    if not w.pending:
+        return
+    probe = pa.Table.from_pylist(w.pending)
+    chunk, file = w.chunk_file(w.episodes.place(probe.num_rows, probe.nbytes))
+    for row in w.pending:
+        row["meta/episodes/chunk_index"], row["meta/episodes/file_index"] = chunk, file
+    w.episodes.append(pa.Table.from_pylist(w.pending))
+    w.pending = []
+
+
+def _no_episode(root: Path, failures: list[Failure]) -> ConfigError:
+    first = f": {failures[0]}" if failures else ""
+    return ConfigError(f"{root}: no episode to export ({len(failures)} failed){first}")
+
+
+def _scan(selection: Selection, fps: int | None, failures: list[Failure], *,
+          workers: int | None, executor: ExecutorKind, progress: ProgressMode) -> _Plan:
+    """Read every selected episode once: which can be written, at what rate, how many
+    people slots they need."""
+    order = [(name, p) for name, positions in selection.parts.items() for p in positions]
+    items = [str(selection.path(p)) for _, p in order]
+    scans: dict[int, EpisodeScan] = {}
+    for outcome in iter_batch(scan_episode, items, workers=workers, executor=executor,
+                              desc="export lerobot: scan", progress=progress):
+        if not isinstance(outcome, Done):
+            failures.append(outcome.failure())
+        elif outcome.value.episode_id != (expected := selection.episode_id(
+                order[outcome.index][1])):
+            failures.append(stale(outcome.item, outcome.value.episode_id, expected))
+        else:
+            scans[outcome.index] = outcome.value
+    if not scans:
+        raise _no_episode(selection.root, failures)
+    rates = [s.rate_hz for s in scans.values() if math.isfinite(s.rate_hz)]
+    rate = fps if fps is not None else max(round(statistics.median(rates)) if rates else 1, 1)
+    keep = []
+    for i, s in sorted(scans.items()):
+        if math.isfinite(s.rate_hz) and abs(s.rate_hz - rate) > RATE_TOLERANCE * rate:
+            path = items[i]
+            failures.append(Failure(path, f"{path}: recorded at {s.rate_hz:.2f} Hz, the "
+                                          f"export's rate is {rate} fps"))
+        else:
+            keep.append(i)
+    if not keep:
+        raise _no_episode(selection.root, failures)
+    slots = max([scans[i].n_people for i in keep] + [1])
+    return _Plan(selection, order, items, keep, rate, fps is not None, rates, slots,
+                 _grid_shape(selection))
+
+
+def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str | None = None,
+                   fps: int | None = None, robot_type: str | None = None,
+                   data_mb: float = DEFAULT_DATA_FILE_SIZE_IN_MB,
+                   chunks_size: int = DEFAULT_CHUNK_SIZE, workers: int | None = 1,
+                   executor: ExecutorKind = "local", progress: ProgressMode = "auto",
+                   overwrite: bool = False, command: str | None = None) -> LeRobotExportReport:
+    """Write the episodes of ``dataset_dir`` (all, or the parts of ``split``, one after the
+    other, each a LeRobot split) to ``out_dir`` as a LeRobot v3.0 dataset (module doc).
+
+    ``fps``: the dataset's rate (default: the recording's, estimated). Data files hold at
+    most ``data_mb`` MiB, ``chunks_size`` files a chunk folder. A bad episode is a failure
+    in the report and the export goes on; ``out_dir`` appears only when it is complete (see
+    :mod:`hapdata.exports.staging`), and must not exist or be empty unless ``overwrite``.
+    ``command`` is recorded in the card (default: the equivalent command line).
+    """
+    root, out = Path(dataset_dir), Path(out_dir)
+    if chunks_size < 1 or not data_mb > 0 or (fps is not None and fps < 1):
+        raise ConfigError(f"invalid export options: chunks_size {chunks_size}, data_mb "
+                          f"{data_mb}, fps {fps}")
+    selection = select(root, split)
+    failures: list[Failure] = list(selection.missing)
+    plan = _scan(selection, fps, failures, workers=workers, executor=executor,
+                 progress=progress)
+    features = features_of(*plan.shape, plan.slots)
+    bound = max(int(data_mb * MIB), 1)
+    with staged_folder(out, source=root, overwrite=overwrite) as tmp:
+        w = _Writing(
+            ShardWriter(tmp, data_schema(features), lambda i: _path(DATA_PATH, i, chunks_size),
+                        max_bytes=bound),
+            ShardWriter(tmp, None, lambda i: _path(EPISODES_PATH, i, chunks_size),
+                        max_bytes=bound),
+            chunks_size)
+        _write_all(w, plan, failures, workers=workers, executor=executor, progress=progress)
+        if w.n_episodes == 0:
+            raise _no_episode(root, failures)
+        w.data.close()
+        w.episodes.close()
+        tasks = pd.DataFrame({"task_index": list(w.tasks.values())},
+                             index=pd.Index(list(w.tasks), name="task"))
+        (tmp / TASKS_PATH).parent.mkdir(parents=True, exist_ok=True)
+        tasks.to_parquet(tmp / TASKS_PATH)
+        info = {
+            "codebase_version": CODEBASE_VERSION, "robot_type": robot_type,
+            "total_episodes": w.n_episodes, "total_frames": w.frames,
+            "total_tasks": len(w.tasks), "chunks_size": chunks_size,
+            "data_files_size_in_mb": int(data_mb) if data_mb == int(data_mb) else data_mb,
+            "video_files_size_in_mb": DEFAULT_VIDEO_FILE_SIZE_IN_MB, "fps": plan.fps,
+            "splits": w.splits, "data_path": DATA_PATH, "video_path": None,
+            "features": features,
+        }
+        write_json(tmp / INFO_PATH, info)
+        write_json(tmp / STATS_PATH, st.stats_json(w.stats))
+        command = command or card.export_command("lerobot", root, out, split=split)
+        write_json(tmp / PROVENANCE_PATH, _provenance(plan, command, w))
+        write_text(tmp / CARD_FILE, _card(plan, info, command, w))
+    return LeRobotExportReport(out, w.n_episodes, w.frames, plan.fps, dict(w.splits),
+                               tuple(failures), selection.left_out)
+
+
+def _path(pattern: str, index: int, chunks_size: int) -> str:
+    return pattern.format(chunk_index=index // chunks_size, file_index=index % chunks_size)
+
+
+def _grid_shape(selection: Selection) -> tuple[int, int]:
+    """The most common grid shape of the selected episodes (the export's raster shape)."""
+    idx = selection.index
+    shapes = Counter((int(idx.iloc[p]["grid_rows"]), int(idx.iloc[p]["grid_cols"]))
+                     for ps in selection.parts.values() for p in ps)
+    return shapes.most_common(1)[0][0] if shapes else (200, 200)
+
+
+def _write_all(w: _Writing, plan: _Plan, failures: list[Failure], *, workers: int | None,
+               executor: ExecutorKind, progress: ProgressMode) -> None:
+    """Write the kept episodes' frames and metadata rows, in order."""
+    fn = functools.partial(episode_frames, fps=float(plan.fps), slots=plan.slots,
+                           shape=plan.shape)
+    index = plan.selection.index
+    bounds: dict[str, tuple[int, int]] = {}
+    for outcome in iter_batch(fn, [plan.items[i] for i in plan.keep], workers=workers,
+                              executor=executor, desc="export lerobot", progress=progress):
+        if not isinstance(outcome, Done):
+            failures.append(outcome.failure())
+            continue
+        part, position = plan.order[plan.keep[outcome.index]]
+        ep: EpisodeFrames = outcome.value
+        task_index = w.tasks.setdefault(ep.task, len(w.tasks))
+        table, stats = _episode_table(ep, w.n_episodes, task_index, w.frames, plan.fps)
+        chunk, file = w.chunk_file(w.data.write(table))
+        w.pending.append({
+            "episode_index": w.n_episodes, "tasks": [ep.task], "length": table.num_rows,
+            "data/chunk_index": chunk, "data/file_index": file,
+            "dataset_from_index": w.frames, "dataset_to_index": w.frames + table.num_rows,
+            **st.episode_columns(stats),
+            "episode_id": plan.selection.episode_id(position),
+            "source": str(index.iloc[position]["source"]),
+            "source_sha256": str(index.iloc[position]["source_sha256"]),
+            "split": part,
+        })
+        if len(w.pending) >= EPISODES_BLOCK:
+            _flush_episodes(w)
+        w.stats = {k: st.aggregate_feature([w.stats[k], v]) if k in w.stats else v
+                   for k, v in stats.items()}
+        w.licences[str(index.iloc[position]["licence"])] += 1
+        bounds[part] = (bounds.get(part, (w.n_episodes, 0))[0], w.n_episodes + 1)
+        w.n_episodes += 1
+        w.frames += table.num_rows
+    _flush_episodes(w)
+    w.splits = {part: f"{a}:{b}" for part, (a, b) in bounds.items()}
+
+
+def _provenance(plan: _Plan, command: str, w: _Writing) -> dict[str, Any]:
+    rates = plan.rates
+    return {
+        "format": "hapdata.lerobot-export", "version": 1, "hapdata_version": __version__,
+        "command": command, "dataset": plan.selection.root.name,
+        "split": plan.selection.split.name if plan.selection.split else None,
+        "fps": plan.fps,
+        "fps_source": "given" if plan.fps_given else "the median of the episodes' rates",
+        "recording_rate_hz": ({"median": statistics.median(rates), "min": min(rates),
+                               "max": max(rates)} if rates else None),
+        "timestamp": "frame_index / fps; the source's stamps are in stamp_ns",
+        "action": ACTION_SOURCE,
+        "people_slots": plan.slots,
+        "frames": "scene frame: the robot's pose at the episode's first frame",
+        "image": "the frame's robot-centred raster in the authors' grey levels, the three "
+                 "channels equal",
+        "licences": dict(w.licences),
+    }
+
+
+def _names(names: list[str] | None) -> str:
+    if not names:
+        return ""
+    if len(names) > 8:
+        return f"{', '.join(names[:4])}, ... {names[-1]} ({len(names)})"
+    return ", ".join(names)
+
+
+def _card(plan: _Plan, info: dict[str, Any], command: str, w: _Writing) -> str:
+    selection = plan.selection
+    front = {
+        "license": card.hub_licence(w.licences),
+        "task_categories": ["robotics"],
+        "tags": ["LeRobot", "hapdata", "human-aware-navigation", "social-navigation"],
+        "configs": [{"config_name": "default", "data_files": "data/*/*.parquet"}],
+    }
+    feature_rows = [(k, v["dtype"], v["shape"], _names(v["names"]))
+                    for k, v in info["features"].items()]
+    splits = ", ".join(f"{k} (episodes {v})" for k, v in info["splits"].items())
+    body = f"""
+# hapdata {selection.root.name}: demonstrations as a LeRobot dataset
+
+Demonstrations of human-aware robot navigation, exported by hapdata in LeRobot's dataset
+format {CODEBASE_VERSION}: {info['total_episodes']} episodes, {info['total_frames']} frames
+at {info['fps']} fps; splits: {splits}. The task of an episode is to reach its goal among
+the people.
+
+## Features
+
+{card.markdown_table(("name", "dtype", "shape", "names"), feature_rows)}
+
+Frames: the scene frame is the robot's pose at the episode's first frame (robot at the
+origin facing +x). `observation.environment_state` holds
+{plan.slots} people slots of (x, y, yaw, present). `observation.images.raster` is the robot-centred
+10 m x 10 m raster of the frame in the authors' grey levels (free 0, goal 63, person 102,
+person front 153, obstacle 204; the three channels equal).
+
+**The action is not recorded but {ACTION_SOURCE}.**
+
+`timestamp` is `frame_index / fps`; each frame's stamp in the source is `stamp_ns`.
+
+## Licence
+
+{card.licence_lines(w.licences)}
+
+## How it was made
+
+{card.made_with(command)} Details: `meta/hapdata.json`.
+
+## Loading
+
+```python
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+ds = LeRobotDataset("hapdata/{selection.root.name}", root="path/to/this/folder")
+frame = ds[0]  # observation.state, action, task, observation.images.raster: (3, H, W)
+```
+
+Without LeRobot, `datasets.load_dataset("path/to/this/folder")` reads the frames (this
+card's `configs`), and the parquet files read with pandas or pyarrow.
+
+View an episode: `python -m lerobot.scripts.lerobot_dataset_viz --repo-id
+hapdata/{selection.root.name} --root path/to/this/folder --episode-index 0`.
+
+## Sharing it on the Hub
+
+`LeRobotDataset("USER/NAME", root="path/to/this/folder").push_to_hub()` uploads it and tags
+the repository `{CODEBASE_VERSION}` (LeRobot looks for that tag when it downloads), but
+replaces this card with LeRobot's own; to keep it, upload the folder with
+`huggingface_hub.HfApi().upload_folder(folder_path=..., repo_id="USER/NAME",
+repo_type="dataset")` and tag it: `HfApi().create_tag("USER/NAME", tag="{CODEBASE_VERSION}",
+repo_type="dataset")`.
+
+## Citation
+
+```bibtex
+{card.PAPER_BIBTEX}
+```
+"""
+    return card.card_text(front, body)
