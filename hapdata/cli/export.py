@@ -1,4 +1,5 @@
-"""``hapdata export images EPISODES... -o OUT`` and ``hapdata export onnx RUN_DIR -o OUT.onnx``."""
+"""``hapdata export images|onnx|hf|lerobot``: episodes as image pairs, a model as ONNX, a
+dataset folder as a Hugging Face dataset or a LeRobot dataset."""
 
 from __future__ import annotations
 
@@ -7,11 +8,15 @@ import sys
 from pathlib import Path
 
 from hapdata.cli.options import add_progress_option, progress_mode
+from hapdata.reports import Report
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    parser = sub.add_parser("export", help="Export episodes as image pairs, or a model as ONNX",
-                            description="Export episodes as image pairs, or a model as ONNX.")
+    parser = sub.add_parser(
+        "export", help="Export episodes as image pairs, a Hugging Face or LeRobot dataset, "
+                       "or a model as ONNX",
+        description="Export episodes as image pairs, a dataset folder as a Hugging Face "
+                    "or LeRobot dataset, or a model as ONNX.")
     kinds = parser.add_subparsers(dest="kind", metavar="KIND", required=True)
     img = kinds.add_parser(
         "images", help="input/ and labels/ PNGs in the authors' grey levels",
@@ -33,17 +38,67 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     onnx.add_argument("-o", "--out", required=True, type=Path, metavar="OUT.onnx")
     onnx.add_argument("--checkpoint", choices=("best", "last"), default="best")
     onnx.set_defaults(handler=run_onnx)
+    hf = kinds.add_parser(
+        "hf", help="a Hugging Face datasets dataset (parquet shards and a dataset card)",
+        description="Write the episodes of an indexed dataset folder as a dataset that "
+                    "datasets.load_dataset(OUT) loads: parquet shards of the input and label "
+                    "grids (PNG images) and the index's columns, one split per part of "
+                    "--split (else one split, train), and a dataset card (README.md).")
+    _dataset_arguments(hf)
+    hf.add_argument("--shard-mb", type=float, default=256, metavar="MB",
+                    help="largest shard, MiB of examples (default 256)")
+    hf.add_argument("--shard-rows", type=int, default=None, metavar="N",
+                    help="most examples in a shard (default: no bound)")
+    hf.set_defaults(handler=run_hf)
+    lr = kinds.add_parser(
+        "lerobot", help="a LeRobot dataset (format v3.0) of the demonstrations' frames",
+        description="Write the demonstrations of an indexed dataset folder as time series "
+                    "in LeRobot's dataset format v3.0: per frame the robot's pose, the "
+                    "frame's robot-centred raster, the people, and the velocity to the next "
+                    "frame (derived from the poses) as the action; the goal is the task. "
+                    "Each part of --split is a LeRobot split.")
+    _dataset_arguments(lr)
+    lr.add_argument("--fps", type=int, default=None,
+                    help="the dataset's frame rate (default: the recording's, estimated)")
+    lr.add_argument("--robot-type", default=None, help="info.json's robot_type (default "
+                                                       "none)")
+    lr.add_argument("--data-mb", type=float, default=100, metavar="MB",
+                    help="largest data file, MiB (default 100, LeRobot's)")
+    lr.set_defaults(handler=run_lerobot)
+
+
+def _dataset_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("dataset", type=Path, metavar="DATASET_DIR",
+                        help="a dataset folder with its index (hapdata index)")
+    parser.add_argument("-o", "--out", required=True, type=Path, metavar="OUT_DIR",
+                        help="the folder to write (must not exist or be empty)")
+    parser.add_argument("--split", default=None, metavar="NAME",
+                        help="export the parts of this split (DATASET_DIR/splits/NAME.json)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace OUT_DIR if it exists (once the new export is complete)")
+    parser.add_argument("--workers", type=int, default=1, help="parallel workers (default 1)")
+    add_progress_option(parser)
+
+
+def _finish(report: Report) -> int:
+    print("\n".join(report.summary_lines()))
+    for failure in report.failures:
+        print(f"failed: {failure}", file=sys.stderr)
+    return 0 if report.ok else 1
+
+
+def _command(args: argparse.Namespace, extra: list[str]) -> str:
+    from hapdata.exports.card import export_command
+
+    return export_command(args.kind, args.dataset, args.out, split=args.split,
+                          extra=tuple(extra))
 
 
 def run_images(args: argparse.Namespace) -> int:
     from hapdata.dataset import export_images
 
-    report = export_images(args.episodes, args.out, workers=args.workers,
-                           progress=progress_mode(args))
-    print("\n".join(report.summary_lines()))
-    for failure in report.failures:
-        print(f"failed: {failure}", file=sys.stderr)
-    return 0 if report.ok else 1
+    return _finish(export_images(args.episodes, args.out, workers=args.workers,
+                                 progress=progress_mode(args)))
 
 
 def run_onnx(args: argparse.Namespace) -> int:
@@ -52,3 +107,27 @@ def run_onnx(args: argparse.Namespace) -> int:
     path = export_onnx(args.run_dir, args.out, checkpoint=args.checkpoint)
     print(f"wrote {path}")
     return 0
+
+
+def run_hf(args: argparse.Namespace) -> int:
+    from hapdata.exports import export_hf
+
+    extra = [] if args.shard_rows is None else ["--shard-rows", str(args.shard_rows)]
+    if args.shard_mb != 256:
+        extra += ["--shard-mb", f"{args.shard_mb:g}"]
+    return _finish(export_hf(args.dataset, args.out, split=args.split, shard_mb=args.shard_mb,
+                             shard_rows=args.shard_rows, workers=args.workers,
+                             progress=progress_mode(args), overwrite=args.overwrite,
+                             command=_command(args, extra)))
+
+
+def run_lerobot(args: argparse.Namespace) -> int:
+    from hapdata.exports import export_lerobot
+
+    extra = [] if args.fps is None else ["--fps", str(args.fps)]
+    if args.robot_type is not None:
+        extra += ["--robot-type", args.robot_type]
+    return _finish(export_lerobot(args.dataset, args.out, split=args.split, fps=args.fps,
+                                  robot_type=args.robot_type, data_mb=args.data_mb,
+                                  workers=args.workers, progress=progress_mode(args),
+                                  overwrite=args.overwrite, command=_command(args, extra)))
