@@ -12,17 +12,19 @@ names carry the splits). An example holds the episode's ``input_grid`` and ``lab
 as PNG images (8-bit grey, lossless: the authors' grey levels exactly) and every column of
 the folder's index (``hapdata.dataset.rows.COLUMNS``).
 
-Why images and not ``Array2D``: a PNG of a grid is ~2-4 kB where the raw array is 40 kB
-(measured on the authors' bags: see ``docs/exports.md``), the Hub's viewer shows it, and
-``ds.with_format("numpy")`` still gives the uint8 array. The shards need only pyarrow: the
-``datasets`` library is needed to load them, not to write them.
+Why images and not ``Array2D``: on disk both are small (measured on 49 of the authors'
+episodes: a grid is ~0.6 kB as PNG, ~0.45 kB as snappy-compressed uint8 parquet), but
+``datasets`` turns parquet into an uncompressed Arrow cache, where an ``Array2D`` grid takes
+its full 40 kB (0.8 GB for the paper's 10,500 synthetic episodes) and a PNG stays 0.6 kB;
+and the Hub's viewer shows images. ``ds.with_format("numpy")`` still gives the uint8
+arrays. The shards need only pyarrow: the ``datasets`` library is needed to load them, not
+to write them.
 """
 
 from __future__ import annotations
 
 import functools
 import io
-import json
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -39,8 +41,14 @@ from hapdata.dataset.rows import COLUMNS
 from hapdata.errors import ConfigError
 from hapdata.executor import Done, ExecutorKind, iter_batch
 from hapdata.exports import card
-from hapdata.exports.selection import Selection, select, stale
-from hapdata.exports.shards import MIB, ShardFile, ShardWriter
+from hapdata.exports.selection import Selection, left_out_lines, select, stale
+from hapdata.exports.shards import (
+    IMAGE_TYPE,
+    MIB,
+    ShardFile,
+    ShardWriter,
+    hf_schema_metadata,
+)
 from hapdata.exports.staging import staged_folder
 from hapdata.files import write_text
 from hapdata.mcapio import read_episode
@@ -56,8 +64,6 @@ writes for image data."""
 DEFAULT_SHARD_MB = 256
 """Shard size bound: the Hub advises parquet files of a few hundred MB at most."""
 
-IMAGE_TYPE = pa.struct([("bytes", pa.binary()), ("path", pa.string())])
-"""How ``datasets`` stores an ``Image`` feature in Arrow and parquet."""
 
 COLUMN_DOCS = {
     "episode_id": "the episode's id, unique in the dataset (usually the source's name)",
@@ -107,12 +113,9 @@ class HfExportReport:
 
     def summary_lines(self) -> list[str]:
         parts = ", ".join(f"{k} {v}" for k, v in self.splits.items()) or "none"
-        lines = [f"wrote {self.out_dir}: {sum(self.splits.values())} examples "
-                 f"({parts}) in {len(self.shards)} parquet shards, {len(self.failures)} "
-                 f"failed"]
-        if self.left_out:
-            lines.append(f"{self.left_out} indexed episodes are in no part of the split")
-        return lines
+        return [f"wrote {self.out_dir}: {sum(self.splits.values())} examples ({parts}) in "
+                f"{len(self.shards)} parquet shards, {len(self.failures)} failed",
+                *left_out_lines(self.left_out)]
 
 
 def png_bytes(grid: npt.NDArray[np.uint8]) -> bytes:
@@ -165,8 +168,7 @@ def example_schema(index: pa.Table) -> tuple[pa.Schema, dict[str, Any], list[dic
             dtype = _value_dtype(f.type)
             features[f.name] = {"dtype": dtype, "_type": "Value"}
             yaml.append({"name": f.name, "dtype": dtype})
-    metadata = {b"huggingface": json.dumps({"info": {"features": features}}).encode()}
-    return pa.schema(fields, metadata=metadata), features, yaml
+    return pa.schema(fields, metadata=hf_schema_metadata(features)), features, yaml
 
 
 # --- the export ----------------------------------------------------------------------------

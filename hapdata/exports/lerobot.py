@@ -1,49 +1,23 @@
 """A dataset folder's demonstrations as a LeRobot dataset, format v3.0.
 
-``export_lerobot(DIR, OUT)`` writes what ``lerobot.datasets.lerobot_dataset.LeRobotDataset``
-(``CODEBASE_VERSION = "v3.0"``) reads, every path and field as LeRobot's source defines it
-(``lerobot/datasets/utils.py``: ``INFO_PATH``, ``STATS_PATH``, ``DEFAULT_TASKS_PATH``,
-``DEFAULT_EPISODES_PATH``, ``DEFAULT_DATA_PATH``, ``DEFAULT_FEATURES``; the metadata written
-by ``LeRobotDatasetMetadata.save_episode``)::
+``export_lerobot(DIR, OUT)`` reads the selected episodes twice: a scan (which episodes can
+be written, at what rate, how many people slots they need), then, in order, each episode's
+frames (drawn and encoded in workers), written as they come: one row group of the data file
+and one row of ``meta/episodes`` per episode, the statistics merged as they go. The files
+and fields are :mod:`hapdata.exports.lerobot_format`'s, the per-frame values
+:mod:`hapdata.exports.timeseries`'.
 
-    OUT/meta/info.json                          format, fps, features, counts, splits, paths
-    OUT/meta/stats.json                         per-feature statistics (lerobot_stats)
-    OUT/meta/tasks.parquet                      task string (index "task") -> task_index
-    OUT/meta/episodes/chunk-000/file-000.parquet  one row per episode: length, tasks, where
-                                                its frames are, its statistics
-    OUT/data/chunk-000/file-000.parquet         one row per frame, one row group per episode
-    OUT/meta/hapdata.json                       how the export was made (LeRobot ignores it)
-    OUT/README.md                               the dataset card
-
-One frame of an episode (see :mod:`hapdata.exports.timeseries` for the definitions):
-
-========================================  ==============================================
-``observation.state`` float32 (3)          robot x, y, yaw, scene frame
-``observation.goal`` float32 (3)           goal x, y, yaw, scene frame (also the task)
-``observation.environment_state`` (4K)     K people slots: x, y, yaw, present
-``observation.images.raster`` image        the frame's robot-centred raster, 200x200x3
-``action`` float32 (3)                     linear.x, linear.y, angular.z (body frame),
-                                           **derived from the poses**
-``stamp_ns`` int64                         the frame's stamp in the source
-``timestamp``, ``frame_index``, ...        LeRobot's own columns
-========================================  ==============================================
-
-``timestamp`` is ``frame_index / fps`` (LeRobot checks frames are ``1/fps`` apart): ``fps``
-is the recording's rate, the median over the episodes of (frames - 1) / duration, rounded
-(10 for the authors' bags, whose header stamps are quantised to 0.1 s and repeat, which is
-why the stamps are kept in ``stamp_ns`` rather than used as the time). An episode recorded
-at a rate more than :data:`RATE_TOLERANCE` away from ``fps`` fails.
-
-Images, not videos: a video codec (LeRobot's default is AV1 in yuv420p) would blur the grey
-levels that are the classes; PNGs keep them exactly and cost ~1 kB a frame. The three
-channels are equal (LeRobot's image statistics and vision backbones expect three).
+``fps`` is the recording's rate: the median over the episodes of (frames - 1) / duration,
+rounded (10 for the authors' bags, whose header stamps are quantised to 0.1 s and repeat,
+which is why they are kept in ``stamp_ns`` rather than used as the time). An episode
+recorded at a rate more than :data:`RATE_TOLERANCE` away from ``fps`` fails, as do episodes
+without frames (grid-only and synthetic ones).
 """
 
 from __future__ import annotations
 
 import functools
 import io
-import json
 import math
 import statistics
 from collections import Counter
@@ -63,13 +37,29 @@ from hapdata.errors import ConfigError, FileError
 from hapdata.executor import Done, ExecutorKind, iter_batch
 from hapdata.exports import card
 from hapdata.exports import lerobot_stats as st
-from hapdata.exports.selection import Selection, select, stale
-from hapdata.exports.shards import MIB, ShardWriter
+from hapdata.exports.lerobot_format import (
+    ACTION_SOURCE,
+    CARD_FILE,
+    CODEBASE_VERSION,
+    DATA_PATH,
+    DEFAULT_CHUNK_SIZE,
+    DEFAULT_DATA_FILE_SIZE_IN_MB,
+    DEFAULT_VIDEO_FILE_SIZE_IN_MB,
+    EPISODES_PATH,
+    IMAGE_KEY,
+    INFO_PATH,
+    PROVENANCE_PATH,
+    STATS_PATH,
+    TASKS_PATH,
+    data_schema,
+    features_of,
+    file_path,
+    task_text,
+)
+from hapdata.exports.selection import Selection, left_out_lines, select, stale
+from hapdata.exports.shards import IMAGE_TYPE, MIB, ShardWriter
 from hapdata.exports.staging import staged_folder
 from hapdata.exports.timeseries import (
-    ACTION_NAMES,
-    PERSON_FIELDS,
-    STATE_NAMES,
     episode_series,
     frame_raster,
     frame_rate_hz,
@@ -80,94 +70,10 @@ from hapdata.mcapio import read_episode
 from hapdata.progress import ProgressMode
 from hapdata.reports import Failure
 
-CODEBASE_VERSION = "v3.0"
-INFO_PATH = "meta/info.json"
-STATS_PATH = "meta/stats.json"
-TASKS_PATH = "meta/tasks.parquet"
-EPISODES_DIR = "meta/episodes"
-DATA_DIR = "data"
-CHUNK_FILE_PATTERN = "chunk-{chunk_index:03d}/file-{file_index:03d}"
-DATA_PATH = DATA_DIR + "/" + CHUNK_FILE_PATTERN + ".parquet"
-EPISODES_PATH = EPISODES_DIR + "/" + CHUNK_FILE_PATTERN + ".parquet"
-VIDEO_PATH = "videos/{video_key}/" + CHUNK_FILE_PATTERN + ".mp4"
-PROVENANCE_PATH = "meta/hapdata.json"
-CARD_FILE = "README.md"
-DEFAULT_CHUNK_SIZE = 1000
-"""Files per chunk folder (LeRobot's ``DEFAULT_CHUNK_SIZE``)."""
-DEFAULT_DATA_FILE_SIZE_IN_MB = 100
-"""Data file size bound (LeRobot's ``DEFAULT_DATA_FILE_SIZE_IN_MB``)."""
-DEFAULT_VIDEO_FILE_SIZE_IN_MB = 200
-"""LeRobot's ``DEFAULT_VIDEO_FILE_SIZE_IN_MB`` (info.json states it; no video is written)."""
 EPISODES_BLOCK = 100
 """Episode rows per row group of ``meta/episodes``."""
 RATE_TOLERANCE = 0.25
 """Largest relative difference between an episode's rate and the dataset's fps."""
-
-IMAGE_KEY = "observation.images.raster"
-IMAGE_TYPE = pa.struct([("bytes", pa.binary()), ("path", pa.string())])
-
-DEFAULT_FEATURES: dict[str, dict[str, Any]] = {
-    "timestamp": {"dtype": "float32", "shape": [1], "names": None},
-    "frame_index": {"dtype": "int64", "shape": [1], "names": None},
-    "episode_index": {"dtype": "int64", "shape": [1], "names": None},
-    "index": {"dtype": "int64", "shape": [1], "names": None},
-    "task_index": {"dtype": "int64", "shape": [1], "names": None},
-}
-"""LeRobot's ``DEFAULT_FEATURES``: every dataset has them, after its own."""
-
-ACTION_SOURCE = ("derived from the poses: the body-frame velocity (linear.x, linear.y, "
-                 "angular.z) that takes the robot from each frame's pose to the next one's "
-                 "in 1/fps s; zero at the last frame. hapdata's episodes keep no commanded "
-                 "velocity (ingest does not read the bags' velocity topic)")
-"""How the action was made: recorded in ``meta/hapdata.json`` and the card."""
-
-
-def features_of(rows: int, cols: int, slots: int) -> dict[str, dict[str, Any]]:
-    """The ``features`` of ``info.json``, for ``rows x cols`` rasters and ``slots`` people."""
-    people = [f"person{i}.{f}" for i in range(slots) for f in PERSON_FIELDS]
-    own: dict[str, dict[str, Any]] = {
-        "observation.state": {"dtype": "float32", "shape": [3], "names": list(STATE_NAMES)},
-        "observation.goal": {"dtype": "float32", "shape": [3], "names": list(STATE_NAMES)},
-        "observation.environment_state": {"dtype": "float32", "shape": [len(people)],
-                                          "names": people},
-        IMAGE_KEY: {"dtype": "image", "shape": [rows, cols, 3],
-                    "names": ["height", "width", "channels"]},
-        "action": {"dtype": "float32", "shape": [3], "names": list(ACTION_NAMES)},
-        "stamp_ns": {"dtype": "int64", "shape": [1], "names": None},
-    }
-    return {**own, **DEFAULT_FEATURES}
-
-
-def _arrow_type(ft: dict[str, Any]) -> pa.DataType:
-    if ft["dtype"] == "image":
-        return IMAGE_TYPE
-    scalar = pa.from_numpy_dtype(np.dtype(ft["dtype"]))
-    return scalar if ft["shape"] == [1] else pa.list_(scalar, ft["shape"][0])
-
-
-def _hf_feature(ft: dict[str, Any]) -> dict[str, Any]:
-    """The ``datasets`` feature of a LeRobot feature (``get_hf_features_from_features``),
-    as ``datasets`` writes it into parquet metadata (``Sequence``: read by every version)."""
-    if ft["dtype"] == "image":
-        return {"_type": "Image"}
-    value = {"dtype": ft["dtype"], "_type": "Value"}
-    if ft["shape"] == [1]:
-        return value
-    return {"feature": value, "length": ft["shape"][0], "_type": "Sequence"}
-
-
-def data_schema(features: dict[str, dict[str, Any]]) -> pa.Schema:
-    """The frames' parquet schema, with ``datasets``' feature metadata."""
-    hf = {k: _hf_feature(v) for k, v in features.items()}
-    meta = {b"huggingface": json.dumps({"info": {"features": hf}}).encode()}
-    return pa.schema([pa.field(k, _arrow_type(v)) for k, v in features.items()], metadata=meta)
-
-
-def task_text(goal_x_m: float, goal_y_m: float, goal_yaw_rad: float) -> str:
-    """An episode's task: reach its goal, given in the scene frame (the robot starts at the
-    origin facing +x)."""
-    return (f"go to the goal at x = {goal_x_m:.2f} m, y = {goal_y_m:.2f} m, heading "
-            f"{goal_yaw_rad:.2f} rad (the robot starts at the origin facing +x)")
 
 
 # --- work on one episode (in a worker) -----------------------------------------------------
@@ -265,11 +171,9 @@ class LeRobotExportReport:
 
     def summary_lines(self) -> list[str]:
         parts = ", ".join(f"{k} {v}" for k, v in self.splits.items()) or "none"
-        lines = [f"wrote {self.out_dir}: {self.episodes} episodes, {self.frames} frames at "
-                 f"{self.fps} fps (episodes {parts}), {len(self.failures)} failed"]
-        if self.left_out:
-            lines.append(f"{self.left_out} indexed episodes are in no part of the split")
-        return lines
+        return [f"wrote {self.out_dir}: {self.episodes} episodes, {self.frames} frames at "
+                f"{self.fps} fps (episodes {parts}), {len(self.failures)} failed",
+                *left_out_lines(self.left_out)]
 
 
 @dataclass(frozen=True)
@@ -412,9 +316,9 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
     bound = max(int(data_mb * MIB), 1)
     with staged_folder(out, source=root, overwrite=overwrite) as tmp:
         w = _Writing(
-            ShardWriter(tmp, data_schema(features), lambda i: _path(DATA_PATH, i, chunks_size),
+            ShardWriter(tmp, data_schema(features), lambda i: file_path(DATA_PATH, i, chunks_size),
                         max_bytes=bound),
-            ShardWriter(tmp, None, lambda i: _path(EPISODES_PATH, i, chunks_size),
+            ShardWriter(tmp, None, lambda i: file_path(EPISODES_PATH, i, chunks_size),
                         max_bytes=bound),
             chunks_size)
         _write_all(w, plan, failures, workers=workers, executor=executor, progress=progress)
@@ -442,10 +346,6 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
         write_text(tmp / CARD_FILE, _card(plan, info, command, w))
     return LeRobotExportReport(out, w.n_episodes, w.frames, plan.fps, dict(w.splits),
                                tuple(failures), selection.left_out)
-
-
-def _path(pattern: str, index: int, chunks_size: int) -> str:
-    return pattern.format(chunk_index=index // chunks_size, file_index=index % chunks_size)
 
 
 def _grid_shape(selection: Selection) -> tuple[int, int]:
@@ -576,8 +476,8 @@ frame = ds[0]  # observation.state, action, task, observation.images.raster: (3,
 Without LeRobot, `datasets.load_dataset("path/to/this/folder")` reads the frames (this
 card's `configs`), and the parquet files read with pandas or pyarrow.
 
-View an episode: `python -m lerobot.scripts.lerobot_dataset_viz --repo-id
-hapdata/{selection.root.name} --root path/to/this/folder --episode-index 0`.
+View an episode in Rerun: `lerobot-dataset-viz --repo-id hapdata/{selection.root.name}
+--root path/to/this/folder --episode-index 0`.
 
 ## Sharing it on the Hub
 

@@ -88,3 +88,8 @@ def stale(path: str, found: str, expected: str) -> Failure:
     """The failure of an episode file whose id is not the index's (a stale index)."""
     return Failure(path, f"{path}: episode id {found!r}, the index says {expected!r}: run "
                          f"'hapdata index' again")
+
+
+def left_out_lines(left_out: int) -> list[str]:
+    """The report line about index episodes that no part of the split holds (none if 0)."""
+    return [f"{left_out} indexed episodes are in no part of the split"] if left_out else []

@@ -8,9 +8,11 @@ episode lies in one file, as LeRobot requires. Memory holds one block at a time.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -21,6 +23,16 @@ PARQUET_COMPRESSION = "snappy"
 """What ``datasets`` and LeRobot write: fast, and PNG bytes do not compress further."""
 
 MIB = 1024 * 1024
+
+IMAGE_TYPE = pa.struct([("bytes", pa.binary()), ("path", pa.string())])
+"""How ``datasets`` stores an ``Image`` feature in Arrow and parquet (PNG bytes, no path)."""
+
+
+def hf_schema_metadata(features: dict[str, Any]) -> dict[bytes, bytes]:
+    """The parquet schema metadata by which ``datasets`` knows a file's features (as
+    ``Features.to_dict`` writes them): without it, image columns read back as plain
+    structs."""
+    return {b"huggingface": json.dumps({"info": {"features": features}}).encode()}
 
 
 @dataclass(frozen=True)

@@ -137,3 +137,14 @@ def test_a_part_name_datasets_refuses(tmp_path: Path) -> None:
     write_split(ds, Split("odd", {"fold-1": ("ep-a",)}))
     with pytest.raises(ConfigError, match="'fold-1' is not a dataset split name"):
         export_hf(ds, tmp_path / "out", split="odd", progress="never")
+
+
+def test_episodes_in_no_part_are_left_out_and_said_so(tmp_path: Path) -> None:
+    from hapdata.dataset import Split, write_split
+
+    ds = write_dataset(tmp_path / "ds")
+    write_split(ds, Split("few", {"val": ("ep-b", "ep-e")}))
+    report = export_hf(ds, tmp_path / "out", split="few", progress="never")
+    assert report.splits == {"val": 2}
+    assert report.left_out == 3
+    assert report.summary_lines()[1] == "3 indexed episodes are in no part of the split"
