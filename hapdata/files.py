@@ -1,10 +1,18 @@
 """Files, the one way every stage writes and finds them.
 
 - **Atomic writes.** :func:`atomic_output` / :func:`write_atomic`: a hidden temporary file in
-  the target's folder (``.NAME.tmp-XXXXXXXX``, created with ``O_EXCL``), flushed and fsynced,
-  then renamed onto the target and the folder fsynced. The target either keeps its previous
-  state or gets the complete new file, never a part of it. A killed process may leave its
-  hidden temporary file behind (nothing can remove it); a Python-level failure removes it.
+  the target's folder (``.NAME.tmp-PID-XXXXXXXX``, created with ``O_EXCL``), flushed and
+  fsynced, then renamed onto the target and the folder fsynced. The target either keeps its
+  previous state or gets the complete new file, never a part of it. A Python-level failure
+  removes the temporary file; a killed process leaves it behind, and the next command that
+  opens the folder for output (:func:`make_folder`) removes it (:func:`stale_temporaries`).
+- **Outputs.** :func:`make_folder` (an output folder) and :func:`check_output_file` (an
+  output file) are the one check of an output path every command makes before it writes:
+  a folder where a file is expected and the reverse, a missing parent folder, an output
+  that is one of the command's inputs, an existing file of another kind without
+  ``--overwrite`` are refused with one line naming the path.
+- **Inputs.** :func:`require_regular_file`: only regular files are read (a FIFO or a device
+  named like an episode or a bag would block or never end).
 - **JSON.** :func:`write_json` (and :func:`json_text`): one indent (1), UTF-8, a final
   newline; NaN and infinities become ``null``, so that every file loads with a strict JSON
   parser (JavaScript, ``jq``, serde), not only with Python's.
@@ -22,9 +30,13 @@ import contextlib
 import json
 import math
 import os
+import re
 import secrets
+import stat
 import struct
-from collections.abc import Callable, Iterable, Iterator
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -47,8 +59,66 @@ the target (callers add their format's own errors, e.g. the MCAP and CDR writers
 # --- atomic writes ---------------------------------------------------------------------------
 
 def temporary_path(target: Path) -> Path:
-    """A fresh hidden name next to ``target``: ``.NAME.tmp-XXXXXXXX``."""
-    return target.with_name(f".{target.name}.tmp-{secrets.token_hex(4)}")
+    """A fresh hidden name next to ``target``: ``.NAME.tmp-PID-XXXXXXXX`` (the writer's
+    process id, so that :func:`stale_temporaries` can tell a live writer's file from a
+    killed one's)."""
+    return target.with_name(f".{target.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}")
+
+
+_TEMPORARY_NAME = re.compile(r"^\..+\.tmp-(?:(\d+)-)?[0-9a-f]{8}$")
+
+STARTED_NS = time.time_ns()
+"""About when the running command started (when hapdata's ground floor was imported)."""
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # it exists, under another user
+        return True
+    return True
+
+
+def stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
+    """The temporary files of :func:`atomic_output` in ``folder`` (not below it) that no
+    writer will finish: last modified before the running command started, by a process
+    that no longer runs (a name without a process id, from an older hapdata: by age alone).
+
+    A temporary file of a writer that is still running, in this process or another one on
+    this machine, is never listed. (Several machines writing one shared folder at once
+    cannot see each other's processes: run them into different folders.)
+    """
+    out = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return []
+    for entry in entries:
+        match = _TEMPORARY_NAME.match(entry.name)
+        if match is None:
+            continue
+        try:
+            info = entry.stat(follow_symlinks=False)
+        except OSError:
+            continue
+        if not stat.S_ISREG(info.st_mode) or info.st_mtime_ns >= STARTED_NS:
+            continue
+        if match.group(1) is not None and _process_alive(int(match.group(1))):
+            continue
+        out.append(Path(entry.path))
+    return sorted(out)
+
+
+def remove_stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
+    """Delete :func:`stale_temporaries` of ``folder``; return those removed."""
+    removed = []
+    for path in stale_temporaries(folder):
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
+            removed.append(path)
+    return removed
 
 
 def _fsync_directory(folder: Path) -> None:
@@ -127,6 +197,180 @@ def write_text(target: str | os.PathLike[str], text: str, *, what: str = "",
     return write_atomic(target, text.encode("utf-8"), what=what, error=error)
 
 
+# --- output and input paths -----------------------------------------------------------------
+
+def make_folder(folder: str | os.PathLike[str], *, what: str = "the output folder",
+                error: type[FileError] = FileError) -> Path:
+    """Create the output folder ``folder`` (and its parents) if missing, and remove the
+    stale temporary files of killed writers from it (:func:`stale_temporaries`).
+
+    A path that exists and is not a folder, or a folder that cannot be made, is an
+    ``error(folder, reason)`` on one line.
+    """
+    path = Path(folder)
+    if path.exists() and not path.is_dir():
+        raise error(path, f"exists and is not a folder; {what} must be a folder "
+                          f"(choose another path)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise error(path, f"cannot create {what}: {exc.strerror or exc}") from exc
+    remove_stale_temporaries(path)
+    return path
+
+
+LOCK_FILE = ".hapdata.lock"
+"""The lock file of a folder that one process at a time may write (:func:`folder_lock`)."""
+
+
+@contextlib.contextmanager
+def folder_lock(folder: str | os.PathLike[str], *, doing: str = "writing",
+                error: type[FileError] = FileError) -> Iterator[Path]:
+    """Hold ``folder``'s lock while the block runs; refuse at once if another process holds
+    it: ``error(folder, "is in use: another hapdata process (pid N) is DOING into it...")``.
+
+    The lock is an advisory ``flock`` on ``FOLDER/.hapdata.lock`` (hidden: no command lists
+    it), taken without waiting. The operating system releases it when the process ends,
+    however it ends (a crash, SIGKILL), so a killed run never leaves its folder locked; the
+    file itself stays (removing it would let a third process lock a file that a second one
+    still holds open). Where ``flock`` does not exist (Windows) there is no lock.
+    """
+    root = Path(folder)
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield root
+        return
+    path = root / LOCK_FILE
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise error(root, f"cannot lock the folder: {exc.strerror or exc}") from exc
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+            who = f" (pid {holder})" if holder.isdigit() else ""
+            raise error(root, f"is in use: another hapdata process{who} is {doing} into it; "
+                              f"wait for it to end, or choose another folder") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield root
+    finally:
+        os.close(fd)  # releases the lock
+
+
+@dataclass(frozen=True)
+class OutputKind:
+    """What kind of file a command writes, to tell its own earlier output (replaced without
+    asking, as any re-run does) from another file (refused without ``--overwrite``)."""
+
+    name: str
+    """In words, for the error: ``"Rerun recording (.rrd)"``."""
+    suffix: str
+    """The file name's suffix: ``".rrd"``."""
+    magic: bytes = b""
+    """The first bytes of such a file (b"" : the suffix alone decides)."""
+
+    def matches(self, path: Path) -> bool:
+        """Whether the existing file ``path`` is of this kind."""
+        if path.suffix.lower() != self.suffix:
+            return False
+        if not self.magic:
+            return True
+        try:
+            with path.open("rb") as stream:
+                return stream.read(len(self.magic)) == self.magic
+        except OSError:
+            return False
+
+
+RERUN_RECORDING = OutputKind("Rerun recording (.rrd)", ".rrd", b"RRF")
+"""``inspect --save`` and ``train --rerun``."""
+ONNX_MODEL = OutputKind("ONNX model (.onnx)", ".onnx")
+"""``export onnx``."""
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.samefile(b)
+    except OSError:
+        return a.resolve() == b.resolve()
+
+
+def check_output_file(target: str | os.PathLike[str], *,
+                      inputs: Sequence[str | os.PathLike[str]] = (),
+                      kind: OutputKind | None = None, overwrite: bool = False,
+                      error: type[FileError] = FileError) -> Path:
+    """Check the output file ``target`` before anything is written; return it.
+
+    Refused, with ``error(target, reason)`` on one line: one of ``inputs`` (whatever
+    ``overwrite`` says: a command never writes over what it reads); a folder; a path whose
+    folder does not exist; an existing file that is not a regular file; an existing file
+    that is not of ``kind`` (its suffix, and its first bytes where the kind has a magic),
+    unless ``overwrite``.
+    """
+    path = Path(target)
+    if path.exists():
+        for source in inputs:
+            if Path(source).exists() and _same_file(path, Path(source)):
+                raise error(path, "is one of this command's inputs; it would be destroyed: "
+                                  "choose another output path")
+        if path.is_dir():
+            example = f"{path}/out{kind.suffix}" if kind is not None else f"{path}/NAME"
+            raise error(path, f"is a folder; expected a file name (e.g. {example})")
+        if not path.is_file():
+            raise error(path, "exists and is not a regular file; choose another output path")
+        if kind is not None and not overwrite and not kind.matches(path):
+            raise error(path, f"exists and is not a {kind.name}; pass --overwrite to "
+                              f"replace it, or choose another output path")
+        return path
+    parent = path.parent
+    if not parent.is_dir():
+        reason = "does not exist" if not parent.exists() else "is not a folder"
+        raise error(path, f"cannot write here: the folder {parent} {reason} (create it "
+                          f"first)")
+    return path
+
+
+def read_text(path: str | os.PathLike[str], *, what: str = "the file",
+              error: type[FileError] = FileError) -> str:
+    """The text of a UTF-8 file a user gives (a profile, a recipe, a list of names), or
+    ``error(path, reason)`` on one line: missing, unreadable, not a regular file, not
+    UTF-8."""
+    p = require_regular_file(path, error=error)
+    try:
+        return p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise error(p, f"cannot read {what}: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise error(p, f"{what} is not UTF-8 text (byte {exc.start}: {exc.reason})") from exc
+
+
+_FILE_KINDS = ((stat.S_ISFIFO, "a named pipe (FIFO)"), (stat.S_ISCHR, "a character device"),
+               (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"),
+               (stat.S_ISDIR, "a folder"))
+
+
+def require_regular_file(path: str | os.PathLike[str], *,
+                         error: type[FileError] = FileError) -> Path:
+    """``path`` if it names a regular file (a symbolic link to one is fine), else
+    ``error(path, reason)``: reading a FIFO blocks until something writes to it, and a
+    device such as ``/dev/zero`` never ends, so only regular files are read."""
+    p = Path(path)
+    try:
+        mode = p.stat().st_mode
+    except FileNotFoundError:
+        raise error(p, "no such file") from None
+    except OSError as exc:
+        raise error(p, f"cannot read: {exc.strerror or exc}") from exc
+    if not stat.S_ISREG(mode):
+        what = next((name for test, name in _FILE_KINDS if test(mode)), "an unusual file")
+        raise error(p, f"is {what}, not a regular file; only regular files are read")
+    return p
+
+
 # --- JSON ----------------------------------------------------------------------------------
 
 def plain(value: Any) -> Any:
@@ -200,7 +444,8 @@ def walk_mcap(folder: str | os.PathLike[str], *,
 def find_mcap_files(paths: Iterable[str | os.PathLike[str]]) -> list[Path]:
     """The MCAP files (episodes, or planning results) that ``paths`` name. The one rule:
 
-    - A **file** given is taken as it is, whatever its name: naming it is asking for it.
+    - A **file** given is taken as it is, whatever its name: naming it is asking for it;
+      but only a regular file (:func:`require_regular_file`).
     - A **folder** given is searched **recursively** for files whose name ends in ``.mcap``
       (case-sensitive). Below it, **hidden** names (starting with '.') are skipped, files
       and folders alike, with everything inside them: atomic writes' temporary files
@@ -219,7 +464,7 @@ def find_mcap_files(paths: Iterable[str | os.PathLike[str]]) -> list[Path]:
         if p.is_dir():
             found = walk_mcap(p)
         elif p.exists():
-            found = [p]
+            found = [require_regular_file(p)]
         else:
             raise FileError(p, "no such file or folder")
         for f in found:

@@ -32,6 +32,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     onnx.add_argument("run_dir", type=Path, metavar="RUN_DIR")
     onnx.add_argument("-o", "--out", required=True, type=Path, metavar="OUT.onnx")
     onnx.add_argument("--checkpoint", choices=("best", "last"), default="best")
+    onnx.add_argument("--overwrite", action="store_true",
+                      help="replace an existing OUT that is not an .onnx file")
     onnx.set_defaults(handler=run_onnx)
 
 
@@ -49,6 +51,7 @@ def run_images(args: argparse.Namespace) -> int:
 def run_onnx(args: argparse.Namespace) -> int:
     from hapdata.train import export_onnx  # torch is imported only when the command runs
 
-    path = export_onnx(args.run_dir, args.out, checkpoint=args.checkpoint)
+    path = export_onnx(args.run_dir, args.out, checkpoint=args.checkpoint,
+                       overwrite=args.overwrite)
     print(f"wrote {path}")
     return 0

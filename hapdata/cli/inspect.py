@@ -9,6 +9,12 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from hapdata.files import RERUN_RECORDING, check_output_file, temporary_path
+
+if TYPE_CHECKING:
+    from hapdata.inspect import Sources
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -22,7 +28,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser.add_argument("paths", nargs="+", metavar="PATH",
                         help="episode or results .mcap, a folder of them, a run directory")
     parser.add_argument("--save", type=Path, default=None, metavar="OUT.rrd",
-                        help="write the recording to this file")
+                        help="write the recording to this file (written whole or not at all; "
+                             "an existing .rrd recording is replaced)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="let --save replace an existing file that is not a recording")
     parser.add_argument("--spawn", action="store_true",
                         help="open the native Rerun viewer (default without --save/--web)")
     parser.add_argument("--web", action="store_true",
@@ -55,14 +64,7 @@ def run(args: argparse.Namespace) -> int:
     """Log the paths; exit 0 when every file was logged, 1 when some could not be read
     (the others are in the recording). With ``--web``, return after Ctrl-C."""
     from hapdata.errors import HapdataError
-    from hapdata.inspect import (
-        ViewerOptions,
-        find_sources,
-        inspect_sources,
-        open_stream,
-        serve_forever,
-    )
-    from hapdata.inspect import viewer as defaults
+    from hapdata.inspect import find_sources
 
     paths: list[str] = args.paths
     if args.samples < 0:
@@ -74,8 +76,28 @@ def run(args: argparse.Namespace) -> int:
         for failure in sources.failures:
             print(f"hapdata inspect: error: {failure}", file=sys.stderr)
         raise HapdataError("nothing to inspect: no readable episode, result or run")
+    save: Path | None = None  # the recording goes to a hidden file renamed onto --save
+    if args.save is not None:
+        inputs: list[str | Path] = [*paths, *(e.path for e in sources.episodes),
+                  *(r.path for r in sources.results)]
+        check_output_file(args.save, inputs=inputs, kind=RERUN_RECORDING, overwrite=args.overwrite)
+        save = temporary_path(args.save)
+    try:
+        return _log(args, sources, save)
+    finally:
+        if save is not None:
+            save.unlink(missing_ok=True)
+
+
+def _log(args: argparse.Namespace, sources: Sources, save: Path | None) -> int:
+    """Log ``sources`` to the sinks; the recording to ``save``, renamed onto ``--save`` once
+    it is complete."""
+    from hapdata.inspect import ViewerOptions, inspect_sources, open_stream, serve_forever
+    from hapdata.inspect import viewer as defaults
+
+    paths: list[str] = args.paths
     options = ViewerOptions(
-        save=args.save, spawn=args.spawn or not (args.save or args.web), web=args.web,
+        save=save, spawn=args.spawn or not (args.save or args.web), web=args.web,
         grpc_port=args.grpc_port or defaults.DEFAULT_GRPC_PORT,
         web_port=args.web_port or defaults.DEFAULT_WEB_PORT,
         server_memory_limit=args.server_memory or defaults.DEFAULT_SERVER_MEMORY)
@@ -98,10 +120,11 @@ def run(args: argparse.Namespace) -> int:
     for line in report.notes:
         print(f"hapdata inspect: note: {line}", file=sys.stderr)
     print("\n".join(report.summary_lines()))
-    if args.save is not None:
-        print(f"saved {args.save}")
     status = 0 if report.ok else 1
     if viewer.url:
         serve_forever(f"web viewer: {viewer.url}  (Ctrl-C to stop)")
     viewer.close()
+    if save is not None:
+        save.replace(args.save)
+        print(f"saved {args.save}")
     return status

@@ -20,7 +20,7 @@ import numpy.typing as npt
 from PIL import Image
 
 from hapdata.executor import ExecutorKind, run_batch
-from hapdata.files import find_mcap_files, write_atomic
+from hapdata.files import find_mcap_files, make_folder, write_atomic
 from hapdata.ingest.naming import WINDOWS_FORBIDDEN
 from hapdata.mcapio import read_episode
 from hapdata.progress import ProgressMode
@@ -80,8 +80,9 @@ def export_images(episodes: Iterable[str | Path], out_dir: str | Path, *,
     :func:`hapdata.files.find_mcap_files`) as image pairs."""
     out = Path(out_dir)
     files = find_mcap_files(episodes)
+    make_folder(out)
     for sub in (INPUT_DIR, LABELS_DIR):
-        (out / sub).mkdir(parents=True, exist_ok=True)
+        make_folder(out / sub)
     report = run_batch(functools.partial(export_episode, out_dir=out), files, workers=workers,
                        executor=executor, desc="export", progress=progress)
     names: dict[str, str] = {}

@@ -40,7 +40,7 @@ from hapdata.eval.measure import DEFAULT_OPTIONS, MeasureOptions, measure_result
 from hapdata.eval.plots import bar_figure, cdf_figure, save_figure
 from hapdata.eval.summary import paired, summarize
 from hapdata.executor import ExecutorKind, run_batch
-from hapdata.files import write_json, write_text
+from hapdata.files import make_folder, write_json, write_text
 from hapdata.mcapio import read_episode, read_result
 from hapdata.progress import ProgressMode
 from hapdata.reports import Failure
@@ -256,11 +256,7 @@ def write_report(table: pd.DataFrame, summary: pd.DataFrame, pairs: pd.DataFrame
     """Write the tables, figures and ``summary.md``; return the paths (``summary.md``
     first)."""
     out = options.out_dir
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise FileError(out, f"cannot create the report folder: {exc.strerror or exc}") \
-            from exc
+    make_folder(out, what="the report folder")
     base = options.baseline
     files = [write_csv(out / "metrics.csv", table), write_csv(out / "summary.csv", summary)]
     if pairs is not None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +29,7 @@ from hapdata import __version__
 from hapdata.episode import Episode, EpisodeMetadata
 from hapdata.errors import ConfigError, EpisodeWriteError, IngestError
 from hapdata.executor import ExecutorKind, run_batch
+from hapdata.files import make_folder
 from hapdata.grid import AUTHORS_STYLE, GridSpec, RasterStyle
 from hapdata.ingest.hashing import sha256_file
 from hapdata.ingest.naming import episode_file_name
@@ -79,6 +81,14 @@ class ImageOptions:
     """Redo episodes already written from the same images."""
     style: RasterStyle = AUTHORS_STYLE
     """The grey levels the images use."""
+
+    def __post_init__(self) -> None:
+        # Checked once, up front, rather than once per image by the grid of each episode.
+        r = self.resolution_m
+        if isinstance(r, bool) or not isinstance(r, int | float) or not (
+                math.isfinite(r) and r > 0):
+            raise ConfigError(f"--resolution: expected a positive number of metres per "
+                              f"pixel, got {r!r}")
 
 
 def find_pairs(input_dir: Path, labels_dir: Path) -> tuple[list[ImagePair], list[str]]:
@@ -162,7 +172,7 @@ def ingest_images(input_dir: str | Path, labels_dir: str | Path, options: ImageO
     except re.error as exc:
         raise ConfigError(f"--scenario-regex: {exc}") from exc
     pairs, lonely = find_pairs(Path(input_dir), Path(labels_dir))
-    options.out_dir.mkdir(parents=True, exist_ok=True)
+    make_folder(options.out_dir, error=IngestError)
     report = run_batch(functools.partial(ingest_pair, options=options), pairs,
                        workers=workers, executor=executor, address=address,
                        desc="ingest images", progress=progress)

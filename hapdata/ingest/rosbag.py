@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hapdata import __version__
-from hapdata.errors import EpisodeWriteError, IngestError
+from hapdata.errors import ConfigError, EpisodeWriteError, IngestError
 from hapdata.executor import ExecutorKind, run_batch
-from hapdata.files import write_json
+from hapdata.files import make_folder, require_regular_file, write_json
 from hapdata.grid import AUTHORS_STYLE, PAPER_GRID, GridSpec, RasterStyle
 from hapdata.ingest.assemble import build_episode
 from hapdata.ingest.bagread import read_bag
@@ -70,6 +70,8 @@ def write_config(options: IngestOptions) -> Path:
 def ingest_bag(source: BagSource, options: IngestOptions) -> IngestOutcome:
     """Ingest one bag into ``options.out_dir`` (see the module docstring)."""
     output = options.out_dir / episode_file_name(source.stem)
+    if not source.path.is_dir():  # a FIFO or a device named .bag would block or never end
+        require_regular_file(source.path, error=IngestError)
     try:
         sha256 = sha256_source(source.path)
     except OSError as exc:
@@ -101,7 +103,7 @@ def ingest_rosbags(paths: Iterable[str | Path], options: IngestOptions, *,
     Bags are processed in parallel; one bag's failure never stops the others. Two sources
     that would write the same episode file fail (all but the first) before any work starts.
     """
-    options.out_dir.mkdir(parents=True, exist_ok=True)
+    make_folder(options.out_dir, error=IngestError)
     write_config(options)
     failures: list[tuple[int, Failure]] = []  # (position among the sources, failure)
     sources: list[BagSource] = []
@@ -119,7 +121,11 @@ def ingest_rosbags(paths: Iterable[str | Path], options: IngestOptions, *,
         if key in resolved:
             continue  # the same bag named twice (a file and its folder)
         resolved.add(key)
-        name = episode_file_name(src.stem)
+        try:
+            name = episode_file_name(src.stem)
+        except ConfigError as exc:
+            failures.append((i, Failure(str(src.path), f"{src.path}: {exc}")))
+            continue
         if name in seen:
             failures.append((i, Failure(str(src.path), f"{src.path}: its episode {name} is "
                                                        f"also the episode of "

@@ -34,6 +34,7 @@ from hapdata.errors import (
     SchemaVersionError,
     TruncatedFileError,
 )
+from hapdata.files import require_regular_file
 from hapdata.mcapio import messages as msgs
 from hapdata.mcapio import topics
 from hapdata.mcapio.metadata import (
@@ -100,6 +101,8 @@ class McapFile:
 
     def open(self) -> None:
         """Open and check the file; raise the specific error if it is not a hapdata file."""
+        if self.path.exists():  # (a missing file is the open's error below)
+            require_regular_file(self.path)
         try:
             stream: BinaryIO = self.path.open("rb")
         except OSError as exc:

@@ -24,8 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from hapdata import __version__
-from hapdata.errors import FileError
-from hapdata.files import write_json
+from hapdata.files import make_folder, write_json
 
 MARKER_FORMAT = "hapdata.step"
 Json = dict[str, Any]
@@ -99,10 +98,7 @@ class Steps:
             self.say(f"[part] {name} ({seconds:.1f} s): some items failed; no done-marker, "
                      f"so the next run does it again")
             return record
-        try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise FileError(self.folder, f"cannot create: {exc.strerror or exc}") from exc
+        make_folder(self.folder, what="the steps folder")
         write_json(self.marker(name), {"format": MARKER_FORMAT, "version": 1, "name": name,
                                        "params": params, "outputs": outputs,
                                        "seconds": seconds, "digest": record.digest,

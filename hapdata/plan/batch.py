@@ -18,7 +18,7 @@ from typing import Any, Protocol
 from hapdata import __version__
 from hapdata.errors import ConfigError, FileError, HapdataError
 from hapdata.executor import BatchReport, ExecutorKind, run_batch
-from hapdata.files import find_mcap_files, write_json
+from hapdata.files import find_mcap_files, make_folder, write_json
 from hapdata.grid import GridSpec
 from hapdata.mcapio import read_episode, write_result
 from hapdata.plan.config import RRTStarConfig
@@ -134,7 +134,7 @@ def plan_episode(episode_file: str | os.PathLike[str], options: PlanOptions) -> 
         episode_id=episode.episode_id, episode_file=str(path),
         model="" if options.model is None else str(options.model), prediction=prediction,
     )
-    options.out_dir.mkdir(parents=True, exist_ok=True)
+    options.out_dir.mkdir(parents=True, exist_ok=True)  # (plan_episodes checked it)
     written = write_result(result, result_path(path, options.out_dir))
     return PlannedFile(path, written, outcome.stats.success, outcome.stats.final_cost,
                        outcome.stats.iterations)
@@ -169,7 +169,7 @@ def plan_episodes(paths: list[str | os.PathLike[str]], options: PlanOptions, *,
     :func:`hapdata.files.find_mcap_files`); one episode's failure never stops the others."""
     files = find_mcap_files(paths)
     check_outputs(files, paths, options.out_dir)
-    options.out_dir.mkdir(parents=True, exist_ok=True)
+    make_folder(options.out_dir)
     write_json(options.out_dir / "plan.json", options.to_dict(), what="the planning record")
     if options.model is not None:
         try:  # fail once, before the batch, on a bad model rather than once per episode

@@ -31,7 +31,7 @@ from hapdata import __version__
 from hapdata.episode import Episode, EpisodeMetadata
 from hapdata.errors import ConfigError, FileError
 from hapdata.executor import BatchReport, ExecutorKind, Failed, run_batch
-from hapdata.files import write_json
+from hapdata.files import make_folder, write_json
 from hapdata.grid import AUTHORS_STYLE, PAPER_GRID
 from hapdata.mcapio import write_episode
 from hapdata.progress import ProgressMode
@@ -256,11 +256,7 @@ def generate_dataset(out_dir: str | os.PathLike[str], n: int, *, seed: int,
     for m in cfg.maps:  # fail early on a bad map file, with its name, before any work
         _map_world(m, cfg.laser.unknown_blocks)
     out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise FileError(out, f"cannot create the output folder: {exc.strerror or exc}") \
-            from exc
+    make_folder(out)
     indices = range(start, start + n)
     record = synth_record(cfg, seed, indices)
     target = out / CONFIG_FILE

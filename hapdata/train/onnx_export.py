@@ -22,7 +22,8 @@ from torch import nn
 
 from hapdata import __version__
 from hapdata.errors import MissingDependencyError
-from hapdata.files import write_atomic
+from hapdata.files import ONNX_MODEL, check_output_file, write_atomic
+from hapdata.train.checkpoint import checkpoint_paths
 from hapdata.train.model import MSFCN8, set_memory_format
 from hapdata.train.predictor import load_model
 
@@ -39,8 +40,15 @@ class _Prediction(nn.Module):
 
 
 def export_onnx(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], *,
-                checkpoint: str = "best", rows: int = 200, cols: int = 200) -> Path:
-    """Write the run's model as ONNX to ``out`` (atomically); return the path."""
+                checkpoint: str = "best", rows: int = 200, cols: int = 200,
+                overwrite: bool = False) -> Path:
+    """Write the run's model as ONNX to ``out`` (atomically); return the path.
+
+    ``out`` is checked first (:func:`hapdata.files.check_output_file`): never one of the
+    checkpoint's files; an existing file that is not ``.onnx`` only with ``overwrite``.
+    """
+    check_output_file(out, inputs=checkpoint_paths(run_dir, checkpoint), kind=ONNX_MODEL,
+                      overwrite=overwrite)
     try:
         import onnx
     except ImportError as exc:

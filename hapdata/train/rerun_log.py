@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hapdata.errors import FileError, MissingDependencyError
+from hapdata.files import RERUN_RECORDING, check_output_file
 
 
 class RerunLog:
@@ -27,7 +28,7 @@ class RerunLog:
         except ImportError as exc:
             raise MissingDependencyError("rerun-sdk", "rerun", "--rerun") from exc
         self._rr: Any = rr
-        self.path = Path(path)
+        self.path = check_output_file(path, kind=RERUN_RECORDING)
         try:
             self._rec = rr.RecordingStream("hapdata_train", recording_id=run_name)
             self._rec.save(str(self.path))
