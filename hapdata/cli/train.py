@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -169,6 +170,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     config = build_config(args)
     out = train(config, resume=args.resume, progress=progress, on_epoch=print_epoch)
+    for note in out.notes:
+        print(f"hapdata train: note: {note}", file=sys.stderr)
     print(f"{out.runtime}: {out.epochs_done} epoch(s) on {len(out.parts.train)} episodes "
           f"({out.parts.train_part}), validated on {len(out.parts.val)} "
           f"({out.parts.val_part}){'; stopped early' if out.stopped_early else ''}")

@@ -18,7 +18,13 @@ model (and optimiser) need; its bytes hash to the JSON's ``weights_sha256``. Onl
 the tensors decoded, by ``safetensors`` (which has no code path that runs stored code).
 ``torch.load`` is never called.
 
-Writes are atomic per file (temporary file, then rename; tensors first, JSON last).
+Writes are atomic per file (temporary file, then rename; tensors first, JSON last). A
+process killed between the two renames leaves a pair whose JSON does not match its tensors;
+such a checkpoint is refused (the SHA-256 check), and :func:`load_resume_point` recovers:
+the trainer saves ``best`` before ``last``, so when one pair is broken the other is whole,
+and a run resumes from ``last`` or else from ``best`` (exactly: an epoch's randomness
+depends only on the seed and the epoch's number, so the epochs after ``best`` are redone as
+they were).
 """
 
 from __future__ import annotations
@@ -244,7 +250,8 @@ def read_tensors(path: Path, expected: Mapping[str, TensorSpec],
     _check_specs(path, _header(path, data), expected)
     if sha256 is not None and hashlib.sha256(data).hexdigest() != sha256:
         raise CheckpointError(path, "corrupt: its bytes do not match the SHA-256 its JSON "
-                                    "records (a partial copy, or a file from another run?)")
+                                    "records (a partial copy, a file from another run, or a "
+                                    "run killed while saving it: resume the run)")
     try:
         tensors: dict[str, torch.Tensor] = safetensors.torch.load(data)
     except safetensors.SafetensorError as exc:
@@ -267,6 +274,21 @@ def _optimizer_state(path: Path, meta: Mapping[str, Any], tensors: Mapping[str, 
     state = {i: {key: tensors[f"{OPTIMIZER_PREFIX}{i}.{key}"] for key in OPTIMIZER_KEYS}
              for i in range(n_params)}
     return {"state": state, "param_groups": param_groups}
+
+
+def load_resume_point(run_dir: str | os.PathLike[str]) -> tuple[Checkpoint, str | None]:
+    """The checkpoint a run resumes from, with optimiser state: ``last``, or, when the
+    ``last`` pair is not whole (a process killed while saving it), ``best``; and a note
+    saying so (None when ``last`` was used). When neither is whole, ``last``'s error."""
+    try:
+        return load_checkpoint(run_dir, "last", with_optimizer=True), None
+    except CheckpointError as last_error:
+        try:
+            best = load_checkpoint(run_dir, "best", with_optimizer=True)
+        except CheckpointError:
+            raise last_error from None
+        return best, (f"{last_error}; resuming from the best checkpoint instead "
+                      f"(epoch {best.epoch}), the epochs after it are trained again")
 
 
 def load_checkpoint(run_dir: str | os.PathLike[str], name: str = "best", *,

@@ -222,7 +222,11 @@ def save_config(config: TrainConfig, run_dir: str | Path) -> Path:
 
 def load_config(run_dir: str | Path) -> TrainConfig:
     """The :class:`TrainConfig` of a run directory (``FileError`` naming the file if it is
-    missing, corrupt or not a hapdata run config)."""
+    missing, corrupt or not a hapdata run config).
+
+    Its ``run_dir`` is ``run_dir``, whatever the file records: a run directory is where its
+    files are (a copied or moved run is read, resumed and evaluated where it is now).
+    """
     path = Path(run_dir) / CONFIG_FILE
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -233,6 +237,7 @@ def load_config(run_dir: str | Path) -> TrainConfig:
     if not isinstance(data, dict) or data.get("format") != CONFIG_FORMAT:
         raise FileError(path, f"not a hapdata run config (no format {CONFIG_FORMAT!r})")
     try:
-        return TrainConfig.from_dict(data.get("config"))
+        config = TrainConfig.from_dict(data.get("config"))
     except ConfigError as exc:
         raise FileError(path, str(exc)) from exc
+    return dataclasses.replace(config, run_dir=str(run_dir))

@@ -79,10 +79,10 @@ def carve_validation(ids: Sequence[str], fraction: float
 
 
 def _pick(parts: Mapping[str, Sequence[str]], asked: str, names: tuple[str, ...],
-          what: str) -> str:
+          option: str) -> str:
     if asked:
         if asked not in parts:
-            raise ConfigError(f"--{what}-part {asked!r}: the split has parts "
+            raise ConfigError(f"{option} {asked!r}: the split has parts "
                               f"{', '.join(sorted(parts))}")
         return asked
     return next((n for n in names if n in parts), "")
@@ -91,12 +91,13 @@ def _pick(parts: Mapping[str, Sequence[str]], asked: str, names: tuple[str, ...]
 def resolve_parts(parts: Mapping[str, Sequence[str]], *, train_part: str = "",
                   val_part: str = "", test_part: str = "", val_fraction: float = 0.1) -> Parts:
     """The learning/validation/test ids of a split's parts (see the module docstring)."""
-    train_name = _pick(parts, train_part, TRAIN_NAMES, "train")
+    train_name = _pick(parts, train_part, TRAIN_NAMES, "--train-part")
     if not train_name:
         raise ConfigError(f"the split has no learning part ({' or '.join(TRAIN_NAMES)}; "
                           f"it has {', '.join(sorted(parts)) or 'none'}): pass --train-part")
-    test_name = "" if test_part == NO_PART else _pick(parts, test_part, TEST_NAMES, "test")
-    val_name = "" if val_part == NO_PART else _pick(parts, val_part, VAL_NAMES, "val")
+    test_name = ("" if test_part == NO_PART
+                 else _pick(parts, test_part, TEST_NAMES, "--test-split-part"))
+    val_name = "" if val_part == NO_PART else _pick(parts, val_part, VAL_NAMES, "--val-part")
     train = tuple(parts[train_name])
     if val_name:
         val = tuple(parts[val_name])

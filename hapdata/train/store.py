@@ -9,10 +9,17 @@ serves every encoding (they are applied per batch, :mod:`hapdata.train.encoding`
 Layout: ``count`` records of ``record_bytes`` each, record ``i`` holding episode
 ``episode_ids[i]``'s input grid then its label grid (``rows * cols`` bytes each, row-major),
 zero-padded to a multiple of 4096 bytes. ``CACHE/<key>.json`` (written last, so its presence
-means the data is complete) names the format, the grid shape and the episodes with the
-identity of their files. The key is the SHA-256 of that identity — each episode's id, file
-path relative to the dataset, size and mtime (ns) — and the grid shape: touching, replacing
-or adding an episode makes a new store (delete old ones by hand; the cache is disposable).
+means the data is complete) names the format, the grid shape, the episodes with the
+identity of their files, and the CRC-32 of the data file.
+
+Integrity: opening a store reads its data file through once and checks its size and CRC-32
+(~0.6 GB/s here, about a second for the 10,500 episodes of the paper's synthetic set), so a
+damaged cache (flipped bytes, a truncated copy) is never trained on: :func:`open_store`
+says so on stderr, deletes it and builds it again from the episodes.
+
+The key is the SHA-256 of the episodes' identity — each episode's id, file path relative to
+the dataset, size and mtime (ns) — and the grid shape: touching, replacing or adding an
+episode makes a new store (delete old ones by hand; the cache is disposable).
 10,500 episodes of 200 x 200 take 0.86 GB.
 
 Memory: a batch is copied out of the map and the pages it came from are released from the
@@ -22,10 +29,13 @@ holds about one batch of the store, not the whole file.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import mmap
 import os
+import sys
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,13 +46,15 @@ import numpy as np
 import numpy.typing as npt
 
 from hapdata.errors import ConfigError, FileError
-from hapdata.files import atomic_output, write_json
+from hapdata.files import atomic_output, make_folder, write_json
 from hapdata.mcapio import read_episode
 from hapdata.progress import Progress, ProgressMode
 
 STORE_FORMAT = "hapdata.gridstore"
-STORE_VERSION = 1
+STORE_VERSION = 2
+"""2: the manifest holds the data file's CRC-32 (a version-1 store gets a new key: rebuilt)."""
 PAGE_BYTES = 4096
+CHECK_CHUNK_BYTES = 16 << 20
 CACHE_SUBDIR = Path(".cache") / "train"
 """Default cache folder, relative to the dataset folder (hidden: the index skips it)."""
 
@@ -89,32 +101,71 @@ def store_key(files: Sequence[EpisodeFile], rows: int, cols: int) -> str:
     return hashlib.sha256(payload.encode()).hexdigest()[:32]
 
 
+class DamagedStoreError(FileError):
+    """A grid store whose files do not check out (truncated, flipped bytes, an unreadable
+    manifest); the message says how to get a good one (it is a cache: delete it)."""
+
+    def __init__(self, path: str | Path, why: str) -> None:
+        self.why = why
+        super().__init__(path, f"{why}: the training cache is damaged; delete "
+                               f"{Path(path).with_suffix('.*')} and it is built again")
+
+    def __reduce__(self) -> tuple[type[FileError], tuple[Path, str]]:
+        return (type(self), (self.path, self.why))
+
+
+def file_crc32(stream: Any) -> int:
+    """CRC-32 of a binary stream from its current position to its end."""
+    crc = 0
+    while chunk := stream.read(CHECK_CHUNK_BYTES):
+        crc = zlib.crc32(chunk, crc)
+    return crc
+
+
 class GridStore:
-    """A built store, memory-mapped read-only. Use as a context manager (or :meth:`close`)."""
+    """A built store, memory-mapped read-only. Use as a context manager (or :meth:`close`).
+
+    Opening checks the data file against its manifest (size and CRC-32) and raises
+    :class:`DamagedStoreError` when they disagree.
+    """
 
     def __init__(self, manifest_path: str | os.PathLike[str]) -> None:
         self.manifest_path = Path(manifest_path)
         try:
             meta = json.loads(self.manifest_path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise FileError(self.manifest_path, f"cannot read the grid store: {exc}") from exc
+            raise DamagedStoreError(self.manifest_path,
+                                    f"cannot read the grid store ({exc})") from exc
         if not isinstance(meta, dict) or meta.get("format") != STORE_FORMAT \
                 or meta.get("version") != STORE_VERSION:
-            raise FileError(self.manifest_path, "not a grid store of this hapdata version")
-        self.rows = int(meta["rows"])
-        self.cols = int(meta["cols"])
-        self.record_bytes = int(meta["record_bytes"])
-        self.episode_ids: tuple[str, ...] = tuple(meta["episode_ids"])
+            raise DamagedStoreError(self.manifest_path,
+                                    "not a grid store manifest of this hapdata version")
+        try:
+            self.rows = int(meta["rows"])
+            self.cols = int(meta["cols"])
+            self.record_bytes = int(meta["record_bytes"])
+            self.episode_ids: tuple[str, ...] = tuple(str(e) for e in meta["episode_ids"])
+            crc = int(meta["crc32"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise DamagedStoreError(self.manifest_path,
+                                    f"malformed manifest ({exc!r})") from exc
         self._position = {eid: i for i, eid in enumerate(self.episode_ids)}
         self.data_path = self.manifest_path.with_suffix(".grids")
         size = len(self.episode_ids) * self.record_bytes
         try:
             with self.data_path.open("rb") as f:
-                if os.fstat(f.fileno()).st_size != size:
-                    raise FileError(self.data_path, f"expected {size} bytes "
-                                                    f"({len(self.episode_ids)} records)")
+                have = os.fstat(f.fileno()).st_size
+                if have != size:
+                    raise DamagedStoreError(self.data_path,
+                                            f"{have} bytes, expected {size} "
+                                            f"({len(self.episode_ids)} records)")
+                if file_crc32(f) != crc:
+                    raise DamagedStoreError(self.data_path, "its CRC-32 is not the one "
+                                                            "recorded when it was built")
                 self._map = mmap.mmap(f.fileno(), size, access=mmap.ACCESS_READ) if size \
                     else None
+        except FileNotFoundError as exc:
+            raise DamagedStoreError(self.data_path, "missing next to its manifest") from exc
         except OSError as exc:
             raise FileError(self.data_path, f"cannot map the grid store: {exc}") from exc
 
@@ -167,8 +218,9 @@ def build_store(dataset_dir: Path, files: Sequence[EpisodeFile], manifest_path: 
     data_path = manifest_path.with_suffix(".grids")
     rec = record_bytes(rows, cols)
     n = rows * cols
+    crc = 0
+    make_folder(manifest_path.parent, what="the training cache folder")
     try:
-        manifest_path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_output(data_path, what="the grid store") as out, \
                 Progress(len(files), desc="cache", mode=progress, unit="episode") as bar:
             pad = bytes(rec - 2 * n)
@@ -181,16 +233,16 @@ def build_store(dataset_dir: Path, files: Sequence[EpisodeFile], manifest_path: 
                 if ep.grid.shape != (rows, cols):
                     raise ConfigError(f"{dataset_dir / f.file}: grid {ep.grid.shape}, other "
                                       f"episodes of the split have {(rows, cols)}")
-                out.write(ep.input_grid.tobytes())
-                out.write(ep.label_grid.tobytes())
-                out.write(pad)
+                for chunk in (ep.input_grid.tobytes(), ep.label_grid.tobytes(), pad):
+                    out.write(chunk)
+                    crc = zlib.crc32(chunk, crc)
                 bar.update()
     except OSError as exc:  # the folder
         raise FileError(data_path, f"cannot write the grid store: {exc.strerror or exc}"
                         ) from exc
     meta = {"format": STORE_FORMAT, "version": STORE_VERSION, "rows": rows, "cols": cols,
             "record_bytes": rec, "episode_ids": [f.episode_id for f in files],
-            "files": [f.to_list() for f in files]}
+            "files": [f.to_list() for f in files], "crc32": crc}
     return write_json(manifest_path, meta, what="the grid store")
 
 
@@ -208,6 +260,14 @@ def open_store(dataset_dir: str | os.PathLike[str], episodes: Mapping[str, str],
     rows, cols = _grid_shape(root, files[0])
     cache = Path(cache_dir) if cache_dir else root / CACHE_SUBDIR
     manifest = cache / f"{store_key(files, rows, cols)}.json"
-    if not manifest.is_file():
-        build_store(root, files, manifest, rows, cols, progress=progress)
+    if manifest.is_file():
+        try:
+            return GridStore(manifest)
+        except DamagedStoreError as exc:  # a cache: say so, and build it again
+            print(f"hapdata: note: {exc.path}: {exc.why}; building the training cache "
+                  f"again", file=sys.stderr)
+            for path in (manifest, manifest.with_suffix(".grids")):
+                with contextlib.suppress(FileNotFoundError):
+                    path.unlink()
+    build_store(root, files, manifest, rows, cols, progress=progress)
     return GridStore(manifest)

@@ -15,11 +15,13 @@ cuDNN's algorithm choice makes runs close but not bit-identical.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import math
+import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,10 +30,16 @@ import numpy as np
 import torch
 
 from hapdata.errors import ConfigError, HapdataError
+from hapdata.files import folder_lock, make_folder
 from hapdata.progress import Progress, ProgressMode
 from hapdata.train import augment
 from hapdata.train.allocator import keep_freed_memory
-from hapdata.train.checkpoint import checkpoint_paths, load_checkpoint, save_checkpoint
+from hapdata.train.checkpoint import (
+    checkpoint_paths,
+    load_checkpoint,
+    load_resume_point,
+    save_checkpoint,
+)
 from hapdata.train.config import TrainConfig, load_config, save_config
 from hapdata.train.data import GridDataset, Parts, batch_order, episode_files, resolve_parts
 from hapdata.train.encoding import GridEncoder, encoding_channels
@@ -82,6 +90,9 @@ class TrainResult:
     """Device and precision, in words."""
     test: EvalResult | None
     """Scores of the best checkpoint on the test part, if the split has one."""
+    notes: tuple[str, ...] = ()
+    """What the user should know of the run (resumed from another checkpoint than
+    ``last``...), one line each."""
 
 
 def epoch_seed(seed: int, epoch: int) -> int:
@@ -98,14 +109,18 @@ def _index_files(dataset_dir: Path) -> dict[str, str]:
 
 
 def _check_resume(saved: TrainConfig, asked: TrainConfig) -> TrainConfig:
-    """The config to continue with: the saved one, with the fields a resume may change."""
+    """The config to continue with: the saved one, with the fields a resume may change.
+
+    The run directory is the folder being resumed (``asked.run_dir``), always: a run that
+    was copied or moved continues where its files are, whatever its ``config.json`` says.
+    """
     for f in dataclasses.fields(TrainConfig):
         if f.name in RESUMABLE_FIELDS or f.name == "run_dir":
             continue
         if getattr(saved, f.name) != getattr(asked, f.name):
             raise ConfigError(f"--resume: {f.name} was {getattr(saved, f.name)!r} in the "
                               f"saved run, now {getattr(asked, f.name)!r}")
-    return dataclasses.replace(asked, run_dir=saved.run_dir)
+    return asked
 
 
 def _initial_weights(config: TrainConfig) -> dict[str, torch.Tensor]:
@@ -118,23 +133,34 @@ def _initial_weights(config: TrainConfig) -> dict[str, torch.Tensor]:
     return ckpt.model_state
 
 
+def _holds_checkpoints(run_dir: Path) -> bool:
+    return any(checkpoint_paths(run_dir, name)[0].exists() for name in ("last", "best"))
+
+
 def prepare_run_dir(config: TrainConfig, resume: bool) -> TrainConfig:
-    """Create (or, resuming, check) the run directory; write ``config.json``."""
+    """Check the run directory (an existing run without ``resume``, or a resumed run's
+    saved config) and write ``config.json``; call it with the folder locked
+    (:func:`run_folder_lock`)."""
     run_dir = Path(config.run_dir)
     if resume:
         saved = load_config(run_dir)
         config = _check_resume(saved, config)
-    elif checkpoint_paths(run_dir, "last")[0].exists():
+    elif _holds_checkpoints(run_dir):
         # (a config.json alone is a run that failed before its first epoch: start afresh)
         raise ConfigError(f"{run_dir}: already holds a run; pass --resume to continue it "
                           f"or choose another -o folder")
-    try:
-        run_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"{run_dir}: cannot create the run folder: "
-                          f"{exc.strerror or exc}") from exc
     save_config(config, run_dir)
     return config
+
+
+@contextlib.contextmanager
+def run_folder_lock(run_dir: str | os.PathLike[str]) -> Iterator[Path]:
+    """Create the run folder if needed and hold its lock while the block runs: a second
+    process that trains, resumes or evaluates into the same folder is refused at once
+    (:func:`hapdata.files.folder_lock`), rather than mixing its files with this one's."""
+    folder = make_folder(run_dir, what="the run folder")
+    with folder_lock(folder, doing="training"):
+        yield folder
 
 
 def _train_epoch(model: MSFCN8, dataset: GridDataset, runtime: Runtime, *,
@@ -220,11 +246,23 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
                           val_part=config.val_part, test_part=config.test_part,
                           val_fraction=config.val_fraction)
     files = episode_files(_index_files(dataset_dir), parts.all_ids(), dataset_dir)
-    resuming = resume and checkpoint_paths(config.run_dir, "last")[0].exists()
+    fresh = not (resume and _holds_checkpoints(Path(config.run_dir)))
     # Checked before the run folder is made, so a bad --init-from leaves nothing behind.
-    initial = _initial_weights(config) if config.init_from and not resuming else None
-    config = prepare_run_dir(config, resume)
+    initial = _initial_weights(config) if config.init_from and fresh else None
+    with run_folder_lock(config.run_dir):
+        config = prepare_run_dir(config, resume)
+        return _train(config, parts, files, runtime, initial=initial, resume=resume,
+                      progress=progress, on_epoch=on_epoch)
+
+
+def _train(config: TrainConfig, parts: Parts, files: dict[str, str], runtime: Runtime, *,
+           initial: dict[str, torch.Tensor] | None, resume: bool, progress: ProgressMode,
+           on_epoch: Callable[[EpochRecord], None] | None) -> TrainResult:
+    """The run itself, in its locked and prepared folder."""
     run_dir = Path(config.run_dir)
+    dataset_dir = Path(config.dataset_dir)
+    resume_from, note = (load_resume_point(run_dir) if resume and _holds_checkpoints(run_dir)
+                         else (None, None))
 
     torch.manual_seed(config.seed)
     model = build_model(config.model)
@@ -235,8 +273,8 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
     scaler_state = None
     if initial is not None:
         model.load_state_dict(initial)
-    if resuming:
-        ckpt = load_checkpoint(run_dir, "last", with_optimizer=True)
+    if resume_from is not None:
+        ckpt = resume_from
         model.load_state_dict(ckpt.model_state)
         optimizer_state = ckpt.optimizer_state
         scaler_state = ckpt.scaler_state
@@ -319,7 +357,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
     return TrainResult(run_dir, int(history[-1]["epoch"]) if history else start,
                        int(state["best_epoch"]), float(state["best_val_loss"]),
                        bool(state["stopped_early"]), tuple(history), parts,
-                       runtime.describe(), test)
+                       runtime.describe(), test, () if note is None else (note,))
 
 
 def _test(model: MSFCN8, store: GridStore, parts: Parts, *, encoder: GridEncoder,
