@@ -21,6 +21,11 @@ Where the work runs:
 
 Pool workers ignore Ctrl-C (the parent decides) and run numerical libraries with one thread
 each unless the environment sets ``OMP_NUM_THREADS`` and co., as Ray does for its tasks. A
+worker whose parent process is gone (killed by SIGKILL, or by a SIGTERM that nothing
+handled) stops by itself, as if the parent had stopped it: its item unwinds (temporary files
+are removed) and it exits, so no worker, forkserver or resource tracker is left behind
+(:func:`_watch_parent`). The ``hapdata`` command turns SIGTERM into an interrupt, so
+``timeout``, systemd, container stops and cluster schedulers stop a batch as Ctrl-C does. A
 worker process that dies (a crash in native code, the out-of-memory killer) breaks the pool
 for every item in it: the pool is replaced and those items are rerun one at a time, so that
 only the item that kills its worker fails.
@@ -43,6 +48,7 @@ import multiprocessing as mp
 import os
 import pickle
 import signal
+import threading
 import time
 import traceback
 from collections import deque
@@ -50,6 +56,7 @@ from collections.abc import Callable, Generator, Iterable, Iterator, Sequence, S
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from multiprocessing import connection as mp_connection
 from pathlib import Path
 from types import FrameType, ModuleType
 from typing import Any, Generic, Literal, Protocol, TypeVar
@@ -379,11 +386,41 @@ def _error_record(exc: BaseException, elapsed_s: float, *,
 
 def _init_worker() -> None:
     """Set up a pool worker: the parent alone decides when to stop (it ignores Ctrl-C, which
-    the terminal sends to the whole process group); SIGTERM unwinds the current item."""
+    the terminal sends to the whole process group); SIGTERM unwinds the current item; and
+    the worker stops itself when the parent is gone."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
     for var in _THREAD_ENV_VARS:
         os.environ.setdefault(var, "1")
+    parent = mp.parent_process()
+    if parent is not None:
+        threading.Thread(target=_watch_parent, args=(parent.sentinel,), daemon=True,
+                         name="hapdata-parent-watch").start()
+
+
+def _watch_parent(sentinel: int) -> None:
+    """Wait until the parent process is gone, then stop this worker as the parent would
+    have: SIGTERM to itself (the item unwinds; see :func:`_exit_on_sigterm`), and the end
+    of the process ``INTERRUPT_GRACE_S`` later.
+
+    Without it, an idle worker of a parent that died waits on its task queue forever: the
+    queue's pipe never reports the end, because every worker holds a copy of its writing
+    end (and of the forkserver's, which keeps the forkserver and the resource tracker up
+    too). ``sentinel`` is multiprocessing's handle of the parent (readable once the parent
+    has exited, however it exited): no polling, nothing to mistake for a reused pid.
+    """
+    mp_connection.wait([sentinel])
+    # To the main thread itself: a signal sent to the process may be taken by any thread
+    # (this one, a BLAS thread), and would then not interrupt the main thread's blocking
+    # read of the task queue, which must end for the handler to run.
+    main = threading.main_thread().ident
+    if main is not None:
+        signal.pthread_kill(main, signal.SIGTERM)
+    # The pool's worker loop takes the SystemExit of a running item for the item's error
+    # and goes back to waiting for the next one; so end the process, as the parent's
+    # SIGKILL would, once the item has had its time to unwind.
+    time.sleep(INTERRUPT_GRACE_S)
+    os._exit(128 + signal.SIGTERM)
 
 
 def _exit_on_sigterm(signum: int, _frame: FrameType | None) -> None:

@@ -259,6 +259,18 @@ def _pids_when_lingering(folder: Path, n: int, timeout_s: float = 20.0) -> list[
     raise AssertionError(f"fewer than {n} workers started lingering in {timeout_s} s")
 
 
+@pytest.fixture
+def ctrl_c_interrupts() -> Iterator[None]:
+    """SIGINT raises KeyboardInterrupt here, however pytest was launched: a background job
+    of a non-interactive shell starts with SIGINT ignored, and Python keeps it ignored."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.usefixtures("ctrl_c_interrupts")
 def test_ctrl_c_cancels_the_batch_and_stops_the_workers(tmp_path: Path) -> None:
     def interrupt_when_workers_linger() -> None:
         try:
