@@ -52,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
     from hapdata.dataset.split import (
         ListMatch,
         Split,
+        check_lists,
         leaked_groups,
         part_counts,
         read_name_list,
@@ -90,19 +91,29 @@ def run(args: argparse.Namespace) -> int:
             part, sep, file = spec.partition("=")
             if not sep or not part or not file:
                 raise ConfigError(f"--list {spec!r}: expected PART=FILE")
+            if part in lists:
+                raise ConfigError(f"--list {spec!r}: part {part!r} is given twice; put its "
+                                  f"names in one file")
             lists[part] = read_name_list(Path(file))
         made.append(split_lists(table, lists, name=args.name or "list",
                                 params={"lists": {p: f for p, _, f in
                                                   (s.partition("=") for s in args.list)}},
                                 group_by=args.group_by, allow_overlap=args.allow_overlap))
 
+    failed = 0
     for split, matches in made:
+        try:  # a split of lists with an empty part is not written; the others are
+            check_lists(split, matches)
+        except ConfigError as exc:
+            failed += 1
+            print(f"hapdata split: error: {exc}", file=sys.stderr)
+            continue
         path = write_split(args.folder, split)
         counts = part_counts(split, table, split.group_by)
         what = ", ".join(f"{part} {n} episodes / {g} groups" for part, (n, g) in counts.items())
         print(f"{split.name}: {what} -> {path}")
         for m in matches:
-            print(f"  {m.part}: {m.found} of {m.listed} listed names present")
+            print(f"  {m.describe()}")
         if split.overlap:
             print(f"  warning: in more than one part (as listed): {', '.join(split.overlap)}",
                   file=sys.stderr)
@@ -111,4 +122,4 @@ def run(args: argparse.Namespace) -> int:
             if leaked:
                 print(f"  warning: {len(leaked)} {split.group_by} values in more than one "
                       f"part: {', '.join(leaked)}", file=sys.stderr)
-    return 0
+    return 1 if failed else 0

@@ -72,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
     maps = tuple(args.map) if args.map else None
     if args.n is not None and args.n < 0:
         raise ConfigError(f"-n: expected an integer ≥ 0, got {args.n}")
+    if args.preview < 0:
+        raise ConfigError(f"--preview: expected a number of episodes ≥ 0, got {args.preview}")
     split_line = ""
     if args.recipe is not None:
         if args.start:

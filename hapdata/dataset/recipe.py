@@ -23,6 +23,7 @@ import pandas as pd
 
 from hapdata.dataset.split import ListMatch, Split, check_name, split_lists
 from hapdata.errors import ConfigError
+from hapdata.files import read_text
 
 
 @dataclass(frozen=True)
@@ -43,9 +44,7 @@ def load_recipe(path: str | Path) -> Recipe:
     """Read and check a recipe TOML file."""
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read the recipe: {exc.strerror or exc}") from exc
+        data = tomllib.loads(read_text(p, what="the recipe"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: not valid TOML: {exc}") from exc
     known = {"name", "description", "splits", "allow_overlap"}

@@ -34,7 +34,7 @@ import pandas as pd
 from hapdata import __version__
 from hapdata.dataset.index import SPLITS_DIR
 from hapdata.errors import ConfigError, FileError
-from hapdata.files import write_json
+from hapdata.files import make_folder, read_text, write_json
 
 SPLIT_FORMAT = "hapdata.split"
 SPLIT_VERSION = 1
@@ -153,8 +153,11 @@ def split_random(table: pd.DataFrame, ratios: Sequence[float], *, seed: int = 0,
         raise ConfigError(f"--ratios: expected two or more non-negative numbers, got "
                           f"{list(ratios)}")
     names = tuple(part_names) if part_names else default_part_names(len(ratios))
-    if len(names) != len(ratios) or len(set(names)) != len(names):
-        raise ConfigError(f"--parts {list(names)} does not match --ratios {list(ratios)}")
+    if twice := sorted({n for n in names if names.count(n) > 1}):
+        raise ConfigError(f"--parts {','.join(names)}: part {twice[0]!r} is named twice")
+    if len(names) != len(ratios):
+        raise ConfigError(f"--parts {','.join(names)}: {len(names)} names for "
+                          f"{len(ratios)} --ratios {list(ratios)}")
     groups = groups_of(table, group_by)
     targets = _targets(len(table), ratios)
     parts = _assign(groups, _shuffled(list(groups), seed), targets)
@@ -183,6 +186,10 @@ def split_kfold(table: pd.DataFrame, k: int, *, seed: int = 0, group_by: str | N
     return out
 
 
+MISSING_SHOWN = 5
+"""Missing names a report lists before it says how many more there are."""
+
+
 @dataclass(frozen=True)
 class ListMatch:
     """How many of a part's listed names were found among the episodes."""
@@ -191,6 +198,31 @@ class ListMatch:
     listed: int
     found: int
     missing: tuple[str, ...]
+
+    def missing_text(self, shown: int = MISSING_SHOWN) -> str:
+        """The missing names, the first ``shown`` of them and how many more (``""`` when
+        none is missing): ``"missing: a.bag, b.bag and 3 more"``."""
+        if not self.missing:
+            return ""
+        head = ", ".join(self.missing[:shown])
+        more = len(self.missing) - shown
+        return f"missing: {head}" + (f" and {more} more" if more > 0 else "")
+
+    def describe(self) -> str:
+        """One line: ``"train: 3 of 5 listed names present; missing: x, y"``."""
+        text = f"{self.part}: {self.found} of {self.listed} listed names present"
+        return text + (f"; {self.missing_text()}" if self.missing else "")
+
+
+def check_lists(split: Split, matches: Sequence[ListMatch]) -> None:
+    """Refuse a split made from lists that has an empty part (every name of its list
+    missing, or an empty list): a :class:`~hapdata.errors.ConfigError` naming the split,
+    the part and the first missing names."""
+    for m in matches:
+        if m.found == 0:
+            why = (f"none of its {m.listed} listed names is an episode here ("
+                   f"{m.missing_text()})" if m.listed else "its list is empty")
+            raise ConfigError(f"split {split.name!r}: part {m.part!r} would be empty: {why}")
 
 
 def name_lookup(table: pd.DataFrame) -> dict[str, str]:
@@ -225,10 +257,7 @@ def split_lists(table: pd.DataFrame, lists: Mapping[str, Sequence[str]], *, name
 
 def read_name_list(path: Path) -> list[str]:
     """Names from a text file: one per line; blank lines and ``#`` comments ignored."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the list: {exc.strerror or exc}") from exc
+    text = read_text(path, what="the list")
     names = [line.split("#", 1)[0].strip() for line in text.splitlines()]
     return [n for n in names if n]
 
@@ -262,16 +291,16 @@ def split_path(folder: str | Path, name: str) -> Path:
 def write_split(folder: str | Path, split: Split) -> Path:
     """Write ``folder/splits/<name>.json`` (atomically) and return its path."""
     path = split_path(folder, split.name)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise FileError(path, f"cannot write the split: {exc.strerror or exc}") from exc
+    make_folder(path.parent, what="the splits folder")
     return write_json(path, split.to_dict(), what="the split")
 
 
 def read_split(folder: str | Path, name: str) -> Split:
     """The split ``name`` of a dataset folder, checked."""
     path = split_path(folder, name)
+    if not Path(folder).is_dir():
+        raise FileError(folder, "no such dataset folder" if not Path(folder).exists()
+                        else "not a folder (expected a dataset folder)")
     if not path.is_file():
         have = sorted(p.stem for p in path.parent.glob("*.json")) if path.parent.is_dir() else []
         raise ConfigError(f"{path}: no split {name!r} (splits: {', '.join(have) or 'none'})")

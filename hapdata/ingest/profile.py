@@ -14,7 +14,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, NoReturn, cast
 
-from hapdata.errors import ProfileError
+from hapdata.errors import FileError, ProfileError
+from hapdata.files import read_text
 from hapdata.ingest.msgtypes import ROLE_TYPES, normalize_msgtype
 from hapdata.scene import IDENTITY, Pose2D
 
@@ -285,11 +286,10 @@ def load_profile(spec: str | Path) -> Profile:
         return parse_profile(tomllib.loads(res.read_text(encoding="utf-8")), f"<builtin {spec}>")
     path = Path(spec)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
+        text = read_text(path, what="the profile")
+    except FileError as exc:
         names = ", ".join(BUILTIN_PROFILES)
-        raise ProfileError(f"{path}: cannot read profile ({exc.strerror or exc}); "
-                           f"built-in profiles: {names}") from exc
+        raise ProfileError(f"{exc}; built-in profiles: {names}") from exc
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

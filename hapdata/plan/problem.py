@@ -92,8 +92,11 @@ def inflate(mask: BoolGrid, radius_m: float, grid: GridSpec) -> BoolGrid:
         return out
     rows, cols = m.shape
     limit = (radius_m / grid.resolution_m) ** 2 + 1e-9
-    for dr in range(-r_cells, r_cells + 1):
-        for dc in range(-r_cells, r_cells + 1):
+    # An offset of a whole side or more moves every cell out of the grid: a radius wider
+    # than the window (--robot-radius 20) dilates no further than the window itself.
+    reach_r, reach_c = min(r_cells, rows - 1), min(r_cells, cols - 1)
+    for dr in range(-reach_r, reach_r + 1):
+        for dc in range(-reach_c, reach_c + 1):
             if (dr == 0 and dc == 0) or dr * dr + dc * dc > limit:
                 continue
             # out[r + dr, c + dc] |= m[r, c], clipped at the borders.

@@ -62,13 +62,18 @@ def test_split_cli_kfold_and_list(tmp_path: Path, capsys: pytest.CaptureFixture[
 def test_split_cli_recipe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     d = tmp_path / "ds"
     write_dataset(d, [("sc1-2017-08-16_12:32:01", "sc1"), ("sc10-2017-08-16_12:45:14", "sc10")])
-    assert main(["split", str(d), "--recipe", str(REPO / "datasets" / "upo_real_trajs.toml")]) == 0
+    # set3's test list names neither episode: an empty part is an error (exit 1), and that
+    # split alone is not written
+    assert main(["split", str(d), "--recipe", str(REPO / "datasets" / "upo_real_trajs.toml")]) == 1
     captured = capsys.readouterr()
     assert "set1: train 1 episodes / 1 groups, test 2 episodes / 2 groups" in captured.out
-    assert "test: 2 of 50 listed names present" in captured.out
+    assert "test: 2 of 50 listed names present; missing: sc10-2017-08-29_17:38:30.bag" \
+        in captured.out
+    assert "and 43 more" in captured.out
     assert "in more than one part (as listed): sc1-2017-08-16_12:32:01" in captured.err
-    assert sorted(p.name for p in (d / "splits").iterdir()) == ["set1.json", "set2.json",
-                                                                 "set3.json"]
+    assert "error: split 'set3': part 'test' would be empty: none of its 50 listed names" \
+        in captured.err
+    assert sorted(p.name for p in (d / "splits").iterdir()) == ["set1.json", "set2.json"]
 
 
 def test_split_cli_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
