@@ -18,7 +18,6 @@ from pathlib import Path
 
 import pytest
 
-from hapdata.files import make_folder, remove_stale_temporaries, stale_temporaries
 from tests.faults import corpus
 from tests.faults.corpus import hapdata, snapshot
 
@@ -164,6 +163,8 @@ def test_a_rerun_removes_what_killed_writers_left(work: Path,
 
 
 def test_stale_temporaries_only_match_atomic_writes(tmp_path: Path) -> None:
+    from hapdata.files import remove_stale_temporaries, stale_temporaries
+
     dead = _dead_pid()
     mine = [_temporary(tmp_path, "a.json", pid=dead, age_s=3600)]
     for name in (".a.json.tmp-notours", "a.json.tmp-12-0123abcd", ".a.json.tmp-12-0123abcdef",
@@ -178,6 +179,7 @@ def test_stale_temporaries_only_match_atomic_writes(tmp_path: Path) -> None:
 
 def test_make_folder_refuses_files_in_the_way(tmp_path: Path) -> None:
     from hapdata.errors import FileError
+    from hapdata.files import make_folder
 
     (tmp_path / "f").write_text("")
     with pytest.raises(FileError, match=r"f: exists and is not a folder"):
