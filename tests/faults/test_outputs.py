@@ -202,3 +202,25 @@ def test_a_read_only_output_folder_is_one_line_per_item(work: Path,
     finally:
         out.chmod(0o755)
     ran.refused(out / "plan.json", "cannot create a file in")
+
+
+def _limit_file_size() -> None:  # in the child, before exec: a disk that fills at 4 KiB
+    import resource
+    import signal
+
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past it fails (EFBIG) instead
+    resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+
+def test_a_full_disk_is_one_line_per_item_and_leaves_nothing(work: Path) -> None:
+    import subprocess
+    import sys
+
+    out = work / "out"
+    proc = subprocess.run([sys.executable, "-c", corpus.ENTRYPOINT, "ingest", "rosbag",
+                           str(work / "bags"), "-o", str(out), "--workers", "1",
+                           "--no-progress"], capture_output=True, text=True, timeout=120,
+                          preexec_fn=_limit_file_size, check=False)
+    ran = corpus.Ran(proc.returncode, proc.stdout, proc.stderr)
+    ran.refused(work / "bags" / "sc1-x.bag", "File too large")
+    assert sorted(p.name for p in out.iterdir()) == ["ingest.json"]  # nothing partial

@@ -37,28 +37,27 @@ def same(a: dict[str, torch.Tensor], b: dict[str, torch.Tensor]) -> bool:
     return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
 
 
-@pytest.fixture(scope="module")
-def one_epoch(tiny_dataset: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A run of one epoch (its last and best checkpoints are epoch 1's)."""
+def _trained(dataset: Path, folder: Path, epochs: int) -> Path:
     from hapdata.train import TrainConfig
     from hapdata.train import train as train_run
 
-    run = tmp_path_factory.mktemp("one") / "run"
-    train_run(TrainConfig(dataset_dir=str(tiny_dataset), split="tiny", run_dir=str(run),
-                          epochs=1, batch_size=4, seed=3, test_part="-"), progress="never")
+    run = folder / "run"
+    train_run(TrainConfig(dataset_dir=str(dataset), split="tiny", run_dir=str(run),
+                          epochs=epochs, batch_size=4, seed=3, test_part="-"),
+              progress="never")
     return run
+
+
+@pytest.fixture(scope="module")
+def one_epoch(tiny_dataset: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A run of one epoch (its last and best checkpoints are epoch 1's)."""
+    return _trained(tiny_dataset, tmp_path_factory.mktemp("one"), 1)
 
 
 @pytest.fixture(scope="module")
 def two_epochs(tiny_dataset: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The same run, uninterrupted, for two epochs."""
-    from hapdata.train import TrainConfig
-    from hapdata.train import train as train_run
-
-    run = tmp_path_factory.mktemp("two") / "run"
-    train_run(TrainConfig(dataset_dir=str(tiny_dataset), split="tiny", run_dir=str(run),
-                          epochs=2, batch_size=4, seed=3, test_part="-"), progress="never")
-    return run
+    return _trained(tiny_dataset, tmp_path_factory.mktemp("two"), 2)
 
 
 def test_a_resumed_copy_writes_into_the_copy(one_epoch: Path, two_epochs: Path,
