@@ -209,8 +209,7 @@ def make_folder(folder: str | os.PathLike[str], *, what: str = "the output folde
     """
     path = Path(folder)
     if path.exists() and not path.is_dir():
-        raise error(path, f"exists and is not a folder; {what} must be a folder "
-                          f"(choose another path)")
+        raise error(path, f"exists and is not a folder; choose another path for {what}")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

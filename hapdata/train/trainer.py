@@ -247,8 +247,11 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
                           val_fraction=config.val_fraction)
     files = episode_files(_index_files(dataset_dir), parts.all_ids(), dataset_dir)
     fresh = not (resume and _holds_checkpoints(Path(config.run_dir)))
-    # Checked before the run folder is made, so a bad --init-from leaves nothing behind.
+    # Checked before the run folder is made, so that a bad --init-from, or a resume of a
+    # folder that holds no run, leaves nothing behind.
     initial = _initial_weights(config) if config.init_from and fresh else None
+    if resume:
+        load_config(config.run_dir)
     with run_folder_lock(config.run_dir):
         config = prepare_run_dir(config, resume)
         return _train(config, parts, files, runtime, initial=initial, resume=resume,

@@ -1,7 +1,8 @@
 """Signals and pipes, on the real ``hapdata`` entry point in a child process (issue 13,
 points 10 and 12): SIGTERM is Ctrl-C (workers stopped, nothing partial, exit 143); a
 parent killed outright leaves no worker, forkserver or resource tracker behind; a re-run
-after a kill completes the batch; a closed stdout pipe is a quiet end.
+after a kill completes the batch; two writers of one folder; a closed stdout pipe is a quiet
+end.
 """
 
 from __future__ import annotations
@@ -105,34 +106,19 @@ def test_sigterm_stops_a_batch_like_ctrl_c(long_plans: tuple[list[str], Path]) -
 
 
 def test_a_killed_parent_leaves_no_process_behind(long_plans: tuple[list[str], Path]) -> None:
-    argv, _ = long_plans
+    argv, out = long_plans
     proc = _start(argv)
     below = _workers_running(proc)
     proc.kill()
     proc.communicate(timeout=30)
     wait_for(lambda: not alive(below), 20, "the workers, the forkserver and the resource "
              "tracker end by themselves")
-
-
-def test_a_rerun_after_a_kill_completes_the_batch(tmp_path: Path) -> None:
-    bags = tmp_path / "bags"
-    for i in range(3):
-        corpus.bag(bags / f"sc1-{i}.bag")
-    out = tmp_path / "out"
-    out.mkdir()
-    # what a writer killed half-way leaves: its hidden temporary file (and no target)
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True)
-    stale = out / f".sc1-1.mcap.tmp-{dead.stdout.strip()}-0123abcd"
-    stale.write_bytes(b"half")
-    os.utime(stale, (1, 1))
-    ran = hapdata_process("ingest", "rosbag", bags, "-o", out, "--workers", "2",
-                          "--no-progress").ok()
-    assert "3 episodes written" in ran.out
-    assert sorted(p.name for p in out.iterdir()) == ["ingest.json", "sc1-0.mcap",
-                                                     "sc1-1.mcap", "sc1-2.mcap"]
-    again = hapdata_process("ingest", "rosbag", bags, "-o", out, "--no-progress").ok()
-    assert "0 episodes written, 3 skipped" in again.out
+    assert corpus.leftovers(out) == []  # the workers unwound their items as they ended
+    # and the same command, run again, does the whole batch
+    again = [a for a in argv if a not in ("60", "--time")] + ["--iterations", "5"]
+    hapdata_process(*again).ok()
+    assert sorted(p.name for p in out.iterdir()) == ["a.mcap", "b.mcap", "c.mcap",
+                                                     "plan.json"]
 
 
 def test_two_ingests_into_one_folder_at_once(tmp_path: Path) -> None:
