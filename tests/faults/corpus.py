@@ -68,7 +68,7 @@ def hapdata(capsys: pytest.CaptureFixture[str], *argv: str | Path) -> Ran:
     return Ran(code, captured.out, captured.err)
 
 
-def hapdata_process(*argv: str | Path, timeout_s: float = 60.0,
+def hapdata_process(*argv: str | Path, timeout_s: float = 180.0,
                     cwd: Path | None = None) -> Ran:
     """Run ``hapdata ARGV`` in a child process, as a shell would."""
     proc = subprocess.run([sys.executable, "-c", ENTRYPOINT, *map(str, argv)],

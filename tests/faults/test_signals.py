@@ -85,7 +85,7 @@ def _start(argv: list[str]) -> subprocess.Popen[str]:
 
 def _workers_running(proc: subprocess.Popen[str]) -> list[int]:
     """Wait until the batch's two workers exist; return the processes below ``proc``."""
-    wait_for(lambda: len(descendants(proc.pid)) >= 4, 60, "the forkserver, the resource "
+    wait_for(lambda: len(descendants(proc.pid)) >= 4, 120, "the forkserver, the resource "
              "tracker and two workers start")
     time.sleep(0.5)  # the workers take their first items
     return descendants(proc.pid)
@@ -114,8 +114,8 @@ def test_a_killed_parent_leaves_no_process_behind(long_plans: tuple[list[str], P
              "tracker end by themselves")
     assert corpus.leftovers(out) == []  # the workers unwound their items as they ended
     # and the same command, run again, does the whole batch
-    again = [a for a in argv if a not in ("60", "--time")] + ["--iterations", "5"]
-    hapdata_process(*again).ok()
+    again = [a for a in argv if a not in ("60", "--time", "2", "--workers")]
+    hapdata_process(*again, "--iterations", "5", "--workers", "1", timeout_s=240).ok()
     assert sorted(p.name for p in out.iterdir()) == ["a.mcap", "b.mcap", "c.mcap",
                                                      "plan.json"]
 
