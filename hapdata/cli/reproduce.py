@@ -39,6 +39,9 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto",
                    help="training device (default auto); plans run on the CPU")
     g.add_argument("--threads", type=int, default=0, help="torch CPU threads for training")
+    g.add_argument("--init-from", default=None, metavar="RUN|MODEL.h5|pretrained:NAME",
+                   help="weights the FCN starts from (default: the dataset's recipe; "
+                        "'none': random, as the paper)")
     g.add_argument("--workers", type=int, default=None,
                    help="parallel workers of ingest/synth, plan and eval (default: all CPUs)")
     add_progress_option(g, help="no progress bars")
@@ -106,10 +109,12 @@ def run_options(args: argparse.Namespace, planner: dict[str, Any] | None = None)
              "device": "--device", "threads": "--threads", "workers": "--workers",
              **{k: "--" + k.replace("_", "-") for k, v in given.items() if v is not None}}
     with named_by_options(flags, ("RunOptions",)):
+        init = {} if args.init_from is None else {
+            "init_from": "" if args.init_from == "none" else args.init_from}
         return RunOptions(epochs=args.epochs, batch_size=args.batch_size, time_s=time_s,
                           iterations=args.iterations, bias=args.bias, seed=args.seed,
                           device=args.device, threads=args.threads, workers=args.workers,
-                          progress=progress_mode(args), **prediction)
+                          progress=progress_mode(args), **{**prediction, **init})
 
 
 def parse_sets(text: str) -> tuple[str, ...]:

@@ -117,6 +117,9 @@ class RunOptions:
     """Epochs of the IRL learners (the authors: 30)."""
     irl_iterations: PositiveInt = 10000
     """RRT* iterations per plan while the IRL learners learn (docs/irl.md)."""
+    init_from: str = ""
+    """Weights the FCN starts from: a run folder, a published ``.h5`` or shipped weights
+    (``pretrained:<name>``); '' : random, as the paper."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -125,8 +128,11 @@ class RunOptions:
                                    "plan are both 0", "RunOptions")
 
     def train_params(self) -> dict[str, Any]:
+        """The training step's parameters (no empty ``init_from``, so runs from random
+        weights keep the digests of their finished steps)."""
         return {k: v for k, v in asdict(self).items()
-                if k in ("epochs", "batch_size", "val_fraction", "seed", "device")}
+                if k in ("epochs", "batch_size", "val_fraction", "seed", "device")
+                or (k == "init_from" and v)}
 
     def irl_params(self) -> dict[str, Any]:
         return {k: v for k, v in asdict(self).items()
@@ -212,7 +218,8 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                              batch_size=options.batch_size, seed=options.seed,
                              device=options.device,  # type: ignore[arg-type]
                              threads=options.threads, val_fraction=options.val_fraction,
-                             val_part=NO_PART if empty_val else "")
+                             val_part=NO_PART if empty_val else "",
+                             init_from=options.init_from)
         resume = (run_dir / "config.json").is_file()
         result = train(config, resume=resume, progress=options.progress,
                        on_epoch=lambda e: steps.say(

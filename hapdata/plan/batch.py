@@ -124,9 +124,9 @@ def make_options(out_dir: str | os.PathLike[str], *, model: str | os.PathLike[st
 @functools.lru_cache(maxsize=2)
 def predictor(run_dir: str, device: str) -> Predictor:
     """The model of a run directory, loaded once per process (workers plan many episodes)."""
-    from hapdata.train import load_model  # torch is imported only when a model is used
+    from hapdata.train import load_predictor  # torch is imported only when a model is used
 
-    model: Predictor = load_model(run_dir, device=device)
+    model: Predictor = load_predictor(run_dir, device=device)
     return model
 
 

@@ -20,7 +20,7 @@ from hapdata.train.encoding import ENCODING_NAMES, GridEncoder, encoding_channel
 from hapdata.train.evaluation import EvalResult, evaluate
 from hapdata.train.model import MSFCN8, build_model, parameter_count
 from hapdata.train.onnx_export import export_onnx
-from hapdata.train.predictor import Predictor, load_model
+from hapdata.train.predictor import Predictor, load_model, load_predictor
 from hapdata.train.store import GridStore, open_store
 from hapdata.train.trainer import EpochRecord, TrainResult, train
 
@@ -48,6 +48,7 @@ __all__ = [
     "load_checkpoint",
     "load_config",
     "load_model",
+    "load_predictor",
     "open_store",
     "parameter_count",
     "resolve_parts",

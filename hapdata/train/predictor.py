@@ -22,6 +22,7 @@ from hapdata.results import PredictionGrid
 from hapdata.train.checkpoint import load_checkpoint
 from hapdata.train.config import MODEL_DOWNSAMPLE
 from hapdata.train.encoding import GridEncoder
+from hapdata.train.ensemble import Ensemble, ensemble_members, is_ensemble
 from hapdata.train.model import MSFCN8, build_model, set_memory_format
 from hapdata.train.runtime import resolve_runtime, set_threads
 
@@ -95,6 +96,9 @@ def load_model(run_dir: str | os.PathLike[str], *, checkpoint: str = "best",
             raise ConfigError(f"load_model: threads must be >= 1, got {threads}")
         set_threads(threads)
     root = Path(run_dir)
+    if is_ensemble(root):
+        raise ConfigError(f"{root}: an ensemble of several networks, not one (load it "
+                          f"with load_predictor; export its members one by one)")
     ckpt = load_checkpoint(root, checkpoint)
     model = build_model(ckpt.model_config)
     model.load_state_dict(ckpt.model_state)
@@ -102,3 +106,13 @@ def load_model(run_dir: str | os.PathLike[str], *, checkpoint: str = "best",
     runtime = resolve_runtime(device, "fp32", True)
     return Predictor(model, encoding, device=runtime.device, run_dir=root,
                      checkpoint=checkpoint, epoch=ckpt.epoch)
+
+
+def load_predictor(path: str | os.PathLike[str], *, checkpoint: str = "best",
+                   device: str = "cpu") -> Predictor | Ensemble:
+    """What the planner predicts with: :func:`load_model` of a run, or of each member of an
+    ensemble folder (:mod:`hapdata.train.ensemble`) and their mean."""
+    if is_ensemble(path):
+        return Ensemble([load_model(m, checkpoint=checkpoint, device=device)
+                         for m in ensemble_members(path)], run_dir=Path(path))
+    return load_model(path, checkpoint=checkpoint, device=device)

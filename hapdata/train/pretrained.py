@@ -55,3 +55,38 @@ def model_card(name: str) -> str:
     """The text of a shipped model's card."""
     return (resolve_model_path(PRETRAINED_PREFIX + name) / MODEL_CARD).read_text(
         encoding="utf-8")
+
+
+PORTABLE_TRAIN_KEYS = ("epochs", "batch_size", "lr", "loss", "encoding", "seed", "augment",
+                       "dropout", "head", "patience", "precision", "split")
+"""The training settings a shipped checkpoint keeps (no paths of the machine it was made on)."""
+
+
+def package_weights(run_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str],
+                    card: str) -> Path:
+    """Write ``run_dir``'s best checkpoint as shipped weights into ``out_dir``: the model's
+    tensors only (no optimizer state: a third of the size), the portable training settings,
+    its scores, and ``card`` as ``MODEL_CARD.md``. Returns ``out_dir``.
+
+    The folder then loads wherever a run does (``pretrained:<name>`` once it sits under
+    ``hapdata/train/weights/<name>/``)."""
+    import torch
+
+    from hapdata.files import make_folder, write_text
+    from hapdata.train.checkpoint import load_checkpoint, save_checkpoint
+    from hapdata.train.model import build_model
+
+    ckpt = load_checkpoint(run_dir, "best")
+    out = make_folder(Path(out_dir))
+    with torch.device("cpu"):
+        model = build_model(ckpt.model_config)
+    model.load_state_dict(ckpt.model_state)
+    save_checkpoint(out, "best", model=model, model_config=ckpt.model_config,
+                    epoch=ckpt.epoch,
+                    train_config={k: v for k, v in ckpt.train_config.items()
+                                  if k in PORTABLE_TRAIN_KEYS},
+                    metrics=ckpt.metrics)
+    write_text(out / MODEL_CARD, card if card.endswith("\n") else card + "\n",
+               what="the model card")
+    return out
+
