@@ -199,6 +199,20 @@ def _weights_digest(run_dir: Path) -> str:
     return str(data.get("weights_sha256", ""))
 
 
+def _init_digest(spec: str) -> str:
+    """The identity of the weights a training starts from (a file's SHA-256, or a run's
+    weights hash)."""
+    from hapdata.train import resolve_model_path
+
+    path = resolve_model_path(spec)
+    if path.is_file():
+        return file_digest(path)
+    if not (path / "best.json").is_file():
+        raise ConfigError(f"--init-from {spec}: no such model (a run folder with best.json, "
+                          f"a published .h5 or pretrained:<name>)")
+    return _weights_digest(path)
+
+
 def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                options: RunOptions, upstream: str) -> StepRecord:
     """Train the FCN of ``test_set`` on the learning part of ``split`` (resuming a run
@@ -234,8 +248,10 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                 "test_episodes": len(result.parts.test), "test_mse": test.get("mse"),
                 "runtime": result.runtime, "weights_sha256": _weights_digest(run_dir)}
 
-    return steps.run(f"train-{test_set}",
-                     {"split": split, "upstream": upstream, **options.train_params()}, work,
+    params: dict[str, Any] = {"split": split, "upstream": upstream, **options.train_params()}
+    if options.init_from:  # new starting weights under the same name re-run the training
+        params["init_sha256"] = _init_digest(options.init_from)
+    return steps.run(f"train-{test_set}", params, work,
                      expect=[run_dir / "best.json", run_dir / "best.safetensors"])
 
 

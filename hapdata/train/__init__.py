@@ -17,10 +17,12 @@ from hapdata.train.checkpoint import Checkpoint, load_checkpoint, save_checkpoin
 from hapdata.train.config import ModelConfig, TrainConfig, load_config, save_config
 from hapdata.train.data import GridDataset, Parts, carve_validation, resolve_parts
 from hapdata.train.encoding import ENCODING_NAMES, GridEncoder, encoding_channels
+from hapdata.train.ensemble import Ensemble, write_ensemble
 from hapdata.train.evaluation import EvalResult, evaluate
 from hapdata.train.model import MSFCN8, build_model, parameter_count
 from hapdata.train.onnx_export import export_onnx
 from hapdata.train.predictor import Predictor, load_model, load_predictor
+from hapdata.train.pretrained import model_card, pretrained_names, resolve_model_path
 from hapdata.train.store import GridStore, open_store
 from hapdata.train.trainer import EpochRecord, TrainResult, train
 
@@ -28,6 +30,7 @@ __all__ = [
     "ENCODING_NAMES",
     "MSFCN8",
     "Checkpoint",
+    "Ensemble",
     "EpochRecord",
     "EvalResult",
     "GridDataset",
@@ -49,10 +52,14 @@ __all__ = [
     "load_config",
     "load_model",
     "load_predictor",
+    "model_card",
     "open_store",
     "parameter_count",
+    "pretrained_names",
+    "resolve_model_path",
     "resolve_parts",
     "save_checkpoint",
     "save_config",
     "train",
+    "write_ensemble",
 ]
