@@ -27,6 +27,7 @@ from types import FrameType
 from hapdata import __version__
 from hapdata.cli import (
     demo,
+    ensemble,
     export,
     index,
     info,
@@ -52,6 +53,7 @@ REGISTRARS: tuple[Registrar, ...] = (
     index.register,
     split.register,
     train.register,
+    ensemble.register,
     irl.register,
     plan.register,
     eval_cmd.register,

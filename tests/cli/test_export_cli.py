@@ -45,3 +45,4 @@ def test_export_without_an_index(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert main(["export", "lerobot", str(tmp_path / "empty"), "-o", str(tmp_path / "o")]) == 1
     assert "no index; run 'hapdata index" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
