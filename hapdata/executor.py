@@ -37,7 +37,13 @@ only the item that kills its worker fails.
 
 ``fn`` must be picklable, i.e. a top-level function of an importable module (or a
 ``functools.partial`` of one), and so must the items and the values. On a Ray cluster,
-hapdata and ``fn``'s module must be installed on the workers.
+hapdata and ``fn``'s module must be installed on the workers, in the driver's version (a
+task on a node with another hapdata fails with both versions named, rather than writing
+other bytes), and every path the items name must mean the same file on every node: shared
+storage mounted at the same path. Each Ray task runs in the driver's working folder (as a
+local pool's processes do), so relative paths work too; where that folder does not exist on
+a node, its items fail saying so. Each outcome of a Ray batch names the node that ran it
+(:attr:`Done.node`). docs/scale.md: running on a cluster.
 
 Memory stays constant however many items there are: items are pulled from the iterable
 lazily, and at most ``max_in_flight`` chunks of ``chunksize`` items are submitted ahead of
@@ -46,6 +52,8 @@ the oldest outcome not yet returned.
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import itertools
 import logging
 import math
@@ -66,6 +74,7 @@ from pathlib import Path
 from types import FrameType, ModuleType
 from typing import Any, Generic, Literal, Protocol, TypeVar
 
+from hapdata import __version__
 from hapdata.config import PositiveInt, check_value
 from hapdata.errors import ConfigError, FileError, HapdataError, MissingDependencyError
 from hapdata.progress import Progress, ProgressMode
@@ -107,6 +116,7 @@ class Done(Generic[ItemT, ResultT]):
     item: ItemT
     value: ResultT
     elapsed_s: float  # time fn took on this item, measured in its worker
+    node: str | None = None  # the Ray node that ran it (hex node id); None: local executor
 
 
 @dataclass(frozen=True)
@@ -126,6 +136,7 @@ class Failed(Generic[ItemT]):
     traceback: str | None = None  # formatted traceback of an unexpected error, where known
     elapsed_s: float = 0.0  # time fn took on this item before it failed (0 if unknown)
     path: str | None = None  # the file a hapdata FileError names (its message starts with it)
+    node: str | None = None  # the Ray node that ran it (hex node id); None: local, or unknown
 
     def describe(self, max_chars: int = 300) -> str:
         """One line: ``"<item>: <message> (<error type>)"``, the item left out when the
@@ -340,6 +351,7 @@ def iter_batch(
 class _Ok:
     value: Any
     elapsed_s: float
+    node: str | None = None
 
 
 @dataclass(frozen=True)
@@ -354,6 +366,7 @@ class _Error:
     traceback: str | None
     elapsed_s: float
     path: str | None = None
+    node: str | None = None
 
 
 _Record = _Ok | _Error
@@ -362,6 +375,48 @@ _Record = _Ok | _Error
 def _run_chunk(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[_Record]:
     """Run ``fn`` on each item of a chunk; one record per item, never an exception."""
     return [_run_one(fn, item) for item in items]
+
+
+@dataclass(frozen=True)
+class _Driver:
+    """What a Ray task needs to know of the process that submitted it."""
+
+    cwd: str  # its working folder: relative paths in items mean the same on every node
+    version: str  # its hapdata version: a node with another one would write other bytes
+
+
+def _run_ray_chunk(driver: _Driver, fn: Callable[[Any], Any], items: Sequence[Any]
+                   ) -> list[_Record]:
+    """:func:`_run_chunk` in a Ray task: in the driver's working folder (restored after),
+    with the driver's hapdata, every record naming this node."""
+    import ray
+
+    node = ray.get_runtime_context().get_node_id()
+    host = os.uname().nodename
+    problem = None
+    if __version__ != driver.version:
+        problem = (f"node {host} ({node[:8]}) runs hapdata {__version__}, the driver "
+                   f"{driver.version}: install the same hapdata on every node")
+    try:
+        previous: Path | None = Path.cwd()
+    except OSError:  # this worker's folder was removed under it
+        previous = None
+    if problem is None:
+        try:
+            os.chdir(driver.cwd)
+        except OSError as exc:
+            problem = (f"the driver's working folder {driver.cwd} is not usable on node "
+                       f"{host} ({node[:8]}): {exc.strerror or exc}; inputs and outputs must "
+                       f"be on storage every node mounts at the same path")
+    if problem is not None:
+        error = _Error("ConfigError", problem, True, None, 0.0, None, node)
+        return [error] * len(items)
+    try:
+        return [dataclasses.replace(r, node=node) for r in _run_chunk(fn, items)]
+    finally:
+        if previous is not None:
+            with contextlib.suppress(OSError):
+                os.chdir(previous)
 
 
 def _run_one(fn: Callable[[Any], Any], item: Any) -> _Record:
@@ -685,15 +740,16 @@ class _RayBackend:
             self.workers = (workers if workers is not None
                             else max(1, int(ray.cluster_resources().get("CPU", 1))))
             # One retry for a task whose worker died, like the pool's rerun of its suspects.
-            self._remote = ray.remote(num_cpus=1, max_retries=1)(_run_chunk)
-            self._fn_ref = ray.put(fn)
+            self._remote = ray.remote(num_cpus=1, max_retries=1)(_run_ray_chunk)
+            self._fn_ref = ray.put(fn)  # sent once to the object store, not once per chunk
+            self._driver = _Driver(str(Path.cwd()), __version__)
         except BaseException:
             self.close()
             raise
 
     def submit(self, items: list[Any]) -> object:
         try:
-            return self._remote.remote(self._fn_ref, items)
+            return self._remote.remote(self._driver, self._fn_ref, items)
         except TypeError as exc:  # Ray could not serialise the chunk's items
             failed = [_error_record(exc, 0.0, expected=False)] * len(items)
             return self._ray.put(failed)
@@ -829,9 +885,9 @@ def _crashed_record() -> _Error:
 
 def _outcome(index: int, item: Any, record: _Record) -> Done[Any, Any] | Failed[Any]:
     if isinstance(record, _Ok):
-        return Done(index, item, record.value, record.elapsed_s)
+        return Done(index, item, record.value, record.elapsed_s, record.node)
     return Failed(index, item, record.error_type, record.message, record.expected,
-                  record.traceback, record.elapsed_s, record.path)
+                  record.traceback, record.elapsed_s, record.path, record.node)
 
 
 def _one_line(text: str) -> str:

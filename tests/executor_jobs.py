@@ -91,3 +91,8 @@ def interrupt_on_two(x: int) -> int:
 
 def echo(x: object) -> object:
     return x
+
+
+def working_folder(_x: int) -> str:
+    """The folder the item runs in."""
+    return str(Path.cwd())

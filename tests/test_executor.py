@@ -4,6 +4,7 @@ failures collected per item; bounded in flight; interrupts stop the workers."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import sys
 import threading
@@ -16,7 +17,7 @@ from typing import Any
 
 import pytest
 
-from hapdata import executor
+from hapdata import __version__, executor
 from hapdata.errors import ConfigError, MissingDependencyError
 from hapdata.executor import BatchReport, Done, Failed, iter_batch, run_batch
 from hapdata.reports import Failure, Report
@@ -447,3 +448,34 @@ def test_ray_in_flight_is_bounded(ray_session: ModuleType) -> None:
         consumed.append(outcome.value)
     assert consumed == [i * i for i in range(60)]
     assert max(ahead) < 3
+
+
+def test_ray_tasks_run_in_the_drivers_folder_and_name_their_node(
+        ray_session: ModuleType, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    report = run_batch(jobs.working_folder, range(3), executor="ray", progress="never")
+    assert report.done == [str(tmp_path)] * 3
+    node = ray_session.get_runtime_context().get_node_id()
+    assert {o.node for o in report.outcomes} == {node}
+    assert {o.node for o in run_batch(jobs.square, range(3), progress="never").outcomes} \
+        == {None}
+
+
+@pytest.mark.parametrize(("driver", "message"), [
+    (executor._Driver("/no/such/folder", __version__),
+     r"the driver's working folder /no/such/folder is not usable on node .*: No such file "
+     r"or directory; inputs and outputs must be on storage every node mounts at the same "
+     r"path"),
+    (executor._Driver("/", "0.0.0-other"),
+     rf"runs hapdata {__version__}, the driver 0.0.0-other: install the same "
+     r"hapdata on every node"),
+])
+def test_a_node_that_cannot_run_the_drivers_work_fails_its_items_saying_why(
+        ray_session: ModuleType, driver: Any, message: str) -> None:
+    task = ray_session.remote(executor._run_ray_chunk)
+    records = ray_session.get(task.remote(driver, jobs.square, [1, 2]))
+    assert len(records) == 2
+    for record in records:
+        assert record.error_type == "ConfigError"
+        assert record.expected
+        assert re.search(message, record.message), record.message
