@@ -152,7 +152,8 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
     result = EvalResult(root, split_name, part, checkpoint, ckpt.epoch, len(ids),
                         scores.summary(), None, runtime.precision)
     if write:  # a precision other than the run's gets its own file
-        own = resolve_runtime(device, config.precision, config.channels_last).precision
+        own = resolve_runtime(device, config.precision, config.channels_last,
+                              warn=False).precision  # only its name
         suffix = f"-{runtime.precision}" if runtime.precision != own else ""
         if model_path is not None:
             root.mkdir(parents=True, exist_ok=True)
