@@ -5,10 +5,11 @@ where the GPU supports it, else fp16 autocast with a gradient scaler. On a CPU i
 fastest precision the CPU runs natively: bf16 autocast on a CPU with bf16 units (Intel
 AMX-BF16, AVX512-BF16), else fp32. ``bf16`` asked for on a CPU without them still runs (the
 numerics are bf16's either way) but warns, once per run on stderr, why and how much slower
-it is: torch then converts to and from bf16 around fp32 arithmetic, which measured 1.5-2.5x
-slower than fp32 on this repository's Intel Ice Lake (AVX-512, no bf16 units) and more than
-7x on an AMD EPYC without them (issue 19). Weights and the optimiser stay fp32 in every
-case; the loss is computed in fp32. docs/training.md, "Precision".
+it is: torch then converts to and from bf16 around fp32 arithmetic, which trained 1.5x
+slower than fp32 on this repository's Intel Ice Lake (AVX-512 without bf16 units;
+BENCHMARKS.md) and more than 7x slower on an AMD EPYC without AVX-512 (issue 19). Weights
+and the optimiser stay fp32 in every case; the loss is computed in fp32. docs/training.md,
+"Precision".
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ CPUINFO = Path("/proc/cpuinfo")
 #: How much slower bf16 autocast trains than fp32 on a CPU without bf16 units, as the
 #: warning says it (measured: benchmarks/train.py on an Intel Ice Lake, issue 19 on an AMD
 #: EPYC).
-EMULATED_BF16_SLOWDOWN = ("about 1.5-2.5x slower than fp32 on an Intel Ice Lake, more than 7x "
-                          "on an AMD EPYC")
+EMULATED_BF16_SLOWDOWN = ("1.5x slower than fp32 (measured on an Intel Ice Lake with AVX-512), "
+                          "more than 7x on AVX2-only CPUs such as AMD EPYC Zen 2/3")
 
 
 @dataclass(frozen=True)
@@ -126,9 +127,10 @@ def choose_cpu_precision(requested: str, cpu: CpuFeatures) -> PrecisionChoice:
 
 def bf16_warning(cpu: CpuFeatures) -> str:
     """One line: why bf16 is slow on this CPU, how slow, and what to use instead."""
-    return (f"--precision bf16: {cpu.describe()} has no bf16 units (AMX-BF16 or AVX512-BF16),"
-            f" so torch emulates bf16 around fp32 arithmetic: expect training "
-            f"{EMULATED_BF16_SLOWDOWN}; --precision fp32 (or auto) is faster here")
+    return (f"--precision bf16: {cpu.model or 'this CPU'} has no bf16 units (neither AMX-BF16 "
+            f"nor AVX512-BF16; torch runs {cpu.capability} kernels), so bf16 is emulated around "
+            f"fp32 arithmetic: expect training {EMULATED_BF16_SLOWDOWN}; --precision fp32 (or "
+            f"auto) is faster here")
 
 
 @dataclass(frozen=True)

@@ -74,8 +74,8 @@ def test_the_warning_says_why_how_slow_and_what_instead() -> None:
     cpu = cpu_features_from(ICE_LAKE.split(), "AVX512", "Intel(R) Xeon(R) Processor @ 2.60GHz")
     text = bf16_warning(cpu)
     assert "\n" not in text
-    assert text.startswith("--precision bf16: Intel(R) Xeon(R) Processor @ 2.60GHz (AVX512 "
-                           "kernels; bf16 units: none) has no bf16 units")
+    assert text.startswith("--precision bf16: Intel(R) Xeon(R) Processor @ 2.60GHz has no bf16 "
+                           "units (neither AMX-BF16 nor AVX512-BF16; torch runs AVX512 kernels)")
     assert "slower than fp32" in text
     assert "--precision fp32 (or auto)" in text
 
@@ -90,7 +90,7 @@ def test_resolve_runtime_logs_the_warning_once(caplog: pytest.LogCaptureFixture)
         assert resolve_runtime("cpu", "auto", cpu=fast).precision == "bf16"
         assert resolve_runtime("cpu", "auto", cpu=slow).precision == "fp32"
     assert [r.getMessage() for r in caplog.records] == [bf16_warning(slow)]
-    assert "AMD EPYC 7B12 (AVX2 kernels; bf16 units: none)" in caplog.records[0].getMessage()
+    assert "AMD EPYC 7B12 has no bf16 units" in caplog.records[0].getMessage()
 
 
 def test_this_machines_cpu_is_read(tmp_path: Path) -> None:
