@@ -25,6 +25,12 @@ What is measured (200 x 200 grids, fp32 unless named):
   (hapdata's default: encoding included).
 * The data path: building the grid store from episode MCAPs, and one epoch of batches
   fetched and encoded from it (ms per batch), with the RSS growth over that epoch.
+* Which kernels ran: the CPU's bf16 units and the instruction set torch dispatches to
+  (:func:`hapdata.train.runtime.detect_cpu`), the precision ``--precision auto`` picks here,
+  and for one training step in fp32 and in bf16 autocast the dtype of every convolution's
+  output (seen at the dispatcher, so what autocast really ran) and oneDNN's implementation of
+  each convolution (its verbose log: ``avx512_core_amx`` / ``avx512_core_bf16`` are bf16
+  units, ``jit_bf16:avx512_core`` is bf16 emulated with AVX-512).
 
 The machine's 2 cores are shared: the load average is printed before and after; run it when
 ``uptime`` shows a load well below 1.
@@ -294,6 +300,76 @@ def data_path(n: int) -> dict[str, Any]:
             "store_mb": n * 2 * SIDE * SIDE / 2**20}
 
 
+KERNELS_MARK = "== kernels of "
+
+
+def kernels() -> dict[str, Any]:
+    """One training step (batch 2) in fp32 and in bf16 autocast, under oneDNN's verbose log
+    (on stdout, after a marker line per precision, for the parent to read) and a dispatcher
+    mode that records each convolution's output dtype."""
+    from torch.utils._python_dispatch import TorchDispatchMode
+
+    from hapdata.train.runtime import detect_cpu, resolve_runtime
+
+    class ConvDtypes(TorchDispatchMode):  # type: ignore[no-untyped-call]
+        def __init__(self) -> None:
+            super().__init__()  # type: ignore[no-untyped-call]
+            self.seen: dict[str, int] = {}
+
+        def __torch_dispatch__(self, func: Any, types: Any, args: Any = (),
+                               kwargs: Any = None) -> Any:
+            out = func(*args, **(kwargs or {}))
+            name = str(func.overloadpacket.__name__)
+            if "conv" in name:
+                first = out[0] if isinstance(out, tuple | list) else out
+                if isinstance(first, torch.Tensor):
+                    key = f"{name}:{str(first.dtype).removeprefix('torch.')}"
+                    self.seen[key] = self.seen.get(key, 0) + 1
+            return out
+
+    cpu.configure_process(torch.device("cpu"))
+    torch.manual_seed(0)
+    model = build_model()
+    set_memory_format(model)
+    x = torch.rand(2, 1, SIDE, SIDE).contiguous(memory_format=torch.channels_last)
+    out: dict[str, Any] = {"cpu": detect_cpu().describe(),
+                           "auto": resolve_runtime("cpu", "auto", warn=False).precision}
+    for precision in ("fp32", "bf16"):
+        print(f"{KERNELS_MARK}{precision}", flush=True)
+        mode = ConvDtypes()
+        verbose = torch.backends.mkldnn.verbose(  # type: ignore[no-untyped-call]
+            torch.backends.mkldnn.VERBOSE_ON)
+        with verbose, mode:
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+                y = model(x)
+            y.float().mean().backward()
+        out[precision] = {"conv_dtypes": mode.seen}
+    return out
+
+
+def onednn_convolutions(stdout: str) -> dict[str, dict[str, int]]:
+    """``{precision: {"<pass> <implementation> src:<dtype>": count}}`` from the oneDNN
+    verbose lines that follow each marker of :func:`kernels`."""
+    out: dict[str, dict[str, int]] = {}
+    current: dict[str, int] | None = None
+    for line in stdout.splitlines():
+        if line.startswith(KERNELS_MARK):
+            current = out.setdefault(line.removeprefix(KERNELS_MARK).strip(), {})
+            continue
+        fields = line.split(",")
+        if current is None or not line.startswith("onednn_verbose") or "exec" not in fields:
+            continue
+        at = fields.index("exec")
+        if len(fields) < at + 6 or fields[at + 2] != "convolution":
+            continue
+        impl, kind = fields[at + 3], fields[at + 4]
+        src = next((d.split(":")[1] for d in fields[at + 5].split() if d.startswith("src:")),
+                   "?")
+        key = f"{kind} {impl} src:{src}"
+        current[key] = current.get(key, 0) + 1
+    return out
+
+
 def worker(task: str, quick: bool, threads: int) -> dict[str, Any]:
     if threads:
         import numba
@@ -314,15 +390,33 @@ def worker(task: str, quick: bool, threads: int) -> dict[str, Any]:
         return inference_variants(repeats)
     if task == "data":
         return data_path(200 if quick else 1000)
+    if task == "kernels":
+        return kernels()
     raise SystemExit(f"unknown task {task}")
 
 
 def run_task(task: str, quick: bool, threads: int) -> dict[str, Any]:
+    return run_task_output(task, quick, threads)[0]
+
+
+def run_task_output(task: str, quick: bool, threads: int) -> tuple[dict[str, Any], str]:
+    """A task's result (its last line of stdout) and its whole stdout."""
     cmd = [sys.executable, __file__, "--task", task, "--threads", str(threads)]
     cmd += ["--quick"] if quick else []
     done = subprocess.run(cmd, capture_output=True, text=True, check=True)
     result: dict[str, Any] = json.loads(done.stdout.strip().splitlines()[-1])
-    return result
+    return result, done.stdout
+
+
+def print_kernels(quick: bool, threads: int) -> None:
+    result, stdout = run_task_output("kernels", quick, threads)
+    print(f"\nkernels: {result['cpu']}; --precision auto picks {result['auto']} here")
+    onednn = onednn_convolutions(stdout)
+    for precision in ("fp32", "bf16"):
+        dtypes = ", ".join(f"{k} x{v}" for k, v in sorted(result[precision]["conv_dtypes"].items()))
+        print(f"  {precision} step: conv outputs {dtypes}")
+        for key, count in sorted(onednn.get(precision, {}).items()):
+            print(f"    oneDNN convolution {key} x{count}")
 
 
 def main() -> None:
@@ -342,6 +436,7 @@ def main() -> None:
     flops = training_flops()
     print(f"model: {conv_macs(ModelConfig()) / 1e6:.1f} M conv MACs forward per grid; "
           f"training {flops / 1e9:.2f} GFLOP per sample")
+    print_kernels(args.quick, args.threads)
     roofs = run_task("roofline", args.quick, args.threads)
     roof = roofs["fp32"]
     peak = max(roof.values())
@@ -365,7 +460,8 @@ def main() -> None:
                         ("plain_cl", "plain PyTorch, channels-last"),
                         ("modules", "modules + fused dropout + allocator (cl)"),
                         ("default", "hapdata default (+ CPU training path)"),
-                        ("bf16", "hapdata default, bf16 autocast (option)")):
+                        ("bf16", "hapdata default, bf16 autocast (option; emulated "
+                                 "without bf16 units)")):
         r = run_task(f"train:{name}", args.quick, args.threads)
         share = f"{r['gflops'] / peak:6.1%}" if name != "bf16" else \
             f"{r['gflops'] / peak_bf16:6.1%} of the bf16 roofline"
