@@ -300,8 +300,12 @@ def inference(run_dir: Path | None, runtime: Any) -> dict[str, float]:
 def hapdata_cli(args: list[str], timeout_s: float) -> subprocess.CompletedProcess[str]:
     cmd = [sys.executable, "-m", "hapdata", *args]
     say("  $ " + " ".join(["hapdata", *args]))
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=max(1.0, timeout_s),
-                          check=True)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=max(1.0, timeout_s),
+                          check=False)
+    if done.returncode != 0:
+        tail = "\n".join(done.stderr.strip().splitlines()[-10:])
+        raise SystemExit(f"gpu_check: hapdata {args[0]} failed (exit {done.returncode}):\n{tail}")
+    return done
 
 
 def synth_recipe(work: Path, budget: Budget, reserve_s: float, toy: bool
@@ -366,7 +370,7 @@ def check(args: argparse.Namespace, budget: Budget) -> dict[str, Any]:
 
     peak = roof["roofline_tflops"] * 1e12
     report["train_steps"] = []
-    for batch in (2, 4) if toy else (PAPER_BATCH, 64):
+    for batch in (2,) if toy else (PAPER_BATCH, 64):
         if budget.left() < (30 if toy else 120):
             say(f"training steps at batch {batch}: skipped ({budget.left():.0f} s left)")
             continue
@@ -398,7 +402,7 @@ def check(args: argparse.Namespace, budget: Budget) -> dict[str, Any]:
             try:
                 hapdata_cli(["train", str(data), "--split", "paper", "-o", str(run_dir),
                              "--device", runtime.device.type, "--epochs", str(epochs),
-                             "--no-progress"], train_s)
+                             "--no-progress", *(["--val-part", "-"] if toy else [])], train_s)
             except subprocess.TimeoutExpired:
                 say("train: stopped at the budget (the epochs done are reported)")
             wall = time.perf_counter() - t0

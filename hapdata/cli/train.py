@@ -82,7 +82,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.add_argument("--device", choices=("auto", "cpu", "cuda"), default=None,
                    help="default auto (CUDA when available)")
     r.add_argument("--precision", choices=("auto", "fp32", "bf16", "fp16"), default=None,
-                   help="default auto: fp32 on CPU, bf16 (else fp16) autocast on a GPU")
+                   help="default auto: on CPU bf16 where it has bf16 units (AMX-BF16, "
+                        "AVX512-BF16), else fp32; on a GPU bf16 (else fp16) autocast. bf16 on "
+                        "a CPU without them warns: emulated, slower than fp32")
     r.add_argument("--threads", type=int, default=None, help="CPU threads (default: torch's)")
     r.add_argument("--rerun", default=None, metavar="FILE.rrd",
                    help="log loss curves and a sample prediction to a Rerun recording")

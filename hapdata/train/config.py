@@ -120,8 +120,10 @@ class TrainConfig:
     device: DeviceChoice = "auto"
     """``auto`` (CUDA when available), ``cpu`` or ``cuda``."""
     precision: Precision = "auto"
-    """``auto`` (fp32 on CPU; bf16 autocast on a GPU that has it, else fp16 with a gradient
-    scaler), or one of ``fp32``, ``bf16``, ``fp16`` explicitly."""
+    """``auto`` (on CPU: bf16 autocast where the CPU has bf16 units, AMX-BF16 or
+    AVX512-BF16, else fp32; on a GPU: bf16 autocast where it has it, else fp16 with a
+    gradient scaler), or one of ``fp32``, ``bf16``, ``fp16`` explicitly
+    (:mod:`hapdata.train.runtime`)."""
     channels_last: bool = True
     """Keep activations in NHWC memory format (faster convolutions on CPU and GPU)."""
     threads: NonNegativeInt = 0

@@ -39,6 +39,7 @@ def trained_run(tiny_dataset: Path, tmp_path_factory: pytest.TempPathFactory) ->
     from hapdata.train import TrainConfig, train
 
     run = tmp_path_factory.mktemp("runs") / "run"
+    # fp32 named: "auto" is bf16 on a CPU with bf16 units, and the tests read fp32 scores.
     train(TrainConfig(dataset_dir=str(tiny_dataset), split="tiny", run_dir=str(run),
-                      epochs=2, batch_size=4, seed=1), progress="never")
+                      epochs=2, batch_size=4, seed=1, precision="fp32"), progress="never")
     return run
