@@ -40,10 +40,13 @@ only the item that kills its worker fails.
 hapdata and ``fn``'s module must be installed on the workers, in the driver's version (a
 task on a node with another hapdata fails with both versions named, rather than writing
 other bytes), and every path the items name must mean the same file on every node: shared
-storage mounted at the same path. Each Ray task runs in the driver's working folder (as a
-local pool's processes do), so relative paths work too; where that folder does not exist on
-a node, its items fail saying so. Each outcome of a Ray batch names the node that ran it
-(:attr:`Done.node`). docs/scale.md: running on a cluster.
+storage mounted at the same path. Each Ray task runs in the driver's working folder where
+the node has it (as a local pool's processes do), so relative paths mean the same as in the
+driver. A batch that writes into a folder names it (``shared_dir``): the driver puts a
+hidden probe file there for the batch, and a task on a node that does not see it (no shared
+storage, or another folder behind the same path) fails its items saying so, instead of
+writing files where the driver will never find them. Each outcome of a Ray batch names the
+node that ran it (:attr:`Done.node`). docs/scale.md: running on a cluster.
 
 Memory stays constant however many items there are: items are pulled from the iterable
 lazily, and at most ``max_in_flight`` chunks of ``chunksize`` items are submitted ahead of
@@ -247,6 +250,7 @@ def run_batch(
     desc: str | None = None,
     progress: ProgressMode = "auto",
     pool: WorkerPool | None = None,
+    shared_dir: str | os.PathLike[str] | None = None,
 ) -> BatchReport[ItemT, ResultT]:
     """Run ``fn`` on every item; collect every outcome, in input order, into a report.
 
@@ -272,6 +276,10 @@ def run_batch(
         ``"never"``; ``True``/``False`` mean ``"auto"``/``"never"``.
     :param pool: run on an open :class:`WorkerPool`'s workers (its executor, worker count
         and address; ``executor``, ``workers`` and ``address`` must then be left unset).
+    :param shared_dir: the existing folder the items write into, as the items name it
+        (relative or absolute). On Ray, each task first checks that it sees the probe file
+        the driver put there for the batch; on a node that does not, the items fail with the
+        reason. Unused by the local executor (one machine).
 
     :raises ConfigError: an invalid option, or an ``fn`` that cannot be sent to workers.
     :raises MissingDependencyError: ``executor="ray"`` without Ray installed.
@@ -280,7 +288,7 @@ def run_batch(
     start = time.perf_counter()
     outcomes = tuple(iter_batch(fn, items, workers=workers, executor=executor, address=address,
                                 chunksize=chunksize, max_in_flight=max_in_flight, desc=desc,
-                                progress=progress, pool=pool))
+                                progress=progress, pool=pool, shared_dir=shared_dir))
     return BatchReport(outcomes, wall_s=time.perf_counter() - start)
 
 
@@ -296,6 +304,7 @@ def iter_batch(
     desc: str | None = None,
     progress: ProgressMode = "auto",
     pool: WorkerPool | None = None,
+    shared_dir: str | os.PathLike[str] | None = None,
 ) -> Generator[Outcome[ItemT, ResultT], None, None]:
     """Like :func:`run_batch`, but yield each outcome, in input order, as soon as it and all
     before it are ready. The options are checked now; the work starts at the first ``next``.
@@ -320,7 +329,7 @@ def iter_batch(
         ray = _import_ray()  # now, so that a missing Ray is reported before any work
 
         def make_backend() -> _Backend:
-            return _RayBackend(ray, fn, workers, address)
+            return _RayBackend(ray, fn, workers, address, shared_dir)
 
         n_slots = workers  # None: known once connected (the cluster's CPUs)
     else:
@@ -383,6 +392,7 @@ class _Driver:
 
     cwd: str  # its working folder: relative paths in items mean the same on every node
     version: str  # its hapdata version: a node with another one would write other bytes
+    probe: str | None = None  # a file it put in the batch's shared_dir, as the items name it
 
 
 def _run_ray_chunk(driver: _Driver, fn: Callable[[Any], Any], items: Sequence[Any]
@@ -392,29 +402,34 @@ def _run_ray_chunk(driver: _Driver, fn: Callable[[Any], Any], items: Sequence[An
     import ray
 
     node = ray.get_runtime_context().get_node_id()
-    host = os.uname().nodename
+    where = f"node {os.uname().nodename} ({node[:8]})"
     problem = None
     if __version__ != driver.version:
-        problem = (f"node {host} ({node[:8]}) runs hapdata {__version__}, the driver "
-                   f"{driver.version}: install the same hapdata on every node")
+        problem = (f"{where} runs hapdata {__version__}, the driver {driver.version}: install "
+                   f"the same hapdata on every node")
     try:
         previous: Path | None = Path.cwd()
     except OSError:  # this worker's folder was removed under it
         previous = None
+    moved = False
     if problem is None:
-        try:
+        with contextlib.suppress(OSError):  # not on this node: absolute paths still work
             os.chdir(driver.cwd)
-        except OSError as exc:
-            problem = (f"the driver's working folder {driver.cwd} is not usable on node "
-                       f"{host} ({node[:8]}): {exc.strerror or exc}; inputs and outputs must "
-                       f"be on storage every node mounts at the same path")
+            moved = True
+    if problem is None and driver.probe is not None and not Path(driver.probe).is_file():
+        folder = Path(driver.probe).parent
+        problem = (f"{where} does not see the folder {folder} as the driver does (the file "
+                   f"the driver put there is missing"
+                   + ("" if moved else f"; nor has it the driver's working folder "
+                                       f"{driver.cwd}")
+                   + "): outputs must be on storage every node mounts at the same path")
     if problem is not None:
         error = _Error("ConfigError", problem, True, None, 0.0, None, node)
         return [error] * len(items)
     try:
         return [dataclasses.replace(r, node=node) for r in _run_chunk(fn, items)]
     finally:
-        if previous is not None:
+        if moved and previous is not None:
             with contextlib.suppress(OSError):
                 os.chdir(previous)
 
@@ -733,8 +748,10 @@ class _RayBackend:
     """One Ray task per chunk, on the Ray this process uses (started here if need be)."""
 
     def __init__(self, ray: Any, fn: Callable[[Any], Any], workers: int | None,
-                 address: str | None) -> None:
+                 address: str | None, shared_dir: str | os.PathLike[str] | None = None
+                 ) -> None:
         self._ray = ray
+        self._probe: Path | None = None
         self._started = _connect_ray(ray, workers=workers, address=address)
         try:
             self.workers = (workers if workers is not None
@@ -742,7 +759,10 @@ class _RayBackend:
             # One retry for a task whose worker died, like the pool's rerun of its suspects.
             self._remote = ray.remote(num_cpus=1, max_retries=1)(_run_ray_chunk)
             self._fn_ref = ray.put(fn)  # sent once to the object store, not once per chunk
-            self._driver = _Driver(str(Path.cwd()), __version__)
+            if shared_dir is not None:
+                self._probe = _write_probe(Path(shared_dir))
+            self._driver = _Driver(str(Path.cwd()), __version__,
+                                   None if self._probe is None else str(self._probe))
         except BaseException:
             self.close()
             raise
@@ -766,6 +786,10 @@ class _RayBackend:
         return records
 
     def close(self) -> None:
+        if self._probe is not None:
+            with contextlib.suppress(OSError):
+                self._probe.unlink()
+            self._probe = None
         if self._started:
             self._ray.shutdown()
 
@@ -775,6 +799,18 @@ class _RayBackend:
         if self._started and handles:  # let them unwind before the local Ray goes down
             self._ray.wait(handles, num_returns=len(handles), timeout=INTERRUPT_GRACE_S)
         self.close()
+
+
+def _write_probe(folder: Path) -> Path:
+    """A hidden file in ``folder`` for the batch's tasks to look for (removed at its end; a
+    killed driver leaves it, hidden and harmless)."""
+    probe = folder / f".hapdata-probe-{os.getpid()}-{time.time_ns()}"
+    try:
+        probe.write_text("hapdata: a Ray batch's check that every node sees this folder\n")
+    except OSError as exc:
+        raise FileError(folder, f"cannot write in the output folder: "
+                                f"{exc.strerror or exc}") from exc
+    return probe
 
 
 def _connect_ray(ray: Any, *, workers: int | None, address: str | None) -> bool:

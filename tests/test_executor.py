@@ -453,8 +453,11 @@ def test_ray_in_flight_is_bounded(ray_session: ModuleType) -> None:
 def test_ray_tasks_run_in_the_drivers_folder_and_name_their_node(
         ray_session: ModuleType, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    report = run_batch(jobs.working_folder, range(3), executor="ray", progress="never")
+    (tmp_path / "out").mkdir()
+    report = run_batch(jobs.working_folder, range(3), executor="ray", progress="never",
+                       shared_dir="out")
     assert report.done == [str(tmp_path)] * 3
+    assert not list((tmp_path / "out").iterdir())  # the probe is gone with the batch
     node = ray_session.get_runtime_context().get_node_id()
     assert {o.node for o in report.outcomes} == {node}
     assert {o.node for o in run_batch(jobs.square, range(3), progress="never").outcomes} \
@@ -462,10 +465,13 @@ def test_ray_tasks_run_in_the_drivers_folder_and_name_their_node(
 
 
 @pytest.mark.parametrize(("driver", "message"), [
-    (executor._Driver("/no/such/folder", __version__),
-     r"the driver's working folder /no/such/folder is not usable on node .*: No such file "
-     r"or directory; inputs and outputs must be on storage every node mounts at the same "
-     r"path"),
+    (executor._Driver("/no/such/folder", __version__, "out/.hapdata-probe-1"),
+     r"node .* does not see the folder out as the driver does \(the file the driver put "
+     r"there is missing; nor has it the driver's working folder /no/such/folder\): outputs "
+     r"must be on storage every node mounts at the same path"),
+    (executor._Driver("/", __version__, "/no/such/folder/.hapdata-probe-1"),
+     r"does not see the folder /no/such/folder as the driver does \(the file the driver put "
+     r"there is missing\): outputs must be on storage"),
     (executor._Driver("/", "0.0.0-other"),
      rf"runs hapdata {__version__}, the driver 0.0.0-other: install the same "
      r"hapdata on every node"),

@@ -171,7 +171,7 @@ def ingest_images(input_dir: str | Path, labels_dir: str | Path, options: ImageO
     make_folder(options.out_dir, error=IngestError)
     report = run_batch(functools.partial(ingest_pair, options=options), pairs,
                        workers=workers, executor=executor, address=address,
-                       desc="ingest images", progress=progress)
+                       desc="ingest images", progress=progress, shared_dir=options.out_dir)
     failures = [f.failure(str(f.item.input)) for f in report.failed]
     failures += [Failure(line.split(": ", 1)[0], line) for line in lonely]
     return IngestReport(tuple(report.done), tuple(failures), report.wall_s)

@@ -136,7 +136,7 @@ def ingest_rosbags(paths: Iterable[str | Path], options: IngestOptions, *,
         todo.append(src)
     fn = functools.partial(ingest_bag, options=options)
     report = run_batch(fn, todo, workers=workers, executor=executor, address=address,
-                       desc="ingest", progress=progress)
+                       desc="ingest", progress=progress, shared_dir=options.out_dir)
     failures += [(position[f.item.path], f.failure(str(f.item.path))) for f in report.failed]
     failures.sort(key=lambda f: f[0])
     return IngestReport(tuple(report.done), tuple(f for _, f in failures), report.wall_s)

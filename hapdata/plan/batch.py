@@ -228,5 +228,5 @@ def plan_episodes(paths: list[str | os.PathLike[str]], options: PlanOptions, *,
               f"model {options.model}" if options.model is not None else "no model")
     fn = functools.partial(plan_episode, options=options)
     return run_batch(fn, files, workers=workers, executor=executor, address=address,
-                     desc="plan", progress=progress)
+                     desc="plan", progress=progress, shared_dir=options.out_dir)
 

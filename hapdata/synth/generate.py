@@ -262,5 +262,6 @@ def generate_dataset(out_dir: str | os.PathLike[str], n: int, *, seed: int,
     write_json(target, record, sort_keys=True)
     job = SynthJob(cfg, seed, str(out))
     batch = run_batch(functools.partial(write_one, job), indices, workers=workers,
-                      executor=executor, address=address, desc="synth", progress=progress)
+                      executor=executor, address=address, desc="synth", progress=progress,
+                      shared_dir=out)
     return SynthReport(out, seed, batch)
