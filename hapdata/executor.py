@@ -64,6 +64,7 @@ import multiprocessing as mp
 import os
 import pickle
 import signal
+import socket
 import threading
 import time
 import traceback
@@ -801,6 +802,24 @@ class _RayBackend:
         self.close()
 
 
+#: Seconds to wait for a Ray cluster's head to accept a connection before saying it cannot
+#: be reached (``ray.init`` itself keeps retrying an address nobody listens on for minutes).
+CONNECT_TIMEOUT_S = 10.0
+
+
+def _check_reachable(address: str) -> None:
+    """Fail fast on a ``host:port`` where nothing listens (``auto``, ``local`` and
+    ``ray://`` addresses are Ray's to resolve)."""
+    host, sep, port = address.rpartition(":")
+    if not sep or "://" in address or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ConfigError(f"executor='ray': could not connect to Ray at {address!r}: "
+                          f"{exc.strerror or exc} (is its head node up, on that port?)") from exc
+
+
 def _write_probe(folder: Path) -> Path:
     """A hidden file in ``folder`` for the batch's tasks to look for (removed at its end; a
     killed driver leaves it, hidden and harmless)."""
@@ -825,10 +844,11 @@ def _connect_ray(ray: Any, *, workers: int | None, address: str | None) -> bool:
         except (ConnectionError, RuntimeError, ValueError, OSError) as exc:
             raise HapdataError(f"executor='ray': could not start a local Ray: {exc}") from exc
     else:
+        where = address or os.environ.get("RAY_ADDRESS", "")
+        _check_reachable(where)
         try:
             ray.init(address=address, **quiet)
         except (ConnectionError, RuntimeError, ValueError, OSError) as exc:
-            where = address or os.environ.get("RAY_ADDRESS")
             raise ConfigError(f"executor='ray': could not connect to Ray at {where!r}: "
                               f"{exc}") from exc
     return True

@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import re
 import signal
+import socket
 import sys
 import threading
 import time
@@ -485,3 +486,18 @@ def test_a_node_that_cannot_run_the_drivers_work_fails_its_items_saying_why(
         assert record.error_type == "ConfigError"
         assert record.expected
         assert re.search(message, record.message), record.message
+
+
+def test_a_ray_address_nobody_listens_on_fails_at_once() -> None:
+    # What _connect_ray checks before ray.init, which would retry such an address for
+    # minutes (a Ray already initialised here, as in this module, is used as it is).
+    with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    start = time.monotonic()
+    with pytest.raises(ConfigError, match=rf"could not connect to Ray at '127.0.0.1:{port}': "
+                                          r".*\(is its head node up, on that port\?\)"):
+        executor._check_reachable(f"127.0.0.1:{port}")
+    assert time.monotonic() - start < executor.CONNECT_TIMEOUT_S
+    for resolved_by_ray in ("auto", "ray://head:10001", "local", ""):
+        executor._check_reachable(resolved_by_ray)
