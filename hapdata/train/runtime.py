@@ -5,7 +5,7 @@ where the GPU supports it, else fp16 autocast with a gradient scaler. On a CPU i
 fastest precision the CPU runs natively: bf16 autocast on a CPU with bf16 units (Intel
 AMX-BF16, AVX512-BF16), else fp32. ``bf16`` asked for on a CPU without them still runs (the
 numerics are bf16's either way) but warns, once per run on stderr, why and how much slower
-it is: torch then converts to and from bf16 around fp32 arithmetic, which trained 1.5x
+it is: torch then converts to and from bf16 around fp32 arithmetic, which trained 1.5-1.8x
 slower than fp32 on this repository's Intel Ice Lake (AVX-512 without bf16 units;
 BENCHMARKS.md) and more than 7x slower on an AMD EPYC without AVX-512 (issue 19). Weights
 and the optimiser stay fp32 in every case; the loss is computed in fp32. docs/training.md,
@@ -32,7 +32,7 @@ CPUINFO = Path("/proc/cpuinfo")
 #: How much slower bf16 autocast trains than fp32 on a CPU without bf16 units, as the
 #: warning says it (measured: benchmarks/train.py on an Intel Ice Lake, issue 19 on an AMD
 #: EPYC).
-EMULATED_BF16_SLOWDOWN = ("1.5x slower than fp32 (measured on an Intel Ice Lake with AVX-512), "
+EMULATED_BF16_SLOWDOWN = ("1.5-1.8x slower than fp32 (measured on an Intel Ice Lake with AVX-512), "
                           "more than 7x on AVX2-only CPUs such as AMD EPYC Zen 2/3")
 
 
