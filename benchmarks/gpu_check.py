@@ -385,10 +385,17 @@ def check(args: argparse.Namespace, budget: Budget) -> dict[str, Any]:
     run_dir: Path | None = None
     try:
         reserve = 45.0  # the inference step and the report
+        synthesised = None
         if budget.left() > reserve + 90:
-            # synth gets at most half of what the training needs left
-            data, n, rate = synth_recipe(work, budget, reserve + 0.5 * budget.share(1, reserve),
-                                         toy)
+            try:  # synth gets at most half of what is left before the reserve
+                synthesised = synth_recipe(work, budget,
+                                           reserve + 0.5 * budget.share(1, reserve), toy)
+            except subprocess.TimeoutExpired:
+                say("synth: stopped at its share of the budget; train skipped")
+        else:
+            say(f"synth and train: skipped ({budget.left():.0f} s left)")
+        if synthesised is not None:
+            data, n, rate = synthesised
             report["synth"] = {"episodes": n, "episodes_per_s": rate}
             say(f"synth: {n} of the recipe's {RECIPE_EPISODES} episodes at {rate:.0f}/s")
             steps = report["train_steps"]
@@ -418,10 +425,8 @@ def check(args: argparse.Namespace, budget: Budget) -> dict[str, Any]:
             say(f"train: {len(rows)}/{epochs} epochs of {n_train} samples, "
                 f"{report['train']['samples_per_s']:.0f} samples/s end to end (data, validation "
                 f"and checkpoints included), test MSE {report['train'].get('test_mse')}")
-            if not (run_dir / "best.safetensors").exists() and not rows:
-                run_dir = None
-        else:
-            say(f"synth and train: skipped ({budget.left():.0f} s left)")
+            if not (run_dir / "best.safetensors").exists():
+                run_dir = None  # nothing to load: the bare model is still timed
         report["inference"] = inference(run_dir, runtime)
         inf = report["inference"]
         say("inference per 200x200 grid: " + ", ".join(f"{k} {v:.3f}" for k, v in inf.items()))
