@@ -81,12 +81,32 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _start_node(name: str, args: list[str], log: Path) -> Node:
+#: Runs a command with an empty tmpfs mounted over the folder "$0" in a mount namespace of
+#: its own: that process tree sees another folder behind the same path, as a node without
+#: the shared storage would.
+_HIDE = 'mount -t tmpfs hapdata-not-shared "$0" && exec "$@"'
+
+
+def can_hide_folders() -> bool:
+    """Whether this machine lets a node be started with a folder hidden (``unshare -m``
+    needs root or user namespaces)."""
+    if shutil.which("unshare") is None:
+        return False
+    with tempfile.TemporaryDirectory() as tmp:
+        probe = subprocess.run(["unshare", "-m", "--propagation", "private", "sh", "-c",
+                                _HIDE, tmp, "true"], capture_output=True, check=False)
+    return probe.returncode == 0
+
+
+def _start_node(name: str, args: list[str], log: Path, hidden: Path | None = None) -> Node:
     ports = [f"--{opt}={free_port()}" for opt in (
         "node-manager-port", "object-manager-port", "dashboard-agent-listen-port",
         "dashboard-agent-grpc-port", "metrics-export-port", "runtime-env-agent-port")]
     cmd = [sys.executable, "-m", "ray.scripts.scripts", "start", "--block", "--num-cpus=1",
            "--disable-usage-stats", "--resources", json.dumps({name: 1}), *ports, *args]
+    if hidden is not None:
+        cmd = ["unshare", "-m", "--propagation", "private", "sh", "-c", _HIDE, str(hidden),
+               *cmd]
     out: IO[bytes]
     with log.open("wb") as out:
         # Started in / : a worker's own working folder is its node's, never the test's (the
@@ -141,9 +161,12 @@ def _wait_for_nodes(ray: Any, cluster: LocalCluster, deadline: float) -> None:
 
 
 @contextlib.contextmanager
-def local_cluster(n_nodes: int = 2) -> Iterator[LocalCluster]:
+def local_cluster(n_nodes: int = 2, hidden: dict[str, Path] | None = None
+                  ) -> Iterator[LocalCluster]:
     """A head node and ``n_nodes - 1`` nodes joined to it, one CPU each, up and registered;
     every node stopped and its temporary folder removed at the end, whatever happened.
+    ``hidden``: ``{node name: folder}``, an existing folder that node sees empty (a tmpfs
+    over it, in the node's own mount namespace: see :func:`can_hide_folders`).
 
     The folder is a short one in the system's temporary folder, not pytest's: Ray puts unix
     sockets in it, and a socket's path may not exceed 107 bytes.
@@ -160,8 +183,10 @@ def local_cluster(n_nodes: int = 2) -> Iterator[LocalCluster]:
         cluster.nodes.append(head)
         _wait_for_port(port, head, deadline)
         for i in range(1, n_nodes):
-            cluster.nodes.append(_start_node(f"node_{i}", [f"--address={cluster.address}"],
-                                             temp_dir / f"node_{i}.log"))
+            name = f"node_{i}"
+            cluster.nodes.append(_start_node(name, [f"--address={cluster.address}"],
+                                             temp_dir / f"{name}.log",
+                                             (hidden or {}).get(name)))
         _wait_for_nodes(ray, cluster, deadline)
         yield cluster
     finally:

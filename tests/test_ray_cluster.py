@@ -20,7 +20,7 @@ from hapdata.mcapio import read_result
 from hapdata.plan.batch import make_options, plan_episodes
 from hapdata.synth.config import SynthConfig
 from hapdata.synth.generate import generate_dataset
-from tests.ray_cluster import LocalCluster, local_cluster
+from tests.ray_cluster import LocalCluster, can_hide_folders, local_cluster
 
 pytest.importorskip("ray", reason="Ray is not installed (pip install 'hapdata[ray]')")
 
@@ -87,3 +87,31 @@ def test_synth_and_plan_on_two_nodes_give_the_local_results(
     solved = [o.value.success for o in plan_ray.outcomes if isinstance(o, Done)]
     assert len(solved) == N_EPISODES
     assert any(solved)  # real plans, not only "no path in budget"
+
+
+@pytest.mark.skipif(not can_hide_folders(), reason="cannot start a node with a folder hidden "
+                                                   "(unshare -m needs root)")
+def test_a_node_without_the_shared_folder_fails_its_items_and_writes_nothing(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # node_1 sees an empty tmpfs where the driver and node_0 see tmp_path/out: a node
+    # without the shared storage, mounted at the same path.
+    out = tmp_path / "out"
+    out.mkdir()
+    monkeypatch.chdir(tmp_path)
+    with local_cluster(n_nodes=2, hidden={"node_1": out}) as unshared:
+        ids = unshared.node_ids()
+        report = generate_dataset("out", N_EPISODES, seed=5, config=SMALL, executor="ray",
+                                  address=unshared.address, progress="never")
+    outcomes = report.batch.outcomes
+    assert {o.node for o in outcomes} == set(ids.values()), "both nodes should have had items"
+    for o in outcomes:
+        if o.node == ids["node_1"]:
+            assert not isinstance(o, Done)
+            assert o.error_type == "ConfigError"
+            assert "does not see the folder out as the driver does" in o.message
+            assert "outputs must be on storage every node mounts at the same path" in o.message
+        else:
+            assert isinstance(o, Done), o
+    written = sorted(p.name for p in out.glob("*.mcap"))
+    assert written == sorted(o.value.file for o in outcomes if isinstance(o, Done))
+    assert not list(out.glob(".hapdata-probe-*"))  # removed with the batch
