@@ -9,8 +9,9 @@ recipe, in under 10 minutes.
 Where torch sees no CUDA GPU (or torch is not installed and no NVIDIA driver is there) it
 says so and exits 0: nothing to check. Otherwise:
 
-1. hapdata importable from this checkout, or ``pip install -e`` of the checkout (then the
-   script runs itself again in the same interpreter).
+1. hapdata importable from this checkout: if another hapdata is installed, the checkout goes
+   first on ``PYTHONPATH``; if none is, ``pip install -e`` of the checkout (with its
+   dependencies); then the script runs itself again in the same interpreter.
 2. The roofline, measured: a large dense conv2d (batch 64, 64 -> 64 channels, 3x3, 200 x 200,
    channels-last) and a 8192^3 matmul, in the autocast dtype the run uses (bf16 where the
    GPU has it, else fp16); the better TFLOP/s is the roofline.
@@ -48,6 +49,7 @@ import argparse
 import importlib.util
 import json
 import math
+import os
 import shutil
 import statistics
 import subprocess
@@ -68,6 +70,7 @@ MAX_BUDGET_S = 600.0
 DEFAULT_BUDGET_S = 540.0  # 9 minutes: the check must finish in under 10
 PROBE_EPISODES = 64
 NO_GPU = "gpu_check: no CUDA GPU"
+RERUN_MARK = "HAPDATA_GPU_CHECK_RERUN"  # set for the script's second run, after the set-up
 
 
 # ---------------------------------------------------------------------------------------------
@@ -86,8 +89,11 @@ class Budget:
         if self.start < 0:
             self.start = self.clock()
 
+    def elapsed(self) -> float:
+        return self.clock() - self.start
+
     def left(self) -> float:
-        return max(0.0, self.total_s - (self.clock() - self.start))
+        return max(0.0, self.total_s - self.elapsed())
 
     def share(self, fraction: float, reserve_s: float = 0.0) -> float:
         """``fraction`` of what is left after keeping ``reserve_s`` for the later steps."""
@@ -176,13 +182,18 @@ def gpu_present() -> tuple[bool, str]:
 
 
 def ensure_hapdata(allow_install: bool) -> bool:
-    """True when this process imports hapdata from this checkout; else install the checkout
-    (editable) if allowed and return False (the caller runs the script again)."""
+    """True when this process imports hapdata from this checkout. Else False, once the
+    checkout is made importable for the script's second run (the caller's): on
+    ``PYTHONPATH`` when another hapdata is installed (that install is left alone), or
+    installed (``pip install -e``, which brings its dependencies) when none is."""
     spec = importlib.util.find_spec("hapdata")
     if spec is not None and spec.origin is not None:
         if Path(spec.origin).resolve().is_relative_to(CHECKOUT):
             return True
-        say(f"gpu_check: hapdata is imported from {spec.origin}, not this checkout")
+        say(f"gpu_check: hapdata is imported from {spec.origin}; using this checkout's")
+        os.environ["PYTHONPATH"] = os.pathsep.join(
+            p for p in (str(CHECKOUT), os.environ.get("PYTHONPATH")) if p)
+        return False
     if not allow_install:
         raise SystemExit("gpu_check: hapdata from this checkout is not importable "
                          "(--no-install given)")
@@ -433,7 +444,7 @@ def check(args: argparse.Namespace, budget: Budget) -> dict[str, Any]:
     finally:
         if args.work_dir is None:
             shutil.rmtree(work, ignore_errors=True)
-    report["wall_s"] = budget.total_s - budget.left()
+    report["wall_s"] = budget.elapsed()  # this run's: a first run's set-up is not in it
     return report
 
 
@@ -444,11 +455,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not present and not args.cpu_dry_run:
         say(f"{NO_GPU} here ({what}): nothing to check.")
         return 0
-    if not ensure_hapdata(not args.no_install):
+    again = os.environ.get(RERUN_MARK) == "1"  # this is the second run
+    if not ensure_hapdata(not args.no_install and not again):
+        if again:
+            raise SystemExit("gpu_check: this checkout's hapdata is still not the one imported")
         argv_out = list(sys.argv[1:] if argv is None else argv)
-        left = ["--budget-s", f"{budget.left():.0f}", "--no-install"]
+        left = ["--budget-s", f"{budget.left():.0f}"]
         return subprocess.run([sys.executable, __file__, *argv_out, *left],
-                              check=False).returncode
+                              env={**os.environ, RERUN_MARK: "1"}, check=False).returncode
     report = check(args, budget)
     say(f"gpu_check: done in {report['wall_s']:.0f} s")
     if args.out is not None:

@@ -81,6 +81,7 @@ def test_the_time_budget(gpu_check: ModuleType) -> None:
     assert budget.left() == 540.0
     now[0] += 140.0
     assert budget.left() == 400.0
+    assert budget.elapsed() == 140.0
     assert budget.share(0.5, reserve_s=100.0) == 150.0
     now[0] += 1000.0
     assert budget.left() == 0.0
