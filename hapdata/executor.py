@@ -37,7 +37,16 @@ only the item that kills its worker fails.
 
 ``fn`` must be picklable, i.e. a top-level function of an importable module (or a
 ``functools.partial`` of one), and so must the items and the values. On a Ray cluster,
-hapdata and ``fn``'s module must be installed on the workers.
+hapdata and ``fn``'s module must be installed on the workers, in the driver's version (a
+task on a node with another hapdata fails with both versions named, rather than writing
+other bytes), and every path the items name must mean the same file on every node: shared
+storage mounted at the same path. Each Ray task runs in the driver's working folder where
+the node has it (as a local pool's processes do), so relative paths mean the same as in the
+driver. A batch that writes into a folder names it (``shared_dir``): the driver puts a
+hidden probe file there for the batch, and a task on a node that does not see it (no shared
+storage, or another folder behind the same path) fails its items saying so, instead of
+writing files where the driver will never find them. Each outcome of a Ray batch names the
+node that ran it (:attr:`Done.node`). docs/scale.md: running on a cluster.
 
 Memory stays constant however many items there are: items are pulled from the iterable
 lazily, and at most ``max_in_flight`` chunks of ``chunksize`` items are submitted ahead of
@@ -46,6 +55,8 @@ the oldest outcome not yet returned.
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import itertools
 import logging
 import math
@@ -53,6 +64,7 @@ import multiprocessing as mp
 import os
 import pickle
 import signal
+import socket
 import threading
 import time
 import traceback
@@ -66,6 +78,7 @@ from pathlib import Path
 from types import FrameType, ModuleType
 from typing import Any, Generic, Literal, Protocol, TypeVar
 
+from hapdata import __version__
 from hapdata.config import PositiveInt, check_value
 from hapdata.errors import ConfigError, FileError, HapdataError, MissingDependencyError
 from hapdata.progress import Progress, ProgressMode
@@ -107,6 +120,7 @@ class Done(Generic[ItemT, ResultT]):
     item: ItemT
     value: ResultT
     elapsed_s: float  # time fn took on this item, measured in its worker
+    node: str | None = None  # the Ray node that ran it (hex node id); None: local executor
 
 
 @dataclass(frozen=True)
@@ -126,6 +140,7 @@ class Failed(Generic[ItemT]):
     traceback: str | None = None  # formatted traceback of an unexpected error, where known
     elapsed_s: float = 0.0  # time fn took on this item before it failed (0 if unknown)
     path: str | None = None  # the file a hapdata FileError names (its message starts with it)
+    node: str | None = None  # the Ray node that ran it (hex node id); None: local, or unknown
 
     def describe(self, max_chars: int = 300) -> str:
         """One line: ``"<item>: <message> (<error type>)"``, the item left out when the
@@ -236,6 +251,7 @@ def run_batch(
     desc: str | None = None,
     progress: ProgressMode = "auto",
     pool: WorkerPool | None = None,
+    shared_dir: str | os.PathLike[str] | None = None,
 ) -> BatchReport[ItemT, ResultT]:
     """Run ``fn`` on every item; collect every outcome, in input order, into a report.
 
@@ -261,6 +277,10 @@ def run_batch(
         ``"never"``; ``True``/``False`` mean ``"auto"``/``"never"``.
     :param pool: run on an open :class:`WorkerPool`'s workers (its executor, worker count
         and address; ``executor``, ``workers`` and ``address`` must then be left unset).
+    :param shared_dir: the existing folder the items write into, as the items name it
+        (relative or absolute). On Ray, each task first checks that it sees the probe file
+        the driver put there for the batch; on a node that does not, the items fail with the
+        reason. Unused by the local executor (one machine).
 
     :raises ConfigError: an invalid option, or an ``fn`` that cannot be sent to workers.
     :raises MissingDependencyError: ``executor="ray"`` without Ray installed.
@@ -269,7 +289,7 @@ def run_batch(
     start = time.perf_counter()
     outcomes = tuple(iter_batch(fn, items, workers=workers, executor=executor, address=address,
                                 chunksize=chunksize, max_in_flight=max_in_flight, desc=desc,
-                                progress=progress, pool=pool))
+                                progress=progress, pool=pool, shared_dir=shared_dir))
     return BatchReport(outcomes, wall_s=time.perf_counter() - start)
 
 
@@ -285,6 +305,7 @@ def iter_batch(
     desc: str | None = None,
     progress: ProgressMode = "auto",
     pool: WorkerPool | None = None,
+    shared_dir: str | os.PathLike[str] | None = None,
 ) -> Generator[Outcome[ItemT, ResultT], None, None]:
     """Like :func:`run_batch`, but yield each outcome, in input order, as soon as it and all
     before it are ready. The options are checked now; the work starts at the first ``next``.
@@ -309,7 +330,7 @@ def iter_batch(
         ray = _import_ray()  # now, so that a missing Ray is reported before any work
 
         def make_backend() -> _Backend:
-            return _RayBackend(ray, fn, workers, address)
+            return _RayBackend(ray, fn, workers, address, shared_dir)
 
         n_slots = workers  # None: known once connected (the cluster's CPUs)
     else:
@@ -340,6 +361,7 @@ def iter_batch(
 class _Ok:
     value: Any
     elapsed_s: float
+    node: str | None = None
 
 
 @dataclass(frozen=True)
@@ -354,6 +376,7 @@ class _Error:
     traceback: str | None
     elapsed_s: float
     path: str | None = None
+    node: str | None = None
 
 
 _Record = _Ok | _Error
@@ -362,6 +385,54 @@ _Record = _Ok | _Error
 def _run_chunk(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[_Record]:
     """Run ``fn`` on each item of a chunk; one record per item, never an exception."""
     return [_run_one(fn, item) for item in items]
+
+
+@dataclass(frozen=True)
+class _Driver:
+    """What a Ray task needs to know of the process that submitted it."""
+
+    cwd: str  # its working folder: relative paths in items mean the same on every node
+    version: str  # its hapdata version: a node with another one would write other bytes
+    probe: str | None = None  # a file it put in the batch's shared_dir, as the items name it
+
+
+def _run_ray_chunk(driver: _Driver, fn: Callable[[Any], Any], items: Sequence[Any]
+                   ) -> list[_Record]:
+    """:func:`_run_chunk` in a Ray task: in the driver's working folder (restored after),
+    with the driver's hapdata, every record naming this node."""
+    import ray
+
+    node = ray.get_runtime_context().get_node_id()
+    where = f"node {os.uname().nodename} ({node[:8]})"
+    problem = None
+    if __version__ != driver.version:
+        problem = (f"{where} runs hapdata {__version__}, the driver {driver.version}: install "
+                   f"the same hapdata on every node")
+    try:
+        previous: Path | None = Path.cwd()
+    except OSError:  # this worker's folder was removed under it
+        previous = None
+    moved = False
+    if problem is None:
+        with contextlib.suppress(OSError):  # not on this node: absolute paths still work
+            os.chdir(driver.cwd)
+            moved = True
+    if problem is None and driver.probe is not None and not Path(driver.probe).is_file():
+        folder = Path(driver.probe).parent
+        problem = (f"{where} does not see the folder {folder} as the driver does (the file "
+                   f"the driver put there is missing"
+                   + ("" if moved else f"; nor has it the driver's working folder "
+                                       f"{driver.cwd}")
+                   + "): outputs must be on storage every node mounts at the same path")
+    if problem is not None:
+        error = _Error("ConfigError", problem, True, None, 0.0, None, node)
+        return [error] * len(items)
+    try:
+        return [dataclasses.replace(r, node=node) for r in _run_chunk(fn, items)]
+    finally:
+        if moved and previous is not None:
+            with contextlib.suppress(OSError):
+                os.chdir(previous)
 
 
 def _run_one(fn: Callable[[Any], Any], item: Any) -> _Record:
@@ -678,22 +749,28 @@ class _RayBackend:
     """One Ray task per chunk, on the Ray this process uses (started here if need be)."""
 
     def __init__(self, ray: Any, fn: Callable[[Any], Any], workers: int | None,
-                 address: str | None) -> None:
+                 address: str | None, shared_dir: str | os.PathLike[str] | None = None
+                 ) -> None:
         self._ray = ray
+        self._probe: Path | None = None
         self._started = _connect_ray(ray, workers=workers, address=address)
         try:
             self.workers = (workers if workers is not None
                             else max(1, int(ray.cluster_resources().get("CPU", 1))))
             # One retry for a task whose worker died, like the pool's rerun of its suspects.
-            self._remote = ray.remote(num_cpus=1, max_retries=1)(_run_chunk)
-            self._fn_ref = ray.put(fn)
+            self._remote = ray.remote(num_cpus=1, max_retries=1)(_run_ray_chunk)
+            self._fn_ref = ray.put(fn)  # sent once to the object store, not once per chunk
+            if shared_dir is not None:
+                self._probe = _write_probe(Path(shared_dir))
+            self._driver = _Driver(str(Path.cwd()), __version__,
+                                   None if self._probe is None else str(self._probe))
         except BaseException:
             self.close()
             raise
 
     def submit(self, items: list[Any]) -> object:
         try:
-            return self._remote.remote(self._fn_ref, items)
+            return self._remote.remote(self._driver, self._fn_ref, items)
         except TypeError as exc:  # Ray could not serialise the chunk's items
             failed = [_error_record(exc, 0.0, expected=False)] * len(items)
             return self._ray.put(failed)
@@ -710,6 +787,10 @@ class _RayBackend:
         return records
 
     def close(self) -> None:
+        if self._probe is not None:
+            with contextlib.suppress(OSError):
+                self._probe.unlink()
+            self._probe = None
         if self._started:
             self._ray.shutdown()
 
@@ -719,6 +800,36 @@ class _RayBackend:
         if self._started and handles:  # let them unwind before the local Ray goes down
             self._ray.wait(handles, num_returns=len(handles), timeout=INTERRUPT_GRACE_S)
         self.close()
+
+
+#: Seconds to wait for a Ray cluster's head to accept a connection before saying it cannot
+#: be reached (``ray.init`` itself keeps retrying an address nobody listens on for minutes).
+CONNECT_TIMEOUT_S = 10.0
+
+
+def _check_reachable(address: str) -> None:
+    """Fail fast on a ``host:port`` where nothing listens (``auto``, ``local`` and
+    ``ray://`` addresses are Ray's to resolve)."""
+    host, sep, port = address.rpartition(":")
+    if not sep or "://" in address or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ConfigError(f"executor='ray': could not connect to Ray at {address!r}: "
+                          f"{exc.strerror or exc} (is its head node up, on that port?)") from exc
+
+
+def _write_probe(folder: Path) -> Path:
+    """A hidden file in ``folder`` for the batch's tasks to look for (removed at its end; a
+    killed driver leaves it, hidden and harmless)."""
+    probe = folder / f".hapdata-probe-{os.getpid()}-{time.time_ns()}"
+    try:
+        probe.write_text("hapdata: a Ray batch's check that every node sees this folder\n")
+    except OSError as exc:
+        raise FileError(folder, f"cannot write in the output folder: "
+                                f"{exc.strerror or exc}") from exc
+    return probe
 
 
 def _connect_ray(ray: Any, *, workers: int | None, address: str | None) -> bool:
@@ -733,10 +844,11 @@ def _connect_ray(ray: Any, *, workers: int | None, address: str | None) -> bool:
         except (ConnectionError, RuntimeError, ValueError, OSError) as exc:
             raise HapdataError(f"executor='ray': could not start a local Ray: {exc}") from exc
     else:
+        where = address or os.environ.get("RAY_ADDRESS", "")
+        _check_reachable(where)
         try:
             ray.init(address=address, **quiet)
         except (ConnectionError, RuntimeError, ValueError, OSError) as exc:
-            where = address or os.environ.get("RAY_ADDRESS")
             raise ConfigError(f"executor='ray': could not connect to Ray at {where!r}: "
                               f"{exc}") from exc
     return True
@@ -829,9 +941,9 @@ def _crashed_record() -> _Error:
 
 def _outcome(index: int, item: Any, record: _Record) -> Done[Any, Any] | Failed[Any]:
     if isinstance(record, _Ok):
-        return Done(index, item, record.value, record.elapsed_s)
+        return Done(index, item, record.value, record.elapsed_s, record.node)
     return Failed(index, item, record.error_type, record.message, record.expected,
-                  record.traceback, record.elapsed_s, record.path)
+                  record.traceback, record.elapsed_s, record.path, record.node)
 
 
 def _one_line(text: str) -> str:

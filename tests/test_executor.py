@@ -4,7 +4,9 @@ failures collected per item; bounded in flight; interrupts stop the workers."""
 from __future__ import annotations
 
 import os
+import re
 import signal
+import socket
 import sys
 import threading
 import time
@@ -16,7 +18,7 @@ from typing import Any
 
 import pytest
 
-from hapdata import executor
+from hapdata import __version__, executor
 from hapdata.errors import ConfigError, MissingDependencyError
 from hapdata.executor import BatchReport, Done, Failed, iter_batch, run_batch
 from hapdata.reports import Failure, Report
@@ -447,3 +449,55 @@ def test_ray_in_flight_is_bounded(ray_session: ModuleType) -> None:
         consumed.append(outcome.value)
     assert consumed == [i * i for i in range(60)]
     assert max(ahead) < 3
+
+
+def test_ray_tasks_run_in_the_drivers_folder_and_name_their_node(
+        ray_session: ModuleType, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "out").mkdir()
+    report = run_batch(jobs.working_folder, range(3), executor="ray", progress="never",
+                       shared_dir="out")
+    assert report.done == [str(tmp_path)] * 3
+    assert not list((tmp_path / "out").iterdir())  # the probe is gone with the batch
+    node = ray_session.get_runtime_context().get_node_id()
+    assert {o.node for o in report.outcomes} == {node}
+    assert {o.node for o in run_batch(jobs.square, range(3), progress="never").outcomes} \
+        == {None}
+
+
+@pytest.mark.parametrize(("driver", "message"), [
+    (executor._Driver("/no/such/folder", __version__, "out/.hapdata-probe-1"),
+     r"node .* does not see the folder out as the driver does \(the file the driver put "
+     r"there is missing; nor has it the driver's working folder /no/such/folder\): outputs "
+     r"must be on storage every node mounts at the same path"),
+    (executor._Driver("/", __version__, "/no/such/folder/.hapdata-probe-1"),
+     r"does not see the folder /no/such/folder as the driver does \(the file the driver put "
+     r"there is missing\): outputs must be on storage"),
+    (executor._Driver("/", "0.0.0-other"),
+     rf"runs hapdata {__version__}, the driver 0.0.0-other: install the same "
+     r"hapdata on every node"),
+])
+def test_a_node_that_cannot_run_the_drivers_work_fails_its_items_saying_why(
+        ray_session: ModuleType, driver: Any, message: str) -> None:
+    task = ray_session.remote(executor._run_ray_chunk)
+    records = ray_session.get(task.remote(driver, jobs.square, [1, 2]))
+    assert len(records) == 2
+    for record in records:
+        assert record.error_type == "ConfigError"
+        assert record.expected
+        assert re.search(message, record.message), record.message
+
+
+def test_a_ray_address_nobody_listens_on_fails_at_once() -> None:
+    # What _connect_ray checks before ray.init, which would retry such an address for
+    # minutes (a Ray already initialised here, as in this module, is used as it is).
+    with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    start = time.monotonic()
+    with pytest.raises(ConfigError, match=rf"could not connect to Ray at '127.0.0.1:{port}': "
+                                          r".*\(is its head node up, on that port\?\)"):
+        executor._check_reachable(f"127.0.0.1:{port}")
+    assert time.monotonic() - start < executor.CONNECT_TIMEOUT_S
+    for resolved_by_ray in ("auto", "ray://head:10001", "local", ""):
+        executor._check_reachable(resolved_by_ray)
