@@ -40,8 +40,11 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
                    help="training device (default auto); plans run on the CPU")
     g.add_argument("--threads", type=int, default=0, help="torch CPU threads for training")
     g.add_argument("--init-from", default=None, metavar="RUN|MODEL.h5|pretrained:NAME",
-                   help="weights the FCN starts from (default: the dataset's recipe; "
-                        "'none': random, as the paper)")
+                   help="weights the FCN starts from ('none': random, as the paper; "
+                        "default: upo-real pretrained:synthetic-paper, synthetic-paper none)")
+    g.add_argument("--patience", type=int, default=None, metavar="N",
+                   help="stop training N epochs after the best validation loss (0: never, "
+                        "as the paper; default: upo-real 8, synthetic-paper 0)")
     g.add_argument("--workers", type=int, default=None,
                    help="parallel workers of ingest/synth, plan and eval (default: all CPUs)")
     add_progress_option(g, help="no progress bars")
@@ -96,25 +99,25 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     syn.set_defaults(handler=run_synthetic)
 
 
-def run_options(args: argparse.Namespace, planner: dict[str, Any] | None = None) -> RunOptions:
-    """The run options of the command line; ``planner`` holds the dataset's defaults of
-    ``prediction_scale`` and ``alpha`` (none: the paper's)."""
+def run_options(args: argparse.Namespace, defaults: dict[str, Any] | None = None) -> RunOptions:
+    """The run options of the command line; ``defaults`` holds the dataset's own defaults
+    (``prediction_scale``, ``alpha``, ``init_from``, ``patience``; none: the paper's)."""
     from hapdata.pipeline import RunOptions
 
     time_s = args.time if args.time is not None else (0.0 if args.iterations else 1.0)
-    given = {"prediction_scale": args.prediction_scale, "alpha": args.alpha}
-    prediction = {**(planner or {}), **{k: v for k, v in given.items() if v is not None}}
+    init = None if args.init_from is None else "" if args.init_from == "none" else args.init_from
+    given = {"prediction_scale": args.prediction_scale, "alpha": args.alpha,
+             "init_from": init, "patience": args.patience}
+    chosen = {**(defaults or {}), **{k: v for k, v in given.items() if v is not None}}
     flags = {"epochs": "--epochs", "batch_size": "--batch-size", "time_s": "--time",
              "iterations": "--iterations", "bias": "--bias", "seed": "--seed",
              "device": "--device", "threads": "--threads", "workers": "--workers",
              **{k: "--" + k.replace("_", "-") for k, v in given.items() if v is not None}}
     with named_by_options(flags, ("RunOptions",)):
-        init = {} if args.init_from is None else {
-            "init_from": "" if args.init_from == "none" else args.init_from}
         return RunOptions(epochs=args.epochs, batch_size=args.batch_size, time_s=time_s,
                           iterations=args.iterations, bias=args.bias, seed=args.seed,
                           device=args.device, threads=args.threads, workers=args.workers,
-                          progress=progress_mode(args), **{**prediction, **init})
+                          progress=progress_mode(args), **chosen)
 
 
 def parse_sets(text: str) -> tuple[str, ...]:
@@ -124,12 +127,13 @@ def parse_sets(text: str) -> tuple[str, ...]:
 
 
 def run_upo_real(args: argparse.Namespace) -> int:
-    from hapdata.pipeline import REAL_PLANNER, UpoRealOptions, reproduce_upo_real
+    from hapdata.pipeline import REAL_PLANNER, REAL_TRAINING, UpoRealOptions, reproduce_upo_real
 
     with named_by_options({"min_learning": "--min-learning", "irl_epochs": "--irl-epochs",
                            "irl_iterations": "--irl-iterations"},
                           ("UpoRealOptions", "RunOptions")):
-        run = dataclasses.replace(run_options(args, REAL_PLANNER), irl_epochs=args.irl_epochs,
+        run = dataclasses.replace(run_options(args, {**REAL_PLANNER, **REAL_TRAINING}),
+                                  irl_epochs=args.irl_epochs,
                                   irl_iterations=args.irl_iterations)
         options = UpoRealOptions(bags=tuple(args.bags), out=args.out,
                                  sets=parse_sets(args.sets), recipe=args.recipe,

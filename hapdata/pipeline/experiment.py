@@ -42,6 +42,12 @@ REAL_PLANNER: dict[str, Any] = {"prediction_scale": "max", "alpha": 30.0}
 """How FCN+RRT* plans on the real demonstrations by default (``reproduce upo-real``): the
 prediction divided by its maximum, α = 30. Chosen on validation folds carved from set1's
 learning bags (docs/results.md); the paper's planner is ``raw``, α = 3."""
+REAL_TRAINING: dict[str, Any] = {"init_from": "pretrained:synthetic-paper", "patience": 8}
+"""How the FCN trains on the real demonstrations by default (``reproduce upo-real``): from
+hapdata's shipped synthetic pretraining, stopped 8 epochs after the best validation loss.
+Chosen on the validation bags carved from set1's and set2's learning parts
+(docs/results.md); the paper trains from random weights for 80 epochs
+(``--init-from none --patience 0``)."""
 
 
 @dataclass(frozen=True)
@@ -117,6 +123,9 @@ class RunOptions:
     """Epochs of the IRL learners (the authors: 30)."""
     irl_iterations: PositiveInt = 10000
     """RRT* iterations per plan while the IRL learners learn (docs/irl.md)."""
+    patience: NonNegativeInt = 0
+    """Stop training this many epochs after the best validation loss (0: never, as the
+    paper)."""
     init_from: str = ""
     """Weights the FCN starts from: a run folder, a published ``.h5`` or shipped weights
     (``pretrained:<name>``); '' : random, as the paper."""
@@ -128,11 +137,11 @@ class RunOptions:
                                    "plan are both 0", "RunOptions")
 
     def train_params(self) -> dict[str, Any]:
-        """The training step's parameters (no empty ``init_from``, so runs from random
-        weights keep the digests of their finished steps)."""
+        """The training step's parameters (no empty ``init_from`` nor zero ``patience``, so
+        the paper's runs keep the digests of their finished steps)."""
         return {k: v for k, v in asdict(self).items()
                 if k in ("epochs", "batch_size", "val_fraction", "seed", "device")
-                or (k == "init_from" and v)}
+                or (k in ("init_from", "patience") and v)}
 
     def irl_params(self) -> dict[str, Any]:
         return {k: v for k, v in asdict(self).items()
@@ -233,7 +242,7 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                              device=options.device,  # type: ignore[arg-type]
                              threads=options.threads, val_fraction=options.val_fraction,
                              val_part=NO_PART if empty_val else "",
-                             init_from=options.init_from)
+                             init_from=options.init_from, patience=options.patience)
         resume = (run_dir / "config.json").is_file()
         result = train(config, resume=resume, progress=options.progress,
                        on_epoch=lambda e: steps.say(

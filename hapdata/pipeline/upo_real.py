@@ -33,6 +33,7 @@ from hapdata.pipeline.experiment import (
     PAPER_APPROACHES,
     PUBLISHED_APPROACH,
     REAL_PLANNER,
+    REAL_TRAINING,
     Layout,
     RunOptions,
     run_set,
@@ -63,9 +64,11 @@ class UpoRealOptions:
     """The split recipe (default: the source tree's ``datasets/upo_real_trajs.toml``)."""
     min_learning: int = 2
     """Fewest learning bags present for a set to be trained."""
-    run: RunOptions = field(default_factory=lambda: RunOptions(**REAL_PLANNER))
-    """Training and planning settings (default: the paper's training, and FCN+RRT* planning
-    on the prediction scaled by its maximum, :data:`REAL_PLANNER`)."""
+    run: RunOptions = field(default_factory=lambda: RunOptions(**REAL_PLANNER,
+                                                               **REAL_TRAINING))
+    """Training and planning settings (default: the paper's training started from the
+    shipped synthetic pretraining with early stopping, :data:`REAL_TRAINING`, and FCN+RRT*
+    planning on the prediction scaled by its maximum, :data:`REAL_PLANNER`)."""
     published: Path | None = None
     """Folder of the authors' published models (``real_set1.h5`` ...): each set present
     there is also planned with its published model (approach ``published-rrtstar``), through

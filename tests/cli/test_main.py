@@ -9,8 +9,8 @@ import pytest
 
 from hapdata.cli.main import build_parser, main
 
-COMMANDS = ("ingest", "synth", "split", "index", "train", "irl", "plan", "eval", "inspect",
-            "export", "reproduce", "demo", "info")
+COMMANDS = ("ingest", "synth", "split", "index", "train", "ensemble", "irl", "plan", "eval",
+            "inspect", "export", "reproduce", "demo", "info")
 
 
 def test_help_lists_every_command(capsys: pytest.CaptureFixture[str]) -> None:
@@ -70,3 +70,24 @@ def test_version_is_written_once(capsys: pytest.CaptureFixture[str]) -> None:
     pyproject = (Path(__file__).resolve().parents[2] / "pyproject.toml").read_text()
     assert 'dynamic = ["version"]' in pyproject
     assert '\nversion = "' not in pyproject
+
+
+def test_reproduce_options_pick_the_datasets_defaults() -> None:
+    """upo-real trains from the shipped pretraining with early stopping unless told
+    otherwise; ``--init-from none --patience 0`` is the paper's training."""
+    from hapdata.cli.reproduce import run_options
+    from hapdata.pipeline import REAL_PLANNER, REAL_TRAINING
+
+    defaults = {**REAL_PLANNER, **REAL_TRAINING}
+    parser = build_parser()
+    args = parser.parse_args(["reproduce", "upo-real", "--bags", "b", "-o", "o"])
+    run = run_options(args, defaults)
+    assert (run.init_from, run.patience, run.prediction_scale) == (
+        "pretrained:synthetic-paper", 8, "max")
+    args = parser.parse_args(["reproduce", "upo-real", "--bags", "b", "-o", "o",
+                              "--init-from", "none", "--patience", "0"])
+    run = run_options(args, defaults)
+    assert (run.init_from, run.patience) == ("", 0)
+    assert "init_from" not in run.train_params()  # the paper's steps keep their digests
+    args = parser.parse_args(["reproduce", "synthetic-paper", "-o", "o"])
+    assert (run_options(args).init_from, run_options(args).patience) == ("", 0)
