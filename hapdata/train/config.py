@@ -34,11 +34,13 @@ Head = Literal["relu", "sigmoid"]
 Loss = Literal["mse", "bce", "dice"]
 DeviceChoice = Literal["auto", "cpu", "cuda"]
 Precision = Literal["auto", "fp32", "bf16", "fp16"]
+Sampling = Literal["global", "shard"]
 
 HEADS: tuple[str, ...] = get_args(Head)
 LOSSES: tuple[str, ...] = get_args(Loss)
 DEVICES: tuple[str, ...] = get_args(DeviceChoice)
 PRECISIONS: tuple[str, ...] = get_args(Precision)
+SAMPLINGS: tuple[str, ...] = get_args(Sampling)
 POOL_ORIGINS = (0, -1)
 
 MODEL_DOWNSAMPLE = 8
@@ -139,6 +141,16 @@ class TrainConfig:
     """A run folder whose best weights start this run (fine-tuning, e.g. a model trained on
     synthetic episodes refined on real ones; '' : fresh weights). Its network must be the
     same; the optimiser starts fresh."""
+    nproc: PositiveInt = 1
+    """Data-parallel ranks to start on this machine (``--nproc``), over which ``batch_size``
+    (the global batch) is split; 1: this process alone, or the ranks ``torchrun`` started
+    (docs/distributed-training.md)."""
+    shards: PositiveInt = 1
+    """Shard files of the grid store (1: one file; :mod:`hapdata.train.store`)."""
+    sampling: Sampling = "global"
+    """Data order of a distributed run: ``global`` (the single-process order, each global
+    batch split over the ranks) or ``shard`` (each rank reads only its shards of the store;
+    :mod:`hapdata.train.sampling`)."""
 
     def __post_init__(self) -> None:
         check_fields(self)

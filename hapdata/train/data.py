@@ -32,7 +32,7 @@ from hapdata.dataset.parts import (
 from hapdata.errors import ConfigError
 from hapdata.train import augment
 from hapdata.train.encoding import GridEncoder
-from hapdata.train.store import GridStore
+from hapdata.train.store import GridRecords
 
 __all__ = [  # the part names and resolution moved to hapdata.dataset.parts; still here too
     "NO_PART",
@@ -66,7 +66,7 @@ def episode_files(index: Mapping[str, str], ids: Sequence[str], dataset_dir: Pat
 class GridDataset(Dataset[tuple[torch.Tensor, torch.Tensor]]):
     """``(input (C, H, W), label (1, H, W))`` float32 of the given episodes of a store."""
 
-    def __init__(self, store: GridStore, episode_ids: Sequence[str],
+    def __init__(self, store: GridRecords, episode_ids: Sequence[str],
                  encoder: GridEncoder) -> None:
         self.store = store
         self.episode_ids = tuple(episode_ids)

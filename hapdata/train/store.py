@@ -25,6 +25,21 @@ episode makes a new store (delete old ones by hand; the cache is disposable).
 Memory: a batch is copied out of the map and the pages it came from are released from the
 process again (``madvise(MADV_DONTNEED)``; they stay in the page cache), so the resident set
 holds about one batch of the store, not the whole file.
+
+Building in parallel: the episodes are read (MCAP decoding, the cost of a build) by the
+executor's local pool (``workers``, :func:`hapdata.executor.iter_batch`), in chunks of
+``BUILD_CHUNK`` episodes; this process receives the records in order and writes them, so
+the file and its CRC are the same whatever the number of workers.
+
+Shards (``shards=S > 1``, for datasets that do not sit comfortably in one file or that
+several training processes read): ``CACHE/<key>.json`` is then a top manifest (format
+``hapdata.gridstore-shards``) naming ``S`` shard stores ``CACHE/<key>.<s>.json`` +
+``.grids``, each a complete store of the layout above with its own manifest and CRC-32.
+Episode ``i`` of the store's order goes to shard ``i % S``, so every shard holds an even
+cut of every part of the split. :class:`ShardedStore` opens all shards or a selection
+(``select``: a training rank maps, and checks, only the shards it reads); it reads records
+by store position like :class:`GridStore`. One shard (the default) is the single-file store
+of before, with the same key: existing caches stay valid.
 """
 
 from __future__ import annotations
@@ -40,15 +55,16 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, BinaryIO, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
 from hapdata.errors import ConfigError, FileError
+from hapdata.executor import Failed, iter_batch
 from hapdata.files import atomic_output, make_folder, write_json
 from hapdata.mcapio import read_episode
-from hapdata.progress import Progress, ProgressMode
+from hapdata.progress import ProgressMode
 
 STORE_FORMAT = "hapdata.gridstore"
 STORE_VERSION = 2
@@ -57,6 +73,11 @@ PAGE_BYTES = 4096
 CHECK_CHUNK_BYTES = 16 << 20
 CACHE_SUBDIR = Path(".cache") / "train"
 """Default cache folder, relative to the dataset folder (hidden: the index skips it)."""
+SHARDS_FORMAT = "hapdata.gridstore-shards"
+SHARDS_VERSION = 1
+BUILD_CHUNK = 32
+"""Episodes a build worker reads per task: ~2.6 MB of records at 200 x 200, enough to
+amortise the pool's per-task cost, few enough that a small store builds in one process."""
 
 
 @dataclass(frozen=True)
@@ -94,11 +115,25 @@ def identify(dataset_dir: Path, episodes: Mapping[str, str]) -> list[EpisodeFile
     return out
 
 
-def store_key(files: Sequence[EpisodeFile], rows: int, cols: int) -> str:
-    """Hex digest naming the store of these files and this grid shape."""
-    payload = json.dumps({"version": STORE_VERSION, "rows": rows, "cols": cols,
-                          "files": [f.to_list() for f in files]}, separators=(",", ":"))
+def store_key(files: Sequence[EpisodeFile], rows: int, cols: int, shards: int = 1) -> str:
+    """Hex digest naming the store of these files, this grid shape and shard count (one
+    shard: the key of a single-file store, as before shards existed)."""
+    record: dict[str, Any] = {"version": STORE_VERSION, "rows": rows, "cols": cols,
+                              "files": [f.to_list() for f in files]}
+    if shards > 1:
+        record["shards"] = shards
+    payload = json.dumps(record, separators=(",", ":"))
     return hashlib.sha256(payload.encode()).hexdigest()[:32]
+
+
+def shard_manifest(manifest_path: Path, shard: int) -> Path:
+    """The manifest of shard ``shard`` of the sharded store ``manifest_path``."""
+    return manifest_path.with_name(f"{manifest_path.stem}.{shard:04d}.json")
+
+
+def shard_of(position: int, shards: int) -> int:
+    """The shard that holds record ``position`` of a store of ``shards`` shards."""
+    return position % shards
 
 
 class DamagedStoreError(FileError):
@@ -125,11 +160,12 @@ def file_crc32(stream: Any) -> int:
 class GridStore:
     """A built store, memory-mapped read-only. Use as a context manager (or :meth:`close`).
 
-    Opening checks the data file against its manifest (size and CRC-32) and raises
+    Opening checks the data file against its manifest (size and CRC-32; ``check=False``:
+    the size only, for a store checked a moment ago by another process) and raises
     :class:`DamagedStoreError` when they disagree.
     """
 
-    def __init__(self, manifest_path: str | os.PathLike[str]) -> None:
+    def __init__(self, manifest_path: str | os.PathLike[str], *, check: bool = True) -> None:
         self.manifest_path = Path(manifest_path)
         try:
             meta = json.loads(self.manifest_path.read_text(encoding="utf-8"))
@@ -159,7 +195,7 @@ class GridStore:
                     raise DamagedStoreError(self.data_path,
                                             f"{have} bytes, expected {size} "
                                             f"({len(self.episode_ids)} records)")
-                if file_crc32(f) != crc:
+                if check and file_crc32(f) != crc:
                     raise DamagedStoreError(self.data_path, "its CRC-32 is not the one "
                                                             "recorded when it was built")
                 self._map = mmap.mmap(f.fileno(), size, access=mmap.ACCESS_READ) if size \
@@ -184,15 +220,21 @@ class GridStore:
         """Records ``positions`` as ``(B, 2, rows, cols)`` uint8 (input, label), copied."""
         if self._map is None:
             raise ConfigError(f"{self.manifest_path}: the grid store is closed or empty")
-        n = self.rows * self.cols
         if out is None:
             out = np.empty((len(positions), 2, self.rows, self.cols), np.uint8)
-        flat = out.reshape(len(positions), 2 * n)
+        flat = out.reshape(len(positions), 2 * self.rows * self.cols)
         for j, pos in enumerate(positions):
-            start = int(pos) * self.record_bytes
-            flat[j] = np.frombuffer(self._map, np.uint8, 2 * n, start)
-            self._map.madvise(mmap.MADV_DONTNEED, start, self.record_bytes)
+            self.copy_record(int(pos), flat[j])
         return out
+
+    def copy_record(self, position: int, dst: npt.NDArray[np.uint8]) -> None:
+        """Copy record ``position`` into the flat ``dst`` (input then label)."""
+        if self._map is None:
+            raise ConfigError(f"{self.manifest_path}: the grid store is closed or empty")
+        n = 2 * self.rows * self.cols
+        start = position * self.record_bytes
+        dst[:] = np.frombuffer(self._map, np.uint8, n, start)
+        self._map.madvise(mmap.MADV_DONTNEED, start, self.record_bytes)
 
     def close(self) -> None:
         if self._map is not None:
@@ -207,51 +249,231 @@ class GridStore:
         self.close()
 
 
+class GridRecords(Protocol):
+    """What a training dataset reads: a :class:`GridStore` or a :class:`ShardedStore`."""
+
+    rows: int
+    cols: int
+    episode_ids: tuple[str, ...]
+
+    def __len__(self) -> int: ...
+
+    def position(self, episode_id: str) -> int: ...
+
+    def read(self, positions: Sequence[int] | npt.NDArray[np.int64],
+             out: npt.NDArray[np.uint8] | None = None) -> npt.NDArray[np.uint8]: ...
+
+    def close(self) -> None: ...
+
+
+class ShardedStore:
+    """A sharded store (see the module docstring), memory-mapped read-only: all its shards,
+    or only ``select``. Positions (:meth:`position`, :meth:`read`) number the episodes of
+    the opened shards, in shard order. Use as a context manager (or :meth:`close`).
+
+    Opening checks each opened shard's size and CRC-32 (:class:`GridStore`; ``check``) and
+    raises
+    :class:`DamagedStoreError` when one disagrees with its manifest.
+    """
+
+    def __init__(self, manifest_path: str | os.PathLike[str],
+                 select: Sequence[int] | None = None, *, check: bool = True) -> None:
+        self.manifest_path = Path(manifest_path)
+        try:
+            meta = json.loads(self.manifest_path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise DamagedStoreError(self.manifest_path,
+                                    f"cannot read the grid store ({exc})") from exc
+        if not isinstance(meta, dict) or meta.get("format") != SHARDS_FORMAT \
+                or meta.get("version") != SHARDS_VERSION:
+            raise DamagedStoreError(self.manifest_path,
+                                    "not a sharded grid store manifest of this hapdata version")
+        try:
+            self.shard_count = int(meta["shards"])
+            self.rows = int(meta["rows"])
+            self.cols = int(meta["cols"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise DamagedStoreError(self.manifest_path,
+                                    f"malformed manifest ({exc!r})") from exc
+        chosen = tuple(range(self.shard_count)) if select is None else tuple(select)
+        bad = [s for s in chosen if not 0 <= s < self.shard_count]
+        if bad or len(set(chosen)) != len(chosen):
+            raise ConfigError(f"{self.manifest_path}: shards {list(chosen)} are not distinct "
+                              f"shards of its {self.shard_count}")
+        self.selected = chosen
+        self.shards: list[GridStore] = []
+        try:
+            for shard in chosen:
+                self.shards.append(GridStore(shard_manifest(self.manifest_path, shard),
+                                             check=check))
+        except BaseException:
+            self.close()
+            raise
+        self.episode_ids = tuple(e for st in self.shards for e in st.episode_ids)
+        self._position = {eid: i for i, eid in enumerate(self.episode_ids)}
+        # position -> (opened shard, record in it)
+        self._shard = np.concatenate([np.full(len(st), k, np.int64)
+                                      for k, st in enumerate(self.shards)] or
+                                     [np.zeros(0, np.int64)])
+        self._record = np.concatenate([np.arange(len(st), dtype=np.int64)
+                                       for st in self.shards] or [np.zeros(0, np.int64)])
+
+    def __len__(self) -> int:
+        return len(self.episode_ids)
+
+    def position(self, episode_id: str) -> int:
+        """Position of an episode among the opened shards (``ConfigError`` if none holds
+        it)."""
+        try:
+            return self._position[episode_id]
+        except KeyError:
+            raise ConfigError(f"{self.manifest_path}: no episode {episode_id!r} in shards "
+                              f"{list(self.selected)}") from None
+
+    def read(self, positions: Sequence[int] | npt.NDArray[np.int64],
+             out: npt.NDArray[np.uint8] | None = None) -> npt.NDArray[np.uint8]:
+        """Records ``positions`` as ``(B, 2, rows, cols)`` uint8 (input, label), copied."""
+        if out is None:
+            out = np.empty((len(positions), 2, self.rows, self.cols), np.uint8)
+        flat = out.reshape(len(positions), 2 * self.rows * self.cols)
+        for j, pos in enumerate(positions):
+            self.shards[self._shard[pos]].copy_record(int(self._record[pos]), flat[j])
+        return out
+
+    def close(self) -> None:
+        for st in self.shards:
+            st.close()
+
+    def __enter__(self) -> ShardedStore:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+
 def _grid_shape(dataset_dir: Path, first: EpisodeFile) -> tuple[int, int]:
     ep = read_episode(dataset_dir / first.file, frames=False)
     return ep.grid.rows, ep.grid.cols
 
 
-def build_store(dataset_dir: Path, files: Sequence[EpisodeFile], manifest_path: Path,
-                rows: int, cols: int, *, progress: ProgressMode = "auto") -> Path:
-    """Read every episode into a new store at ``manifest_path`` (atomically); return it."""
-    data_path = manifest_path.with_suffix(".grids")
-    rec = record_bytes(rows, cols)
-    n = rows * cols
-    crc = 0
-    make_folder(manifest_path.parent, what="the training cache folder")
-    try:
-        with atomic_output(data_path, what="the grid store") as out, \
-                Progress(len(files), desc="cache", mode=progress, unit="episode") as bar:
-            pad = bytes(rec - 2 * n)
-            for f in files:
-                ep = read_episode(dataset_dir / f.file, frames=False)
-                if ep.episode_id != f.episode_id:
-                    raise ConfigError(f"{dataset_dir / f.file}: holds episode "
-                                      f"{ep.episode_id!r}, the index says {f.episode_id!r}; "
-                                      f"re-run 'hapdata index {dataset_dir}'")
-                if ep.grid.shape != (rows, cols):
-                    raise ConfigError(f"{dataset_dir / f.file}: grid {ep.grid.shape}, other "
-                                      f"episodes of the split have {(rows, cols)}")
-                for chunk in (ep.input_grid.tobytes(), ep.label_grid.tobytes(), pad):
-                    out.write(chunk)
-                    crc = zlib.crc32(chunk, crc)
-                bar.update()
-    except OSError as exc:  # the folder
-        raise FileError(data_path, f"cannot write the grid store: {exc.strerror or exc}"
-                        ) from exc
-    meta = {"format": STORE_FORMAT, "version": STORE_VERSION, "rows": rows, "cols": cols,
-            "record_bytes": rec, "episode_ids": [f.episode_id for f in files],
+def read_record(item: tuple[str, str, int, int]) -> bytes:
+    """The record bytes (input grid, label grid) of one episode file ``(path, episode id,
+    rows, cols)``, checked against the index: what a build worker does."""
+    path, episode_id, rows, cols = item
+    ep = read_episode(path, frames=False)
+    if ep.episode_id != episode_id:
+        raise ConfigError(f"{path}: holds episode {ep.episode_id!r}, the index says "
+                          f"{episode_id!r}; re-run 'hapdata index {Path(path).parent}'")
+    if ep.grid.shape != (rows, cols):
+        raise ConfigError(f"{path}: grid {ep.grid.shape}, other episodes of the split have "
+                          f"{(rows, cols)}")
+    return ep.input_grid.tobytes() + ep.label_grid.tobytes()
+
+
+def _raise_failed(failed: Failed[tuple[str, str, int, int]]) -> None:
+    """Raise a build worker's failure again, as the error the worker raised where it can
+    (a file error naming its file, a config error), else as a file error of the episode."""
+    if failed.error_type == "ConfigError":
+        raise ConfigError(failed.message)
+    if failed.path is not None and failed.message.startswith(f"{failed.path}: "):
+        raise FileError(failed.path, failed.message[len(failed.path) + 2:])
+    raise FileError(failed.item[0], f"{failed.message} ({failed.error_type})")
+
+
+class _ShardWriter:
+    """One data file being written: its stream, running CRC-32 and episodes."""
+
+    def __init__(self, stream: BinaryIO) -> None:
+        self.stream = stream
+        self.crc = 0
+        self.files: list[EpisodeFile] = []
+
+    def write(self, chunk: bytes) -> None:
+        self.stream.write(chunk)
+        self.crc = zlib.crc32(chunk, self.crc)
+
+
+def _store_record(files: Sequence[EpisodeFile], rows: int, cols: int, crc: int
+                  ) -> dict[str, Any]:
+    return {"format": STORE_FORMAT, "version": STORE_VERSION, "rows": rows, "cols": cols,
+            "record_bytes": record_bytes(rows, cols),
+            "episode_ids": [f.episode_id for f in files],
             "files": [f.to_list() for f in files], "crc32": crc}
-    return write_json(manifest_path, meta, what="the grid store")
+
+
+def build_store(dataset_dir: Path, files: Sequence[EpisodeFile], manifest_path: Path,
+                rows: int, cols: int, *, progress: ProgressMode = "auto", shards: int = 1,
+                workers: int = 1) -> Path:
+    """Read every episode into a new store at ``manifest_path`` (atomically; ``shards`` > 1:
+    a sharded store), the episodes decoded by ``workers`` processes; return the manifest."""
+    if shards < 1:
+        raise ConfigError(f"shards: expected an integer ≥ 1, got {shards}")
+    if shards > max(1, len(files)):
+        raise ConfigError(f"{manifest_path.parent}: {shards} shards for {len(files)} "
+                          f"episode(s); use at most one shard per episode")
+    manifests = [manifest_path] if shards == 1 else [shard_manifest(manifest_path, s)
+                                                     for s in range(shards)]
+    pad = bytes(record_bytes(rows, cols) - 2 * rows * cols)
+    make_folder(manifest_path.parent, what="the training cache folder")
+    items = [(str(dataset_dir / f.file), f.episode_id, rows, cols) for f in files]
+    workers = max(1, min(workers, -(-len(items) // BUILD_CHUNK)))  # no pool for one chunk
+    try:
+        with contextlib.ExitStack() as stack:
+            writers = [_ShardWriter(stack.enter_context(
+                atomic_output(m.with_suffix(".grids"), what="the grid store")))
+                for m in manifests]
+            outcomes = stack.enter_context(contextlib.closing(iter_batch(
+                read_record, items, workers=workers, chunksize=BUILD_CHUNK, desc="cache",
+                progress=progress)))
+            for i, outcome in enumerate(outcomes):
+                if isinstance(outcome, Failed):
+                    _raise_failed(outcome)
+                    continue  # (not reached)
+                writer = writers[shard_of(i, shards)]
+                writer.write(outcome.value)
+                writer.write(pad)
+                writer.files.append(files[i])
+    except OSError as exc:  # the folder
+        raise FileError(manifest_path.with_suffix(".grids"),
+                        f"cannot write the grid store: {exc.strerror or exc}") from exc
+    for m, w in zip(manifests, writers, strict=True):
+        write_json(m, _store_record(w.files, rows, cols, w.crc), what="the grid store")
+    if shards == 1:
+        return manifest_path
+    top = {"format": SHARDS_FORMAT, "version": SHARDS_VERSION, "rows": rows, "cols": cols,
+           "shards": shards, "episodes": len(files),
+           "manifests": [m.name for m in manifests]}
+    return write_json(manifest_path, top, what="the grid store")  # last: the store is whole
+
+
+def _store_files(manifest: Path) -> list[Path]:
+    """Every file of the store ``manifest`` (top manifest, shard manifests, data)."""
+    return [manifest, manifest.with_suffix(".grids"),
+            *manifest.parent.glob(f"{manifest.stem}.[0-9][0-9][0-9][0-9].*")]
+
+
+def _open(manifest: Path, shards: int, select: Sequence[int] | None, check: bool
+          ) -> GridStore | ShardedStore:
+    if shards == 1:
+        if select is not None and tuple(select) != (0,):
+            raise ConfigError(f"{manifest}: a single-file store has only shard 0")
+        return GridStore(manifest, check=check)
+    return ShardedStore(manifest, select, check=check)
 
 
 def open_store(dataset_dir: str | os.PathLike[str], episodes: Mapping[str, str], *,
                cache_dir: str | os.PathLike[str] | None = None,
-               progress: ProgressMode = "auto") -> GridStore:
-    """The store of ``episodes`` (id -> file relative to ``dataset_dir``), built if needed.
+               progress: ProgressMode = "auto", shards: int = 1,
+               select: Sequence[int] | None = None, workers: int = 1,
+               build: bool = True, check: bool = True) -> GridStore | ShardedStore:
+    """The store of ``episodes`` (id -> file relative to ``dataset_dir``), built if needed
+    (by ``workers`` processes) unless ``build`` is false (then a missing or damaged store is
+    a :class:`DamagedStoreError`: a training rank opens what its launcher built and
+    checked, with ``check=False``: sizes only, no second CRC pass).
 
-    ``cache_dir`` defaults to ``dataset_dir/.cache/train``.
+    ``cache_dir`` defaults to ``dataset_dir/.cache/train``. ``shards`` > 1 makes (or finds)
+    a sharded store, of which ``select`` (default: all) are opened.
     """
     root = Path(dataset_dir)
     if not episodes:
@@ -259,15 +481,20 @@ def open_store(dataset_dir: str | os.PathLike[str], episodes: Mapping[str, str],
     files = identify(root, episodes)
     rows, cols = _grid_shape(root, files[0])
     cache = Path(cache_dir) if cache_dir else root / CACHE_SUBDIR
-    manifest = cache / f"{store_key(files, rows, cols)}.json"
+    manifest = cache / f"{store_key(files, rows, cols, shards)}.json"
     if manifest.is_file():
         try:
-            return GridStore(manifest)
+            return _open(manifest, shards, select, check)
         except DamagedStoreError as exc:  # a cache: say so, and build it again
+            if not build:
+                raise
             print(f"hapdata: note: {exc.path}: {exc.why}; building the training cache "
                   f"again", file=sys.stderr)
-            for path in (manifest, manifest.with_suffix(".grids")):
+            for path in _store_files(manifest):
                 with contextlib.suppress(FileNotFoundError):
                     path.unlink()
-    build_store(root, files, manifest, rows, cols, progress=progress)
-    return GridStore(manifest)
+    elif not build:
+        raise DamagedStoreError(manifest, "missing (it should have been built first)")
+    build_store(root, files, manifest, rows, cols, progress=progress, shards=shards,
+                workers=workers)
+    return _open(manifest, shards, select, check)
