@@ -21,7 +21,8 @@ if TYPE_CHECKING:
 # Options that map one-to-one onto TrainConfig / ModelConfig fields (argparse dest -> field).
 TRAIN_FIELDS = ("epochs", "batch_size", "lr", "loss", "encoding", "device", "precision",
                 "seed", "patience", "threshold", "val_fraction", "train_part", "val_part",
-                "test_part", "threads", "cache_dir", "rerun", "init_from", "augment")
+                "test_part", "threads", "cache_dir", "rerun", "init_from", "augment",
+                "nproc", "shards", "sampling")
 MODEL_FIELDS = ("head", "coarse_width", "fine_width", "dropout", "pool_origin")
 
 
@@ -93,6 +94,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         "model's, scores written into RUN_DIR) on --test-split-part (default "
                         "test) of --split (default the run's)")
     add_progress_option(r, help="no progress bars")
+    p = parser.add_argument_group("data-parallel training (docs/distributed-training.md)")
+    p.add_argument("--nproc", type=int, default=None,
+                   help="ranks to start on this machine (default 1; leave it out under "
+                        "torchrun): --batch-size is the global batch, split over them")
+    p.add_argument("--shards", type=int, default=None,
+                   help="shard files of the grid store (default 1: one file)")
+    p.add_argument("--sampling", choices=("global", "shard"), default=None,
+                   help="data order over the ranks: global (default: the single-process "
+                        "order, split) or shard (each rank reads only its shards)")
     parser.set_defaults(handler=run)
 
 
@@ -190,6 +200,8 @@ def run(args: argparse.Namespace) -> int:
     config = build_config(args)
     out = train(config, resume=args.resume, progress=progress,
                 on_epoch=lambda record: say(args, epoch_line(record)))
+    if out.rank:  # another rank of a torchrun run: rank 0 reports
+        return 0
     for note in out.notes:
         print(f"hapdata train: note: {note}", file=sys.stderr)
     lines = [f"{out.runtime}: {out.epochs_done} epoch(s) on {len(out.parts.train)} episodes "

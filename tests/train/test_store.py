@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -9,9 +10,19 @@ import numpy as np
 import pytest
 
 from hapdata.dataset import load_index
-from hapdata.errors import ConfigError
+from hapdata.errors import ConfigError, HapdataError
 from hapdata.mcapio import read_episode
-from hapdata.train.store import CACHE_SUBDIR, open_store, record_bytes
+from hapdata.train.store import (
+    BUILD_CHUNK,
+    CACHE_SUBDIR,
+    SHARDS_FORMAT,
+    GridRecords,
+    GridStore,
+    ShardedStore,
+    open_store,
+    record_bytes,
+    shard_manifest,
+)
 from tests.train.episodes import make_dataset
 
 
@@ -48,3 +59,67 @@ def test_stale_index_is_named(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="the index says"):
         open_store(folder, files, cache_dir=tmp_path / "cache", progress="never")
     assert not list((tmp_path / "cache").glob("*.grids"))  # nothing half-built left
+
+
+def _all_records(store: GridRecords) -> dict[str, bytes]:
+    return {e: store.read([store.position(e)]).tobytes() for e in store.episode_ids}
+
+
+def test_parallel_build_writes_the_same_file(tmp_path: Path) -> None:
+    folder = make_dataset(tmp_path / "ds", 2 * BUILD_CHUNK + 5)  # three chunks
+    files = files_of(folder)
+    with open_store(folder, files, cache_dir=tmp_path / "one", progress="never") as one, \
+            open_store(folder, files, cache_dir=tmp_path / "two", progress="never",
+                       workers=2) as two:
+        assert isinstance(one, GridStore)
+        assert isinstance(two, GridStore)
+        assert one.data_path.read_bytes() == two.data_path.read_bytes()
+        assert one.manifest_path.read_text() == two.manifest_path.read_text()
+
+
+def test_sharded_store_round_trips_and_opens_a_selection(tmp_path: Path) -> None:
+    folder = make_dataset(tmp_path / "ds", 10)
+    files = files_of(folder)
+    cache = tmp_path / "cache"
+    with open_store(folder, files, cache_dir=cache, progress="never") as whole:
+        expected = _all_records(whole)
+    with open_store(folder, files, cache_dir=cache, progress="never", shards=3,
+                    workers=2) as sharded:
+        assert isinstance(sharded, ShardedStore)
+        assert sorted(sharded.episode_ids) == sorted(files)
+        assert _all_records(sharded) == expected
+        top = sharded.manifest_path
+    meta = json.loads(top.read_text())
+    assert meta["format"] == SHARDS_FORMAT
+    assert meta["shards"] == 3
+    order = list(files)
+    for s in range(3):  # each shard a whole store of its own: manifest, CRC, data
+        with GridStore(shard_manifest(top, s)) as shard:
+            assert list(shard.episode_ids) == order[s::3]
+    # a rank that owns shards 0 and 2 maps those only: shard 1 may even be gone
+    shard_manifest(top, 1).with_suffix(".grids").unlink()
+    with open_store(folder, files, cache_dir=cache, progress="never", shards=3,
+                    select=[0, 2], build=False) as mine:
+        assert set(mine.episode_ids) == set(order[0::3]) | set(order[2::3])
+        assert _all_records(mine) == {e: expected[e] for e in mine.episode_ids}
+        with pytest.raises(ConfigError, match="no episode 'ep001'"):
+            mine.position("ep001")
+    # opening all of it finds the missing shard, says so and builds it again
+    with pytest.raises(HapdataError, match="missing next to its manifest"):
+        ShardedStore(top)
+    with open_store(folder, files, cache_dir=cache, progress="never", shards=3) as again:
+        assert _all_records(again) == expected
+
+
+def test_shard_count_is_part_of_the_key_and_checked(tmp_path: Path) -> None:
+    folder = make_dataset(tmp_path / "ds", 4)
+    files = files_of(folder)
+    cache = tmp_path / "cache"
+    with open_store(folder, files, cache_dir=cache, progress="never") as one, \
+            open_store(folder, files, cache_dir=cache, progress="never", shards=2) as two:
+        assert one.manifest_path != two.manifest_path
+    with pytest.raises(ConfigError, match="at most one shard per episode"):
+        open_store(folder, files, cache_dir=cache, progress="never", shards=5)
+    with pytest.raises(HapdataError, match="should have been built first"):
+        open_store(folder, files, cache_dir=tmp_path / "empty", progress="never",
+                   build=False)
