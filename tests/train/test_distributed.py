@@ -5,10 +5,11 @@ order, resume, torchrun, and the refusals.
 Tolerances (relative): the loss curves, validation and test MSE within ``RTOL``; the
 weights and Adam's moments within ``STATE_RTOL`` of each tensor's largest value. What may
 differ is only the order of float additions (each rank sums its half of a batch, gloo
-sums the halves): measured differences are ~1e-7 relative on the losses and ~1e-6 on the
-moments after 9 steps. A run whose ranks do not average their gradients, or average them
-without their weights, is off by 1e-3 or more (docs/distributed-training.md, "What the
-equivalence check shows"). Dropout is off (``dropout=0``): with it, each rank draws its own
+sums the halves): measured here, 1.1e-7 relative on the curves, 1.3e-8 on the test MSE and
+1.1e-5 on the moments (Adam's second moment) after 12 steps. Runs broken on purpose — the
+ranks' gradients not all-reduced, averaged without their weights, or summed — were off by
+1.7e-2 to 1.5e-1 on the curves and by 4 to 5 times the moments' size
+(docs/distributed-training.md, "What the equivalence check shows"). Dropout is off (``dropout=0``): with it, each rank draws its own
 masks, which is a different, equally valid, random run.
 """
 
