@@ -9,8 +9,9 @@ sums the halves): measured here, 1.1e-7 relative on the curves, 1.3e-8 on the te
 1.1e-5 on the moments (Adam's second moment) after 12 steps. Runs broken on purpose — the
 ranks' gradients not all-reduced, averaged without their weights, or summed — were off by
 1.7e-2 to 1.5e-1 on the curves and by 4 to 5 times the moments' size
-(docs/distributed-training.md, "What the equivalence check shows"). Dropout is off (``dropout=0``): with it, each rank draws its own
-masks, which is a different, equally valid, random run.
+(docs/distributed-training.md, "What the equivalence check shows"). Dropout is off
+(``dropout=0``): with it, each rank draws its own masks, which is a different, equally
+valid, random run.
 """
 
 from __future__ import annotations
