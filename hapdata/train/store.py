@@ -55,7 +55,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Any, BinaryIO, Protocol
+from typing import Any, BinaryIO, Literal, Protocol, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -460,6 +460,22 @@ def _open(manifest: Path, shards: int, select: Sequence[int] | None, check: bool
             raise ConfigError(f"{manifest}: a single-file store has only shard 0")
         return GridStore(manifest, check=check)
     return ShardedStore(manifest, select, check=check)
+
+
+@overload
+def open_store(dataset_dir: str | os.PathLike[str], episodes: Mapping[str, str], *,
+               cache_dir: str | os.PathLike[str] | None = None,
+               progress: ProgressMode = "auto", shards: Literal[1] = 1,
+               select: Sequence[int] | None = None, workers: int = 1,
+               build: bool = True, check: bool = True) -> GridStore: ...
+
+
+@overload
+def open_store(dataset_dir: str | os.PathLike[str], episodes: Mapping[str, str], *,
+               cache_dir: str | os.PathLike[str] | None = None,
+               progress: ProgressMode = "auto", shards: int = 1,
+               select: Sequence[int] | None = None, workers: int = 1,
+               build: bool = True, check: bool = True) -> GridStore | ShardedStore: ...
 
 
 def open_store(dataset_dir: str | os.PathLike[str], episodes: Mapping[str, str], *,
