@@ -94,22 +94,25 @@ def evict(paths: list[Path]) -> None:
             os.close(fd)
 
 
-def epoch_data_s(store: Any, positions: list[int], seed: int) -> float:
-    """Seconds to fetch and encode every batch of an epoch over ``positions``."""
+def epoch_data_s(store: Any, positions: list[int], seed: int) -> tuple[float, float]:
+    """Wall and CPU seconds to fetch and encode every batch of an epoch over ``positions``
+    (one torch thread: what the data path costs a rank, not two threads' barrier waits on
+    a busy machine)."""
     import numpy as np
     import torch
 
     from hapdata.train.data import batch_order
     from hapdata.train.encoding import GridEncoder
 
+    torch.set_num_threads(1)
     encoder = GridEncoder("five")
     pos = np.asarray(positions, np.int64)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for idx in batch_order(len(pos), BATCH, seed):
         grids = torch.from_numpy(store.read(pos[idx]))
         encoder.inputs(grids[:, 0])
         encoder.labels(grids[:, 1])
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def store_bench(args: argparse.Namespace) -> None:
@@ -128,12 +131,14 @@ def store_bench(args: argparse.Namespace) -> None:
         for shards in args.shards:
             for workers in args.workers:
                 manifest = cache / f"bench-{shards}-{workers}.json"
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 build_store(dataset, files, manifest, rows, cols, progress="never",
                             shards=shards, workers=workers)
-                build_s = time.perf_counter() - t0
-                print(f"build: {shards} shard(s), {workers} worker(s): {build_s:.1f} s "
-                      f"({build_s / len(files) * 1e3:.2f} ms/episode, "
+                build_s, cpu = time.perf_counter() - t0, time.process_time() - c0
+                print(f"build: {shards} shard(s), {workers} worker(s): {build_s:.1f} s wall "
+                      f"({cpu:.1f} s CPU in this process"
+                      f"{'' if workers == 1 else ', which writes; the workers decode'}; "
+                      f"{build_s / len(files) * 1e3:.2f} ms/episode, "
                       f"{len(files) / build_s:.0f} episodes/s), {size_gb:.2f} GB; "
                       f"load {load()}", flush=True)
                 keep = workers == args.workers[-1]
@@ -167,9 +172,10 @@ def data_epochs(manifest: Path, shards: int, cold: bool) -> None:
         if cold:
             evict(data_files)
         with store:
-            seconds = epoch_data_s(store, list(range(len(store))), 0)
-        print(f"  data time, {label}: {len(store)} samples, epoch {seconds:.1f} s "
-              f"({seconds / len(store) * 1e3 * BATCH:.2f} ms per batch of {BATCH}, "
+            seconds, cpu = epoch_data_s(store, list(range(len(store))), 0)
+        print(f"  data time, {label}: {len(store)} samples, epoch {seconds:.1f} s wall, "
+              f"{cpu:.1f} s CPU ({seconds / len(store) * 1e3 * BATCH:.2f} / "
+              f"{cpu / len(store) * 1e3 * BATCH:.2f} ms per batch of {BATCH}, "
               f"{len(store) / seconds:.0f} samples/s); open + CRC check {open_s:.1f} s"
               f"{'; from the disk (evicted)' if cold else '; page cache warm'}", flush=True)
 
@@ -184,21 +190,27 @@ def scaling_bench(args: argparse.Namespace) -> None:
     write_split(dataset, Split("bench-scaling", {"train": tuple(ids[:-2]),
                                                  "val": tuple(ids[-2:])}))
     results = {}
+    cores = os.cpu_count() or 1
+    # (ranks, threads per rank): one process on all cores, one process on one thread (the
+    # per-rank cost), and two ranks, the cores split between them
+    variants = [(1, cores), (1, 1), (2, 0)]
     with tempfile.TemporaryDirectory(prefix="scaling-", dir=args.cache) as tmp:
-        for nproc in (1, 2):
+        for nproc, threads in variants:
             config = TrainConfig(dataset_dir=str(dataset), split="bench-scaling",
-                                 run_dir=f"{tmp}/run{nproc}", epochs=args.epochs,
+                                 run_dir=f"{tmp}/run{nproc}-{threads}", epochs=args.epochs,
                                  batch_size=BATCH, device="cpu", test_part="-",
-                                 nproc=nproc, threads=0 if nproc > 1 else os.cpu_count() or 1)
+                                 nproc=nproc, threads=threads)
             before = load()
             out = train(config, progress="never")
             seconds = out.history[-1]["seconds"]
-            results[nproc] = args.episodes / seconds
-            print(f"{nproc} rank(s): epoch {len(out.history)} {seconds:.1f} s for "
-                  f"{args.episodes} samples (+2 validated): {results[nproc]:.1f} samples/s "
-                  f"({out.runtime}); load {before} -> {load()}", flush=True)
-    print(f"2 ranks / 1 rank: {results[2] / results[1]:.2f}x (the 2 ranks share the same "
-          f"{os.cpu_count()} cores, one thread each; 1 rank uses all of them)")
+            results[nproc, threads] = args.episodes / seconds
+            print(f"{nproc} rank(s), {threads or cores // nproc} thread(s) each: epoch "
+                  f"{len(out.history)} {seconds:.1f} s for {args.episodes} samples (+2 "
+                  f"validated): {results[nproc, threads]:.1f} samples/s ({out.runtime}); "
+                  f"load {before} -> {load()}", flush=True)
+    print(f"2 ranks / 1 rank on {cores} threads: {results[2, 0] / results[1, cores]:.2f}x; "
+          f"2 ranks / 1 rank on 1 thread: {results[2, 0] / results[1, 1]:.2f}x (the 2 ranks "
+          f"share the same {cores} cores)")
 
 
 def main() -> None:
