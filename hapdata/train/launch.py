@@ -42,14 +42,14 @@ from typing import Any, TypeVar, cast
 from hapdata.errors import HapdataError
 from hapdata.train.distributed import World
 
-P = TypeVar("P")
-R = TypeVar("R")
+PayloadT = TypeVar("PayloadT")
+ResultT = TypeVar("ResultT")
 
 GRACE_S = 2.0
 """Seconds the ranks get to unwind after SIGTERM before they are killed."""
 
 Send = Callable[[object], None]
-Target = Callable[[World, str, P, Send], R]
+"""What a rank calls to pass a message to the launching process."""
 
 
 class RankFailedError(HapdataError):
@@ -57,8 +57,9 @@ class RankFailedError(HapdataError):
     killed by the system); the message says which rank and how."""
 
 
-def run_ranks(target: Target[P, R], payload: P, nproc: int, *,
-              on_message: Callable[[Any], None] | None = None) -> R:
+def run_ranks(target: Callable[[World, str, PayloadT, Callable[[object], None]], ResultT],
+              payload: PayloadT, nproc: int, *,
+              on_message: Callable[[Any], None] | None = None) -> ResultT:
     """Run ``target`` on ranks ``0..nproc-1`` of this machine; return rank 0's value (see
     the module docstring). ``target`` and ``payload`` must be picklable."""
     ctx = mp.get_context("spawn")
@@ -76,9 +77,9 @@ def run_ranks(target: Target[P, R], payload: P, nproc: int, *,
                 send.close()  # (the rank's end: EOF here once the rank has gone)
                 procs.append(proc)
                 conns.append(receive)
-            return cast(R, _supervise(procs, conns, on_message))
+            return cast(ResultT, _supervise(procs, conns, on_message))
         finally:
-            stop(procs)
+            _stop(procs)
 
 
 def _supervise(procs: list[BaseProcess], conns: list[Connection],
@@ -116,7 +117,7 @@ def _supervise(procs: list[BaseProcess], conns: list[Connection],
     return result
 
 
-def stop(procs: list[BaseProcess]) -> None:
+def _stop(procs: list[BaseProcess]) -> None:
     """SIGTERM to every rank still running, SIGKILL to those left after ``GRACE_S``."""
     running = [p for p in procs if p.is_alive()]
     for proc in running:
@@ -132,8 +133,8 @@ def stop(procs: list[BaseProcess]) -> None:
 
 # --- in a rank ----------------------------------------------------------------------------
 
-def _rank_process(target: Target[Any, Any], payload: Any, world: World, init_method: str,
-                  conn: Connection) -> None:
+def _rank_process(target: Callable[[World, str, Any, Send], Any], payload: Any,
+                  world: World, init_method: str, conn: Connection) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
     parent = mp.parent_process()
