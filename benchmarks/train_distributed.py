@@ -58,6 +58,15 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+def rss_mb() -> str:
+    """This process's resident memory now: anonymous (its own) and file pages (mapped store
+    pages, which the kernel may drop at will)."""
+    fields = dict(line.split(":", 1) for line in
+                  Path("/proc/self/status").read_text().splitlines() if ":" in line)
+    anon, file = (int(fields.get(k, "0 kB").split()[0]) / 1024 for k in ("RssAnon", "RssFile"))
+    return f"RSS {anon:.0f} MB anonymous + {file:.0f} MB file pages"
+
+
 def episode_list(dataset: Path, copies: int) -> list[Any]:
     """The store's episode files: the index's, each ``copies`` times under its own name."""
     from hapdata.dataset import load_index
@@ -173,11 +182,13 @@ def data_epochs(manifest: Path, shards: int, cold: bool) -> None:
             evict(data_files)
         with store:
             seconds, cpu = epoch_data_s(store, list(range(len(store))), 0)
+            memory = rss_mb()  # (the store still mapped)
         print(f"  data time, {label}: {len(store)} samples, epoch {seconds:.1f} s wall, "
               f"{cpu:.1f} s CPU ({seconds / len(store) * 1e3 * BATCH:.2f} / "
               f"{cpu / len(store) * 1e3 * BATCH:.2f} ms per batch of {BATCH}, "
               f"{len(store) / seconds:.0f} samples/s); open + CRC check {open_s:.1f} s"
-              f"{'; from the disk (evicted)' if cold else '; page cache warm'}", flush=True)
+              f"{'; from the disk (evicted)' if cold else '; page cache warm'}; "
+              f"after it: {memory}", flush=True)
 
 
 def scaling_bench(args: argparse.Namespace) -> None:

@@ -1,6 +1,6 @@
 """hapdata.train: the authors' FCN (MSFCN8) and its variants, trained on episode grids.
 
-``train(TrainConfig(...))`` runs ``hapdata train``: a memory-mapped grid store built once
+``train(TrainConfig(...))`` runs ``hapdata train``: a fixed-record grid store built once
 per set of episode files (:mod:`~hapdata.train.store`), on-the-fly encodings
 (:mod:`~hapdata.train.encoding`), per-epoch validation, ``metrics.csv`` and ``loss.png``,
 ``best``/``last`` checkpoints in safetensors + JSON (:mod:`~hapdata.train.checkpoint`,

@@ -1,4 +1,4 @@
-"""The training cache: the episodes' uint8 input and label grids in one memory-mapped file.
+"""The training cache: the episodes' uint8 input and label grids in one fixed-record file.
 
 Reading an episode MCAP costs milliseconds; an epoch over 10,000 of them would spend more
 time decoding than training. :func:`open_store` therefore reads each episode once
@@ -22,9 +22,12 @@ the dataset, size and mtime (ns) — and the grid shape: touching, replacing or 
 episode makes a new store (delete old ones by hand; the cache is disposable).
 10,500 episodes of 200 x 200 take 0.86 GB.
 
-Memory: a batch is copied out of the map and the pages it came from are released from the
-process again (``madvise(MADV_DONTNEED)``; they stay in the page cache), so the resident set
-holds about one batch of the store, not the whole file.
+Memory: a batch is read with ``preadv`` straight into its array; the store's pages stay in
+the page cache, never in the process, so the resident set holds one batch of the store, not
+the whole file, however large it is. (A memory map did the same only on average: a page
+fault maps the cached pages around it too, neighbour records' pages that stayed mapped until
+those records were read — a transient 1.2 GB over an epoch of 100,000 records, measured;
+``preadv`` is also faster here, 28 against 50 µs a record.)
 
 Building in parallel: the episodes are read (MCAP decoding, the cost of a build) by the
 executor's local pool (``workers``, :func:`hapdata.executor.iter_batch`), in chunks of
@@ -47,7 +50,6 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
-import mmap
 import os
 import sys
 import zlib
@@ -158,7 +160,7 @@ def file_crc32(stream: Any) -> int:
 
 
 class GridStore:
-    """A built store, memory-mapped read-only. Use as a context manager (or :meth:`close`).
+    """A built store, open read-only. Use as a context manager (or :meth:`close`).
 
     Opening checks the data file against its manifest (size and CRC-32; ``check=False``:
     the size only, for a store checked a moment ago by another process) and raises
@@ -198,12 +200,11 @@ class GridStore:
                 if check and file_crc32(f) != crc:
                     raise DamagedStoreError(self.data_path, "its CRC-32 is not the one "
                                                             "recorded when it was built")
-                self._map = mmap.mmap(f.fileno(), size, access=mmap.ACCESS_READ) if size \
-                    else None
+            self._fd: int | None = os.open(self.data_path, os.O_RDONLY) if size else None
         except FileNotFoundError as exc:
             raise DamagedStoreError(self.data_path, "missing next to its manifest") from exc
         except OSError as exc:
-            raise FileError(self.data_path, f"cannot map the grid store: {exc}") from exc
+            raise FileError(self.data_path, f"cannot open the grid store: {exc}") from exc
 
     def __len__(self) -> int:
         return len(self.episode_ids)
@@ -218,7 +219,7 @@ class GridStore:
     def read(self, positions: Sequence[int] | npt.NDArray[np.int64],
              out: npt.NDArray[np.uint8] | None = None) -> npt.NDArray[np.uint8]:
         """Records ``positions`` as ``(B, 2, rows, cols)`` uint8 (input, label), copied."""
-        if self._map is None:
+        if self._fd is None:
             raise ConfigError(f"{self.manifest_path}: the grid store is closed or empty")
         if out is None:
             out = np.empty((len(positions), 2, self.rows, self.cols), np.uint8)
@@ -229,17 +230,28 @@ class GridStore:
 
     def copy_record(self, position: int, dst: npt.NDArray[np.uint8]) -> None:
         """Copy record ``position`` into the flat ``dst`` (input then label)."""
-        if self._map is None:
+        if self._fd is None:
             raise ConfigError(f"{self.manifest_path}: the grid store is closed or empty")
+        if not 0 <= position < len(self.episode_ids):
+            raise ConfigError(f"{self.manifest_path}: no record {position} (it holds "
+                              f"{len(self.episode_ids)})")
         n = 2 * self.rows * self.cols
+        view = memoryview(dst.data)[:n]
         start = position * self.record_bytes
-        dst[:] = np.frombuffer(self._map, np.uint8, n, start)
-        self._map.madvise(mmap.MADV_DONTNEED, start, self.record_bytes)
+        try:
+            while view:  # (a regular file reads whole; loop all the same)
+                got = os.preadv(self._fd, [view], start)
+                if got <= 0:
+                    raise FileError(self.data_path, f"record {position} ends early: the "
+                                                    f"store was truncated while open")
+                view, start = view[got:], start + got
+        except OSError as exc:
+            raise FileError(self.data_path, f"cannot read the grid store: {exc}") from exc
 
     def close(self) -> None:
-        if self._map is not None:
-            self._map.close()
-            self._map = None
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
 
     def __enter__(self) -> GridStore:
         return self
@@ -267,7 +279,7 @@ class GridRecords(Protocol):
 
 
 class ShardedStore:
-    """A sharded store (see the module docstring), memory-mapped read-only: all its shards,
+    """A sharded store (see the module docstring), open read-only: all its shards,
     or only ``select``. Positions (:meth:`position`, :meth:`read`) number the episodes of
     the opened shards, in shard order. Use as a context manager (or :meth:`close`).
 
