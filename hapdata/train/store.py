@@ -31,8 +31,9 @@ those records were read — a transient 1.2 GB over an epoch of 100,000 records,
 
 Building in parallel: the episodes are read (MCAP decoding, the cost of a build) by the
 executor's local pool (``workers``, :func:`hapdata.executor.iter_batch`), in chunks of
-``BUILD_CHUNK`` episodes; this process receives the records in order and writes them, so
-the file and its CRC are the same whatever the number of workers.
+``BUILD_CHUNK`` episodes; the workers run the MCAP reader alone (importing torch would cost
+each of them seconds); this process receives the episodes in order, checks them and writes
+their records, so the file and its CRC are the same whatever the number of workers.
 
 Shards (``shards=S > 1``, for datasets that do not sit comfortably in one file or that
 several training processes read): ``CACHE/<key>.json`` is then a top manifest (format
@@ -48,6 +49,7 @@ of before, with the same key: existing caches stay valid.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import os
@@ -62,6 +64,7 @@ from typing import Any, BinaryIO, Literal, Protocol, overload
 import numpy as np
 import numpy.typing as npt
 
+from hapdata.episode import Episode
 from hapdata.errors import ConfigError, FileError
 from hapdata.executor import Failed, iter_batch
 from hapdata.files import atomic_output, make_folder, write_json
@@ -369,28 +372,25 @@ def _grid_shape(dataset_dir: Path, first: EpisodeFile) -> tuple[int, int]:
     return ep.grid.rows, ep.grid.cols
 
 
-def read_record(item: tuple[str, str, int, int]) -> bytes:
-    """The record bytes (input grid, label grid) of one episode file ``(path, episode id,
-    rows, cols)``, checked against the index: what a build worker does."""
-    path, episode_id, rows, cols = item
-    ep = read_episode(path, frames=False)
-    if ep.episode_id != episode_id:
-        raise ConfigError(f"{path}: holds episode {ep.episode_id!r}, the index says "
+def episode_record(episode: Episode, path: str | Path, episode_id: str, rows: int,
+                   cols: int) -> bytes:
+    """The record bytes (input grid, label grid) of ``episode``, read from ``path``,
+    checked against the index's ``episode_id`` and the store's grid shape."""
+    if episode.episode_id != episode_id:
+        raise ConfigError(f"{path}: holds episode {episode.episode_id!r}, the index says "
                           f"{episode_id!r}; re-run 'hapdata index {Path(path).parent}'")
-    if ep.grid.shape != (rows, cols):
-        raise ConfigError(f"{path}: grid {ep.grid.shape}, other episodes of the split have "
-                          f"{(rows, cols)}")
-    return ep.input_grid.tobytes() + ep.label_grid.tobytes()
+    if episode.grid.shape != (rows, cols):
+        raise ConfigError(f"{path}: grid {episode.grid.shape}, other episodes of the split "
+                          f"have {(rows, cols)}")
+    return episode.input_grid.tobytes() + episode.label_grid.tobytes()
 
 
-def _raise_failed(failed: Failed[tuple[str, str, int, int]]) -> None:
-    """Raise a build worker's failure again, as the error the worker raised where it can
-    (a file error naming its file, a config error), else as a file error of the episode."""
-    if failed.error_type == "ConfigError":
-        raise ConfigError(failed.message)
+def _raise_failed(failed: Failed[str]) -> None:
+    """Raise a build worker's failure again, as the file error the worker raised where it
+    can, else as a file error of the episode."""
     if failed.path is not None and failed.message.startswith(f"{failed.path}: "):
         raise FileError(failed.path, failed.message[len(failed.path) + 2:])
-    raise FileError(failed.item[0], f"{failed.message} ({failed.error_type})")
+    raise FileError(failed.item, f"{failed.message} ({failed.error_type})")
 
 
 class _ShardWriter:
@@ -428,22 +428,25 @@ def build_store(dataset_dir: Path, files: Sequence[EpisodeFile], manifest_path: 
                                                      for s in range(shards)]
     pad = bytes(record_bytes(rows, cols) - 2 * rows * cols)
     make_folder(manifest_path.parent, what="the training cache folder")
-    items = [(str(dataset_dir / f.file), f.episode_id, rows, cols) for f in files]
-    workers = max(1, min(workers, -(-len(items) // BUILD_CHUNK)))  # no pool for one chunk
+    paths = [str(dataset_dir / f.file) for f in files]
+    workers = max(1, min(workers, -(-len(paths) // BUILD_CHUNK)))  # no pool for one chunk
+    # The workers run mcapio's reader alone: they import neither torch nor this package.
+    read = functools.partial(read_episode, frames=False)
     try:
         with contextlib.ExitStack() as stack:
             writers = [_ShardWriter(stack.enter_context(
                 atomic_output(m.with_suffix(".grids"), what="the grid store")))
                 for m in manifests]
             outcomes = stack.enter_context(contextlib.closing(iter_batch(
-                read_record, items, workers=workers, chunksize=BUILD_CHUNK, desc="cache",
+                read, paths, workers=workers, chunksize=BUILD_CHUNK, desc="cache",
                 progress=progress)))
             for i, outcome in enumerate(outcomes):
                 if isinstance(outcome, Failed):
                     _raise_failed(outcome)
                     continue  # (not reached)
                 writer = writers[shard_of(i, shards)]
-                writer.write(outcome.value)
+                writer.write(episode_record(outcome.value, paths[i], files[i].episode_id,
+                                            rows, cols))
                 writer.write(pad)
                 writer.files.append(files[i])
     except OSError as exc:  # the folder
