@@ -519,7 +519,7 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], runtime: Ru
             augment.check_shape(config.augment, store.rows, store.cols)
             val_set = GridDataset(store, _rank_ids(parts.val, store, config, world), encoder)
             counts = gather_counts(len(train_set), world, runtime.device)
-            if min(counts) == 0:
+            if config.sampling == "shard" and world.distributed and min(counts) == 0:
                 raise ConfigError(f"--sampling shard: rank {counts.index(0)} holds no "
                                   f"training episode in its shards; use fewer ranks or "
                                   f"more episodes")
