@@ -187,3 +187,16 @@ def test_impossible_distributed_settings_are_refused(eq_dataset: Path, tmp_path:
         train(config(eq_dataset, tmp_path / "c", nproc=2), progress="never")
     assert not (tmp_path / "a").exists()
     assert not (tmp_path / "b").exists()
+
+
+def test_the_command_refuses_an_uneven_batch_in_one_line(eq_dataset: Path, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]
+                                                         ) -> None:
+    from hapdata.cli.main import main
+
+    code = main(["train", str(eq_dataset), "--split", "eq", "-o", str(tmp_path / "run"),
+                 "--nproc", "3", "--batch-size", "8", "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert err == ("hapdata train: error: --batch-size 8 is the global batch; it must split "
+                   "evenly over the 3 ranks\n")
