@@ -26,8 +26,8 @@ Memory: a batch is read with ``preadv`` straight into its array; the store's pag
 the page cache, never in the process, so the resident set holds one batch of the store, not
 the whole file, however large it is. (A memory map did the same only on average: a page
 fault maps the cached pages around it too, neighbour records' pages that stayed mapped until
-those records were read — a transient 1.2 GB over an epoch of 100,000 records, measured;
-``preadv`` is also faster here, 28 against 50 µs a record.)
+those records were read: peak RSS 1.6 GB against 0.5 GB over a 100,000-record benchmark,
+BENCHMARKS.md; ``preadv`` is also faster here, 28 against 50 µs a record.)
 
 Building in parallel: the episodes are read (MCAP decoding, the cost of a build) by the
 executor's local pool (``workers``, :func:`hapdata.executor.iter_batch`), in chunks of
