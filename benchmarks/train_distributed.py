@@ -209,7 +209,8 @@ def scaling_bench(args: argparse.Namespace) -> None:
         for nproc, threads in variants:
             config = TrainConfig(dataset_dir=str(dataset), split="bench-scaling",
                                  run_dir=f"{tmp}/run{nproc}-{threads}", epochs=args.epochs,
-                                 batch_size=BATCH, device="cpu", test_part="-",
+                                 batch_size=BATCH, device="cpu", precision="fp32",
+                                 test_part="-",
                                  nproc=nproc, threads=threads)
             before = load()
             out = train(config, progress="never")

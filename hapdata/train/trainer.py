@@ -308,7 +308,8 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
     if torchrun and config.nproc > 1:
         raise ConfigError("--nproc: torchrun already started the ranks (WORLD_SIZE is set); "
                           "leave --nproc out")
-    runtime = resolve_runtime(config.device, config.precision, config.channels_last)
+    runtime = resolve_runtime(config.device, config.precision, config.channels_last,
+                              warn=env_world is None or env_world.main)
     channels = encoding_channels(config.encoding)
     if config.model.in_channels != channels:
         raise ConfigError(f"--encoding {config.encoding} has {channels} channel(s), the model "
@@ -372,7 +373,8 @@ def _build_store(config: TrainConfig, files: dict[str, str], progress: ProgressM
 def _rank_runtime(config: TrainConfig, world: World) -> Runtime:
     """This rank's runtime: its GPU (local rank), and its share of the machine's CPU threads
     (``--threads``, else the cores split evenly between the ranks of this machine)."""
-    runtime = resolve_runtime(config.device, config.precision, config.channels_last)
+    runtime = resolve_runtime(config.device, config.precision, config.channels_last,
+                              warn=False)  # (train() has said it, once)
     configure_process(runtime.device)
     set_threads(config.threads or max(1, default_workers() // world.local_size))
     if runtime.device.type == "cuda":

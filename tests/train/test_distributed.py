@@ -46,7 +46,7 @@ def eq_dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def config(dataset: Path, run: Path, **kw: object) -> TrainConfig:
     base: dict[str, object] = {"epochs": 3, "batch_size": 8, "seed": 5, "threads": 1,
-                               "model": ModelConfig(dropout=0.0)}
+                               "precision": "fp32", "model": ModelConfig(dropout=0.0)}
     base.update(kw)
     return TrainConfig(dataset_dir=str(dataset), split="eq", run_dir=str(run),
                        **base)  # type: ignore[arg-type]
@@ -155,7 +155,7 @@ def test_torchrun_runs_the_same_training(eq_dataset: Path, tmp_path: Path,
         [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node",
          "2", "-m", "hapdata", "train", str(eq_dataset), "--split", "eq", "-o", str(run),
          "--epochs", "3", "--batch-size", "8", "--seed", "5", "--threads", "1",
-         "--dropout", "0", "--no-progress"],
+         "--dropout", "0", "--precision", "fp32", "--no-progress"],
         capture_output=True, text=True, timeout=280, check=False)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert proc.stdout.count("test MSE") == 1  # rank 0 reports, rank 1 is quiet
