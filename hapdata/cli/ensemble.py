@@ -1,4 +1,4 @@
-"""``hapdata ensemble MODEL MODEL... -o DIR``: several networks as one model."""
+"""``hapdata ensemble``: several networks as one model (their mean prediction)."""
 
 from __future__ import annotations
 
