@@ -69,7 +69,9 @@ def test_synth_and_plan_on_two_nodes_give_the_local_results(
     assert nodes_used(local.batch) == {None}
 
     def options(out: str) -> Any:
-        return make_options(out, cost="social", iterations=400, seed=2)
+        # Plans long enough (~0.1-0.3 s each) that the second node gets items: at a few
+        # milliseconds each the first node's warm worker could finish them all first.
+        return make_options(out, cost="social", iterations=20000, seed=2)
 
     # Both on the episodes the cluster wrote, so that the results name the same inputs.
     plan_local = plan_episodes(["ray"], options("plan-local"), workers=1, progress="never")
