@@ -21,7 +21,11 @@ if TYPE_CHECKING:
 # Options that map one-to-one onto TrainConfig / ModelConfig fields (argparse dest -> field).
 TRAIN_FIELDS = ("epochs", "batch_size", "lr", "loss", "encoding", "device", "precision",
                 "seed", "patience", "threshold", "val_fraction", "train_part", "val_part",
-                "test_part", "threads", "cache_dir", "rerun", "init_from", "augment")
+                "test_part", "threads", "cache_dir", "rerun", "init_from", "augment",
+                "objective")
+# Options of the medirl objective (argparse dest -> MedirlConfig field).
+MEDIRL_FIELDS = {"plans": "repetitions", "plan_iterations": "iterations",
+                 "val_iterations": "val_iterations"}
 MODEL_FIELDS = ("head", "coarse_width", "fine_width", "dropout", "pool_origin")
 
 
@@ -70,9 +74,24 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         "validation part (default 0.1)")
     d.add_argument("--cache-dir", default=None,
                    help="grid store folder (default DATASET_DIR/.cache/train)")
+    o = parser.add_argument_group("objective (docs/medirl.md)")
+    o.add_argument("--objective", choices=("fcn", "medirl"), default=None,
+                   help="fcn (default): regress the path grid (the paper); medirl: learn a "
+                        "cost map through RRT* (deep maximum-entropy IRL)")
+    o.add_argument("--plans", type=int, default=None, metavar="K",
+                   help="medirl: RRT* paths per sample and step (default 2)")
+    o.add_argument("--plan-iterations", type=int, default=None,
+                   help="medirl: RRT* iterations per learning plan (default 5000)")
+    o.add_argument("--val-iterations", type=int, default=None,
+                   help="medirl: RRT* iterations per validation plan (default 10000)")
+    o.add_argument("--workers", type=int, default=None,
+                   help="medirl: planning processes (default: every CPU)")
+    o.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="medirl: where the plans run (default local)")
     m = parser.add_argument_group("model variants")
-    m.add_argument("--head", choices=("relu", "sigmoid"), default=None,
-                   help="output activation (default relu; sigmoid with --loss bce/dice)")
+    m.add_argument("--head", choices=("relu", "sigmoid", "softplus"), default=None,
+                   help="output activation (default relu; sigmoid with --loss bce/dice; "
+                        "softplus with --objective medirl)")
     m.add_argument("--coarse-width", type=int, default=None, help="coarse filters (16)")
     m.add_argument("--fine-width", type=int, default=None, help="fine filters (32)")
     m.add_argument("--dropout", type=float, default=None, help="dropout (0.1)")
@@ -103,7 +122,9 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
     names = {"test_part": "--test-split-part"}  # the others: "--" + the field, with dashes
     flags = {f: names.get(f, "--" + f.replace("_", "-")) for f in (*TRAIN_FIELDS, *MODEL_FIELDS)
              if getattr(args, f) is not None}
-    with named_by_options(flags, ("TrainConfig", "ModelConfig")):
+    flags.update({field: "--" + dest.replace("_", "-") for dest, field in MEDIRL_FIELDS.items()
+                  if getattr(args, dest) is not None})
+    with named_by_options(flags, ("TrainConfig", "ModelConfig", "MedirlConfig")):
         return _build_config(args)
 
 
@@ -111,13 +132,21 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
     import dataclasses
 
     from hapdata.errors import ConfigError
-    from hapdata.train import ModelConfig, TrainConfig, encoding_channels, load_config
+    from hapdata.train import (
+        MedirlConfig,
+        ModelConfig,
+        TrainConfig,
+        encoding_channels,
+        load_config,
+    )
     from hapdata.train.checkpoint import load_checkpoint
 
     given: dict[str, Any] = {f: getattr(args, f) for f in TRAIN_FIELDS
                              if getattr(args, f) is not None}
     model_given: dict[str, Any] = {f: getattr(args, f) for f in MODEL_FIELDS
                                    if getattr(args, f) is not None}
+    medirl_given = {field: getattr(args, dest) for dest, field in MEDIRL_FIELDS.items()
+                    if getattr(args, dest) is not None}
     if args.resume:
         saved = load_config(args.out)
         model = dataclasses.replace(saved.model, **model_given)
@@ -125,6 +154,9 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
                                    dataset_dir=str(args.dataset))
         if args.split is not None:
             base = dataclasses.replace(base, split=args.split)
+        if medirl_given:
+            base = dataclasses.replace(base, medirl=dataclasses.replace(saved.medirl,
+                                                                        **medirl_given))
         return dataclasses.replace(base, **given)
     if args.split is None:
         raise ConfigError("--split NAME is required (the split file splits/NAME.json)")
@@ -137,10 +169,16 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
                            **given)
     encoding = given.get("encoding", "five")
     loss = given.get("loss", "mse")
-    model_given.setdefault("head", "relu" if loss == "mse" else "sigmoid")
+    medirl = given.get("objective") == "medirl"
+    model_given.setdefault("head", "softplus" if medirl else "relu" if loss == "mse"
+                           else "sigmoid")
     model_given.setdefault("in_channels", encoding_channels(encoding))
+    if medirl:  # the planner in the loop runs on the CPU; so does the network (docs/medirl.md)
+        given.setdefault("device", "cpu")
+        given.setdefault("precision", "fp32")
     return TrainConfig(dataset_dir=str(args.dataset), split=args.split, run_dir=str(args.out),
-                       model=ModelConfig(**model_given), **given)
+                       model=ModelConfig(**model_given), medirl=MedirlConfig(**medirl_given),
+                       **given)
 
 
 def _num(value: float) -> str:
@@ -149,6 +187,13 @@ def _num(value: float) -> str:
 
 def epoch_line(record: EpochRecord) -> str:
     r = record.row
+    if "val_precision" not in r:  # a medirl run: its validation loss is μ
+        return (f"epoch {int(r['epoch'])}/{record.epochs}  "
+                f"train surrogate {_num(r['train_loss'])} visitation mse "
+                f"{_num(r['train_mse'])} solved {_num(r['train_solved'])}  |  val mu "
+                f"{_num(r['val_loss'])} m (median {_num(r['val_mu_median_m'])})  "
+                f"{r['seconds']:.1f} s (plans {r['plan_s']:.1f}, net {r['net_s']:.1f})"
+                f"{'  *best' if record.best else ''}")
     return (f"epoch {int(r['epoch'])}/{record.epochs}  "
           f"train loss {_num(r['train_loss'])} mse {_num(r['train_mse'])}  |  "
           f"val loss {_num(r['val_loss'])} mse {_num(r['val_mse'])} "
@@ -188,8 +233,15 @@ def run(args: argparse.Namespace) -> int:
         emit(args, eval_lines(result), test=_eval_record(result))
         return 0
     config = build_config(args)
-    out = train(config, resume=args.resume, progress=progress,
-                on_epoch=lambda record: say(args, epoch_line(record)))
+    if config.objective == "medirl":
+        from hapdata.irl.medirl import fit_medirl  # the planner in the loop
+
+        out = fit_medirl(config, resume=args.resume, workers=args.workers,
+                         executor=args.executor, progress=progress,
+                         on_epoch=lambda record: say(args, epoch_line(record)))
+    else:
+        out = train(config, resume=args.resume, progress=progress,
+                    on_epoch=lambda record: say(args, epoch_line(record)))
     for note in out.notes:
         print(f"hapdata train: note: {note}", file=sys.stderr)
     lines = [f"{out.runtime}: {out.epochs_done} epoch(s) on {len(out.parts.train)} episodes "

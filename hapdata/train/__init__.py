@@ -5,6 +5,8 @@ per set of episode files (:mod:`~hapdata.train.store`), on-the-fly encodings
 (:mod:`~hapdata.train.encoding`), per-epoch validation, ``metrics.csv`` and ``loss.png``,
 ``best``/``last`` checkpoints in safetensors + JSON (:mod:`~hapdata.train.checkpoint`,
 never unpickled), exact resume. ``evaluate(run_dir, part)`` scores a run on a split part;
+``train_medirl(config, planner)`` learns a cost map through a planner instead (deep
+maximum-entropy IRL, :mod:`~hapdata.train.medirl`, docs/medirl.md).
 ``load_model(run_dir)`` gives a :class:`Predictor` whose ``predict(grid_u8)`` returns a
 :class:`~hapdata.results.PredictionGrid`; ``export_onnx(run_dir, out)`` writes ONNX.
 
@@ -18,6 +20,8 @@ from hapdata.train.config import ModelConfig, TrainConfig, load_config, save_con
 from hapdata.train.data import GridDataset, Parts, carve_validation, resolve_parts
 from hapdata.train.encoding import ENCODING_NAMES, GridEncoder, encoding_channels
 from hapdata.train.evaluation import EvalResult, evaluate
+from hapdata.train.medirl import COST_FLOOR, MedirlConfig
+from hapdata.train.medirl.trainer import VisitationPlanner, cost_maps, train_medirl
 from hapdata.train.model import MSFCN8, build_model, parameter_count
 from hapdata.train.onnx_export import export_onnx
 from hapdata.train.predictor import Predictor, load_model
@@ -25,6 +29,7 @@ from hapdata.train.store import GridStore, open_store
 from hapdata.train.trainer import EpochRecord, TrainResult, train
 
 __all__ = [
+    "COST_FLOOR",
     "ENCODING_NAMES",
     "MSFCN8",
     "Checkpoint",
@@ -33,15 +38,18 @@ __all__ = [
     "GridDataset",
     "GridEncoder",
     "GridStore",
+    "MedirlConfig",
     "ModelConfig",
     "Parts",
     "Predictor",
     "TrainConfig",
     "TrainResult",
+    "VisitationPlanner",
     "TrainingDivergedError",
     "build_model",
     "carve_validation",
     "conv_macs",
+    "cost_maps",
     "encoding_channels",
     "evaluate",
     "export_onnx",
@@ -54,4 +62,5 @@ __all__ = [
     "save_checkpoint",
     "save_config",
     "train",
+    "train_medirl",
 ]

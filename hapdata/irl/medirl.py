@@ -1,0 +1,180 @@
+"""The planner in the loop of deep maximum-entropy IRL (``hapdata train --objective medirl``).
+
+:func:`fit_medirl` trains a cost-map network (:func:`hapdata.train.medirl.train_medirl`, the
+torch side) with :class:`RRTStarVisitations` planning for it: each call plans, for every
+sample, RRT* paths on the sample's cost map through the executor (one task per sample, on a
+:class:`~hapdata.executor.WorkerPool` that lives as long as the run) and rasterises each path
+as the labels are drawn (:func:`hapdata.raster.rasterize_path`: the authors' thickness-3
+line), so the planned visitation and the demonstration's label are the same kind of grid.
+
+The planning problem is ``hapdata plan``'s (:func:`hapdata.plan.problem_from_episode`: the
+input raster's obstacles and people, robot radius 0.2 m, the goal moved onto the window's
+edge when beyond it), with the cost map as its cost grid (``cost='social'``, the plan stage's
+slot for an externally computed cost) and uniform samples; so the cost is learned on the
+problems ``hapdata plan --model RUN`` plans on. This module sits above plan and train in the
+layers; the workers import only it and plan (never torch).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from hapdata.errors import ConfigError, HapdataError, PlanError
+from hapdata.eval.measure import demonstration_path
+from hapdata.executor import ExecutorKind, WorkerPool, run_batch
+from hapdata.grid import GridSpec, RasterStyle
+from hapdata.mcapio import read_episode
+from hapdata.metrics import mu
+from hapdata.plan import MIN_CELL_COST, PlanningProblem, RRTStarConfig, plan, problem_from_episode
+from hapdata.progress import ProgressMode
+from hapdata.raster import rasterize_path
+
+if TYPE_CHECKING:
+    from hapdata.train import EpochRecord, TrainConfig, TrainResult
+
+Float32Array = npt.NDArray[np.float32]
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class VisitTask:
+    """Plan on one sample's cost map (one item of a batch; plain data, picklable)."""
+
+    episode_file: str
+    cost: Float32Array
+    """Cost per metre of every cell, ``(H, W)``."""
+    seeds: tuple[int, ...]
+    """One plan per seed."""
+    iterations: int
+    robot_radius_m: float
+    measure: bool = False
+    """Also measure μ of the plans to the demonstration."""
+
+
+@dataclass(frozen=True)
+class Visits:
+    """What the plans of one task gave."""
+
+    visitation: Float32Array
+    """Mean rasterised visitation of the solved plans (0/1 per plan), ``(H, W)``; all 0 when
+    none was solved."""
+    solved: int
+    mu_m: float = math.nan
+    """Mean μ of the solved plans to the demonstration (``measure``; else NaN)."""
+    cpu_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class _Sample:
+    problem: PlanningProblem
+    demo_xy_m: FloatArray | None
+    grid: GridSpec
+    style: RasterStyle
+
+
+@functools.lru_cache(maxsize=1024)
+def _read(file: str, size: int, mtime_ns: int) -> _Sample:  # noqa: ARG001 (the cache's key)
+    path = Path(file)
+    episode = read_episode(path, frames=False)
+    try:
+        problem = problem_from_episode(episode)
+    except (ConfigError, ValueError) as exc:
+        raise PlanError(path, f"cannot build the planning problem: {exc}") from exc
+    return _Sample(problem, demonstration_path(episode), episode.grid, episode.style)
+
+
+def load_sample(episode_file: str) -> _Sample:
+    """The planning problem, demonstration and raster geometry of an episode file, kept per
+    process (keyed by path, size and modification time: workers plan on the same samples
+    every epoch)."""
+    try:
+        st = os.stat(episode_file)
+    except OSError:
+        return _read(episode_file, -1, -1)  # reading it says what is wrong, on one line
+    return _read(episode_file, st.st_size, st.st_mtime_ns)
+
+
+def visitation_grid(xy_m: npt.ArrayLike, grid: GridSpec, style: RasterStyle) -> Float32Array:
+    """A path's visitation: 1 where the label raster would draw it, 0 elsewhere."""
+    out: Float32Array = (rasterize_path(xy_m, grid, style) > 127).astype(np.float32)
+    return out
+
+
+def plan_visits(task: VisitTask) -> Visits:
+    """Plan the task's RRT* paths and rasterise them (the module docstring)."""
+    cpu0 = time.process_time()
+    sample = load_sample(task.episode_file)
+    cost = np.maximum(np.asarray(task.cost, dtype=np.float64), MIN_CELL_COST)
+    problem = dataclasses.replace(sample.problem, social_cost=cost)
+    config = RRTStarConfig(max_iterations=task.iterations, max_time_s=0.0, cost="social",
+                           bias=0.0, robot_radius_m=task.robot_radius_m)
+    total = np.zeros(sample.grid.shape, np.float32)
+    solved = 0
+    mus: list[float] = []
+    for seed in task.seeds:
+        outcome = plan(problem, config, seed=seed)
+        if not outcome.stats.success or outcome.path is None:
+            continue
+        xy = outcome.path.xy_m
+        total += visitation_grid(xy, sample.grid, sample.style)
+        solved += 1
+        if task.measure and sample.demo_xy_m is not None and len(sample.demo_xy_m) > 1:
+            mus.append(mu(xy, sample.demo_xy_m))
+    if solved:
+        total /= solved
+    return Visits(total, solved, float(np.mean(mus)) if mus else math.nan,
+                  time.process_time() - cpu0)
+
+
+class RRTStarVisitations:
+    """:class:`hapdata.train.medirl.VisitationPlanner` on a :class:`WorkerPool`."""
+
+    def __init__(self, pool: WorkerPool, robot_radius_m: float,
+                 progress: ProgressMode = "never") -> None:
+        self.pool = pool
+        self.robot_radius_m = robot_radius_m
+        self.progress = progress
+        self.cpu_s = 0.0
+        """CPU time of every plan so far, in the workers, seconds."""
+
+    def visitations(self, files: Sequence[str], costs: Float32Array,
+                    seeds: Sequence[Sequence[int]], iterations: int, *, measure: bool,
+                    ) -> tuple[Float32Array, npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+        tasks = [VisitTask(f, np.ascontiguousarray(c, np.float32), tuple(s), iterations,
+                           self.robot_radius_m, measure)
+                 for f, c, s in zip(files, costs, seeds, strict=True)]
+        report = run_batch(plan_visits, tasks, pool=self.pool, desc="plan", progress="never")
+        if not report.ok:
+            first = report.failed[0]
+            raise HapdataError(f"medirl: {report.n_failed} of {len(report)} samples could not "
+                               f"be planned on; first: {first.describe()}")
+        done = report.done
+        self.cpu_s += sum(v.cpu_s for v in done)
+        return (np.stack([v.visitation for v in done]),
+                np.array([v.solved for v in done], np.int64),
+                np.array([v.mu_m for v in done], np.float64))
+
+
+def fit_medirl(config: TrainConfig, *, resume: bool = False, workers: int | None = None,
+               executor: ExecutorKind = "local", address: str | None = None,
+               progress: ProgressMode = "auto",
+               on_epoch: Callable[[EpochRecord], None] | None = None) -> TrainResult:
+    """Train the medirl run ``config`` describes (``config.objective == 'medirl'``), its plans
+    on ``workers`` local processes (default: every CPU) or Ray."""
+    from hapdata.train import train_medirl  # torch: only when a run is trained
+
+    with WorkerPool(workers, executor=executor, address=address) as pool:
+        planner = RRTStarVisitations(pool, config.medirl.robot_radius_m, progress)
+        return train_medirl(config, planner, resume=resume, progress=progress,
+                            on_epoch=on_epoch)
