@@ -41,6 +41,11 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--threads", type=int, default=0, help="torch CPU threads for training")
     g.add_argument("--workers", type=int, default=None,
                    help="parallel workers of ingest/synth, plan and eval (default: all CPUs)")
+    g.add_argument("--medirl-epochs", type=int, default=30, metavar="N",
+                   help="epochs of the medirl objective's cost map (default 30)")
+    g.add_argument("--medirl-iterations", type=int, default=5000, metavar="N",
+                   help="RRT* iterations per plan while the medirl cost map learns "
+                        "(default 5000)")
     add_progress_option(g, help="no progress bars")
 
 
@@ -49,7 +54,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "reproduce", help="Reproduce the paper's comparison end to end",
         description="Ingest (or generate) the data, train the FCN per test set, plan on the "
                     "test episodes with FCN+RRT* (bias 0.7), uniform RRT* on the social cost "
-                    "and on length (upo-real: also on the weights RTIRL and RLT learn), and "
+                    "and on length (upo-real: also on the weights RTIRL and RLT learn), on "
+                    "the cost map the medirl objective learns, and "
                     "write one report comparing them "
                     "(OUT/report/summary.md). Resumable: finished steps are skipped.")
     kinds = parser.add_subparsers(dest="dataset", metavar="DATASET", required=True)
@@ -104,12 +110,14 @@ def run_options(args: argparse.Namespace, planner: dict[str, Any] | None = None)
     flags = {"epochs": "--epochs", "batch_size": "--batch-size", "time_s": "--time",
              "iterations": "--iterations", "bias": "--bias", "seed": "--seed",
              "device": "--device", "threads": "--threads", "workers": "--workers",
+             "medirl_epochs": "--medirl-epochs", "medirl_iterations": "--medirl-iterations",
              **{k: "--" + k.replace("_", "-") for k, v in given.items() if v is not None}}
     with named_by_options(flags, ("RunOptions",)):
         return RunOptions(epochs=args.epochs, batch_size=args.batch_size, time_s=time_s,
                           iterations=args.iterations, bias=args.bias, seed=args.seed,
                           device=args.device, threads=args.threads, workers=args.workers,
-                          progress=progress_mode(args), **prediction)
+                          progress=progress_mode(args), medirl_epochs=args.medirl_epochs,
+                          medirl_iterations=args.medirl_iterations, **prediction)
 
 
 def parse_sets(text: str) -> tuple[str, ...]:

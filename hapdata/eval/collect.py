@@ -95,7 +95,8 @@ def describe_plan(plan: dict[str, object]) -> str:
         return ""
     said = plan.get("description")
     prefix = f"{said}: " if isinstance(said, str) and said else ""
-    words = [f"RRT* on {config.get('cost', '?')} cost"]
+    cost = "the learned map's" if plan.get("cost_map") else config.get("cost", "?")
+    words = [f"RRT* on {cost} cost"]
     bias = config.get("bias", 0.0)
     words.append(f"bias {bias}" if bias else "uniform sampling")
     if config.get("max_iterations"):

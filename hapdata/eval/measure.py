@@ -168,8 +168,10 @@ def measure_result(result: PlanResult, episode: Episode,
         "time_to_first_solution_s": stats.time_to_first_solution_s,
         "iterations": float(stats.iterations),
         "final_cost": stats.final_cost,
+        # (a learned cost map, recorded as the prediction of its plans, is no path grid)
         "grid_mse": (grid_mse(result.prediction.values, episode.label_grid)
-                     if result.prediction is not None else NAN),
+                     if result.prediction is not None
+                     and not result.metadata.params.get("cost_map") else NAN),
     }
     demo_xy = demonstration_path(episode)
     demo = demonstration_measures(episode, options)

@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -99,7 +98,7 @@ def load_sample(episode_file: str) -> _Sample:
     process (keyed by path, size and modification time: workers plan on the same samples
     every epoch)."""
     try:
-        st = os.stat(episode_file)
+        st = Path(episode_file).stat()
     except OSError:
         return _read(episode_file, -1, -1)  # reading it says what is wrong, on one line
     return _read(episode_file, st.st_size, st.st_mtime_ns)

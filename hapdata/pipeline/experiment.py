@@ -59,8 +59,8 @@ class Approach:
     description: str = ""
     """What it is, in words, for the report (``plan.json``'s description; '' : none)."""
     irl: str = ""
-    """The IRL method whose learned weights make the social cost ('' : none;
-    :mod:`hapdata.pipeline.irl`)."""
+    """The IRL method whose learned weights make the social cost, or ``medirl`` whose learned
+    cost map is the cost ('' : none; :mod:`hapdata.pipeline.irl`)."""
 
     def record(self) -> dict[str, Any]:
         """The approach as its plan step's parameters hold it (no empty description or IRL
@@ -117,6 +117,10 @@ class RunOptions:
     """Epochs of the IRL learners (the authors: 30)."""
     irl_iterations: PositiveInt = 10000
     """RRT* iterations per plan while the IRL learners learn (docs/irl.md)."""
+    medirl_epochs: PositiveInt = 30
+    """Epochs of the medirl objective (docs/medirl.md)."""
+    medirl_iterations: PositiveInt = 5000
+    """RRT* iterations per learning plan of the medirl objective (docs/medirl.md)."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -131,6 +135,11 @@ class RunOptions:
     def irl_params(self) -> dict[str, Any]:
         return {k: v for k, v in asdict(self).items()
                 if k in ("irl_epochs", "irl_iterations", "val_fraction", "seed")}
+
+    def medirl_params(self) -> dict[str, Any]:
+        return {k: v for k, v in asdict(self).items()
+                if k in ("medirl_epochs", "medirl_iterations", "batch_size", "val_fraction",
+                         "seed")}
 
     def plan_params(self) -> dict[str, Any]:
         return {k: v for k, v in asdict(self).items()

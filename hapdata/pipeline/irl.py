@@ -25,7 +25,12 @@ IRL_APPROACHES = (
 def irl_step(steps: Steps, layout: Layout, test_set: str, method: str, *, split: str,
              options: RunOptions, upstream: str) -> StepRecord:
     """Learn the weights of ``method`` on the learning part of ``split`` (resuming a run
-    interrupted before)."""
+    interrupted before); ``medirl``: the cost map (:mod:`hapdata.pipeline.medirl`)."""
+    if method == "medirl":
+        from hapdata.pipeline.medirl import medirl_step
+
+        return medirl_step(steps, layout, test_set, split=split, options=options,
+                           upstream=upstream)
     run_dir = layout.irl_model(test_set, method)
 
     def work() -> dict[str, Any]:

@@ -69,5 +69,12 @@ class PipelineResult:
                 lines.append(f"{test_set}: {s.outputs['method'].upper()} learned on "
                              f"{s.outputs['learning_episodes']} (+"
                              f"{s.outputs['validation_episodes']} validation): {w}")
+            elif s.name.startswith("irl-") and s.outputs.get("method") == "medirl":
+                test_set = s.name.removeprefix("irl-").rsplit("-", 1)[0]
+                lines.append(f"{test_set}: medirl cost map learned on "
+                             f"{s.outputs['learning_episodes']} (+"
+                             f"{s.outputs['validation_episodes']} validation): best epoch "
+                             f"{s.outputs['best_epoch']}, validation mu "
+                             f"{s.outputs['best_val_mu_m']:.3f} m")
         lines.append(f"report: {self.report}")
         return lines

@@ -20,6 +20,7 @@ from hapdata.errors import ConfigError, ConfigFieldError
 from hapdata.files import write_json
 from hapdata.pipeline.data import default_recipe, file_digest, index_step
 from hapdata.pipeline.experiment import PAPER_APPROACHES, Layout, RunOptions, run_set
+from hapdata.pipeline.medirl import MEDIRL_APPROACH
 from hapdata.pipeline.outcome import PipelineResult
 from hapdata.pipeline.report import eval_step
 from hapdata.pipeline.steps import Steps
@@ -96,9 +97,10 @@ def reproduce_synthetic(options: SyntheticOptions, *,
     indexed = index_step(steps, layout.episodes, made.digest, workers=run.workers,
                          progress=run.progress)
     name = recipe.split_name
+    approaches = (*PAPER_APPROACHES, MEDIRL_APPROACH)
     records = run_set(steps, layout, name, split=name, options=run,
-                      upstream=indexed.digest)
-    report = eval_step(steps, layout, [layout.results(name, a.name) for a in PAPER_APPROACHES],
+                      upstream=indexed.digest, approaches=approaches)
+    report = eval_step(steps, layout, [layout.results(name, a.name) for a in approaches],
                        [r.digest for r in records],
                        title="hapdata reproduce synthetic-paper", workers=run.workers,
                        progress=run.progress)

@@ -38,15 +38,17 @@ from hapdata.pipeline.experiment import (
     run_set,
 )
 from hapdata.pipeline.irl import IRL_APPROACHES
+from hapdata.pipeline.medirl import MEDIRL_APPROACH
 from hapdata.pipeline.outcome import PipelineResult
 from hapdata.pipeline.report import eval_step
 from hapdata.pipeline.steps import Steps
 
 PAPER_SETS = ("set1", "set2", "set3")
 RECIPE = "upo_real_trajs.toml"
-APPROACHES = (*PAPER_APPROACHES, *IRL_APPROACHES)
+APPROACHES = (*PAPER_APPROACHES, *IRL_APPROACHES, MEDIRL_APPROACH)
 """What ``reproduce upo-real`` compares: the paper's FCN+RRT*, its IRL baselines (RTIRL,
-RLT), and uniform RRT* on the hand-set social cost and on length."""
+RLT), uniform RRT* on the hand-set social cost and on length, and on the cost map the medirl
+objective learns (docs/medirl.md)."""
 
 
 @dataclass(frozen=True)

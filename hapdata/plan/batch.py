@@ -12,17 +12,26 @@ cost that cannot be built is a per-file failure of the batch.
 A model is a run folder: a trained FCN (``hapdata train``: its prediction is the cost and
 the sampling bias), or a learned social cost (``hapdata irl fit``: a folder with
 ``social_cost.json``, :mod:`hapdata.social_model`; its weights make the ``social`` cost and
-the samples stay uniform, as in the authors' planner).
+the samples stay uniform, as in the authors' planner), or a learned cost map
+(``hapdata train --objective medirl``, :func:`is_cost_model`: the network's output is the
+cost per metre, in the ``social`` slot of an externally computed cost grid; with ``bias``
+> 0 the samples come from ``min(c) / c``, 1 on the cheapest cells; the result records the
+cost map as its prediction, so that inspect shows it beside the plan).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import json
 import logging
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
+
+import numpy as np
+import numpy.typing as npt
 
 from hapdata import __version__
 from hapdata.config import NonNegativeInt, check_fields
@@ -32,6 +41,7 @@ from hapdata.files import find_mcap_files, make_folder, write_json
 from hapdata.grid import GridSpec
 from hapdata.mcapio import read_episode, write_result
 from hapdata.plan.config import RRTStarConfig
+from hapdata.plan.cost import MIN_CELL_COST
 from hapdata.plan.planner import plan
 from hapdata.plan.problem import problem_from_episode
 from hapdata.progress import ProgressMode
@@ -73,9 +83,17 @@ class PlanOptions:
     social: SocialModel | None = None
     """The learned social cost of ``model`` when it is one (an IRL run): the ``social``
     cost's weights and shapes (None: the authors' fixed weights)."""
+    cost_map: bool = False
+    """``model`` is a learned cost map (:func:`is_cost_model`): its output is the cost
+    (``cost='social'``), and with ``bias`` > 0 the sampling density is ``min(c) / c``."""
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.cost_map:
+            if self.model is None or self.social is not None or self.config.cost != "social":
+                raise ConfigError(f"{self.model}: a learned cost map plans with --cost social "
+                                  f"(its own cost), not {self.config.cost}")
+            return
         fcn = self.model is not None and self.social is None
         if not fcn and (self.config.cost == "prediction" or self.config.bias > 0):
             raise ConfigError("--cost prediction and --bias > 0 need a model, a network "
@@ -92,7 +110,7 @@ class PlanOptions:
         out = {"out_dir": ".", "config": self.config.to_dict(), "model": model,
                "seed": self.seed, "device": self.device,
                "social_cost": None if self.social is None else self.social.to_dict(),
-               "hapdata_version": __version__}
+               "cost_map": self.cost_map, "hapdata_version": __version__}
         if self.description:
             out["description"] = self.description
         return out
@@ -107,9 +125,11 @@ def make_options(out_dir: str | os.PathLike[str], *, model: str | os.PathLike[st
     on ``cost`` (default ``length``)."""
     social = load_social_model(model) if model is not None and is_social_model(model) \
         else None
-    fcn = model is not None and social is None
+    cost_map = model is not None and social is None and is_cost_model(model)
+    fcn = model is not None and social is None and not cost_map
     if cost is None:
-        cost = "prediction" if fcn else "social" if social is not None else "length"
+        cost = "prediction" if fcn else "social" if social is not None or cost_map \
+            else "length"
     if bias is None:
         bias = PAPER_BIAS if fcn else 0.0
     if time_s is None:
@@ -118,7 +138,33 @@ def make_options(out_dir: str | os.PathLike[str], *, model: str | os.PathLike[st
                         **config)
     return PlanOptions(out_dir=Path(out_dir), config=cfg,
                        model=None if model is None else Path(model), seed=seed, device=device,
-                       description=description, social=social)
+                       description=description or ("learned cost map (medirl)" if cost_map
+                                                   else ""),
+                       social=social, cost_map=cost_map)
+
+
+def is_cost_model(model: str | os.PathLike[str]) -> bool:
+    """Whether ``model`` is a run folder of ``hapdata train --objective medirl`` (its
+    ``config.json`` says so; read as JSON, without torch)."""
+    path = Path(model) / "config.json"
+    if not path.is_file():
+        return False
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return False  # (not a run hapdata can read: loading it says why)
+    config = data.get("config") if isinstance(data, dict) else None
+    return isinstance(config, dict) and config.get("objective") == "medirl"
+
+
+def cost_map_problem_inputs(cost: PredictionGrid, bias: float
+                            ) -> tuple[PredictionGrid | None, npt.NDArray[np.float64]]:
+    """A learned cost map's sampling density (``min(c) / c``, when ``bias`` > 0; else None)
+    and its cost grid (float64, at least :data:`~hapdata.plan.MIN_CELL_COST`)."""
+    c = np.maximum(cost.values.astype(np.float64), MIN_CELL_COST)
+    density = (PredictionGrid((c.min() / c).astype(np.float32), cost.grid) if bias > 0
+               else None)
+    return density, c
 
 
 @functools.lru_cache(maxsize=2)
@@ -154,8 +200,11 @@ def plan_episode(episode_file: str | os.PathLike[str], options: PlanOptions) -> 
     if options.model is not None and options.social is None:
         prediction = predictor(str(options.model), options.device).predict(
             episode.input_grid, episode.grid)
-    social = None
-    if options.config.cost == "social":
+    social: npt.NDArray[np.floating[Any]] | None = None
+    density = prediction
+    if options.cost_map and prediction is not None:
+        density, social = cost_map_problem_inputs(prediction, options.config.bias)
+    elif options.config.cost == "social":
         if episode.scene is None:
             raise PlanError(path, "--cost social needs the episode's scene (people, goal, "
                                   "obstacles); this is a grid-only episode")
@@ -164,7 +213,7 @@ def plan_episode(episode_file: str | os.PathLike[str], options: PlanOptions) -> 
                                   DEFAULT_WEIGHTS if learned is None else learned.weights,
                                   DEFAULT_SHAPE if learned is None else learned.shape)
     try:
-        problem = problem_from_episode(episode, prediction, social_cost=social)
+        problem = problem_from_episode(episode, density, social_cost=social)
     except (ConfigError, ValueError) as exc:
         raise PlanError(path, f"cannot build the planning problem: {exc}") from exc
     outcome = plan(problem, options.config, seed=options.seed)
@@ -181,6 +230,9 @@ def plan_episode(episode_file: str | os.PathLike[str], options: PlanOptions) -> 
                                                                  target.parent),
         prediction=prediction,
     )
+    if options.cost_map:  # eval: the prediction is a cost map, not a path grid (no grid MSE)
+        result = dataclasses.replace(result, metadata=dataclasses.replace(
+            result.metadata, params={**result.metadata.params, "cost_map": True}))
     written = write_result(result, target)
     return PlannedFile(path, written, outcome.stats.success, outcome.stats.final_cost,
                        outcome.stats.iterations)

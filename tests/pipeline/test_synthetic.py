@@ -11,9 +11,11 @@ import pytest
 
 from hapdata.cli.main import main
 from hapdata.pipeline import PAPER_APPROACHES, RunOptions, SyntheticOptions, reproduce_synthetic
+from hapdata.pipeline.medirl import MEDIRL_APPROACH
 
 QUICK = RunOptions(epochs=1, batch_size=2, iterations=300, time_s=0.0, workers=1,
-                   progress="never")
+                   progress="never", medirl_epochs=1, medirl_iterations=300)
+APPROACHES = (*PAPER_APPROACHES, MEDIRL_APPROACH)
 RECIPE = """
 name = "tiny"
 episodes = 10
@@ -37,10 +39,11 @@ def test_reproduce_synthetic_tiny_recipe_then_resume(tmp_path: Path) -> None:
     options = SyntheticOptions(out=tmp_path / "o", recipe=recipe, run=QUICK)
     first = reproduce_synthetic(options)
     assert first.sets == ("paper",)
-    assert first.ran == ["synth", "index", "train-paper",
-                         *(f"plan-paper-{a.name}" for a in PAPER_APPROACHES), "report"]
+    assert first.ran == ["synth", "index", "train-paper", "irl-paper-medirl",
+                         *(f"plan-paper-{a.name}" for a in APPROACHES), "report"]
     table = pd.read_csv(tmp_path / "o" / "report" / "metrics.csv")
-    assert len(table) == 2 * len(PAPER_APPROACHES)
+    assert len(table) == 2 * len(APPROACHES)
+    assert (table.loc[table["approach"] == "medirl-rrtstar", "success"] == 1.0).all()
     assert set(table["test_set"]) == {"paper"}
     train = next(s for s in first.steps if s.name == "train-paper")
     assert (train.outputs["train_episodes"], train.outputs["val_episodes"]) == (6, 2)
@@ -55,8 +58,8 @@ def test_paper_recipe_shrunk(shared_data: Path, tmp_path: Path,
     code = main(["reproduce", "synthetic-paper", "--n", "24", "--expert", "grid",
                  "--map-dir", str(shared_data / "maps"), "-o", str(tmp_path / "o"),
                  "--epochs", "1", "--time", "0", "--iterations", "300", "--workers", "1",
-                 "--no-progress"])
+                 "--medirl-epochs", "1", "--medirl-iterations", "300", "--no-progress"])
     assert code == 0
     assert "paper: FCN trained on" in capsys.readouterr().out
     table = pd.read_csv(tmp_path / "o" / "report" / "metrics.csv")
-    assert len(table) == len(PAPER_APPROACHES)
+    assert len(table) == len(APPROACHES)

@@ -8,6 +8,7 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -28,7 +29,8 @@ REAL_LEARNING = ("sc1-2017-08-11_10:36:59.bag", "sc1-2017-08-14_10:57:20.bag",
 REAL_TEST = "sc10-2017-08-16_12:45:14.bag"
 """Real bags of set1 (learning, test) among the 89 in ../shared/data."""
 QUICK = RunOptions(epochs=1, batch_size=2, iterations=400, time_s=0.0, workers=1,
-                   progress="never", irl_epochs=1, irl_iterations=1500)
+                   progress="never", irl_epochs=1, irl_iterations=1500, medirl_epochs=1,
+                   medirl_iterations=400)
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +53,8 @@ def test_reproduce_on_fixture_bags_then_resume(bags: Path, tmp_path: Path,
     assert first.left_out[0].startswith("set2: 2 of 250 learning")
     assert first.skipped == []
     assert first.ran == ["ingest", "index", "split", "train-set1", "irl-set1-rtirl",
-                         "irl-set1-rlt", *(f"plan-set1-{a.name}" for a in APPROACHES),
+                         "irl-set1-rlt", "irl-set1-medirl",
+                         *(f"plan-set1-{a.name}" for a in APPROACHES),
                          "report"]
     for a in APPROACHES:
         assert (out / "results" / "set1" / a.name / TEST.replace(".bag", ".mcap")).is_file()
@@ -63,6 +66,11 @@ def test_reproduce_on_fixture_bags_then_resume(bags: Path, tmp_path: Path,
         assert (run / "social_cost.json").is_file()
         result = table.loc[table["approach"] == f"{method}-rrtstar"].iloc[0]
         assert result["success"] == 1.0
+    # the medirl run planned on its learned cost map, which is no path grid (no grid MSE)
+    assert (out / "models" / "set1-medirl" / "best.safetensors").is_file()
+    medirl = table.loc[table["approach"] == "medirl-rrtstar"].iloc[0]
+    assert medirl["success"] == 1.0
+    assert np.isnan(medirl["grid_mse"])
     assert set(table["test_set"]) == {"set1"}
     assert set(table["episode_id"]) == {TEST.removesuffix(".bag")}
     assert table.loc[table["approach"] == "fcn-rrtstar", "grid_mse"].notna().all()
@@ -93,13 +101,14 @@ def test_reproduce_cli_quick_run(bags: Path, tmp_path: Path,
     out = tmp_path / "cli"
     code = main(["reproduce", "upo-real", "--bags", str(bags), "-o", str(out), "--sets", "1",
                  "--epochs", "1", "--batch-size", "2", "--iterations", "300",
-                 "--irl-epochs", "1", "--irl-iterations", "1500",
-                 "--workers", "1", "--no-progress"])
+                 "--irl-epochs", "1", "--irl-iterations", "1500", "--medirl-epochs", "1",
+                 "--medirl-iterations", "400", "--workers", "1", "--no-progress"])
     assert code == 0
     stdout = capsys.readouterr().out
     assert f"hapdata reproduce: report: {out / 'report' / 'summary.md'}" in stdout
     assert "set1: FCN trained on" in stdout
     assert "set1: RTIRL learned on 2 (+1 validation): goal " in stdout
+    assert "set1: medirl cost map learned on 2 (+1 validation): best epoch 1" in stdout
     assert main(["reproduce", "upo-real", "--bags", str(bags), "-o", str(out), "--sets", "4",
                  "--no-progress"]) == 1
     assert "--sets" in capsys.readouterr().err

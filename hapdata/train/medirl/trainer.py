@@ -214,7 +214,8 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], planner: Vi
         epoch = start
         while epoch < config.epochs and not state["stopped_early"]:
             t0 = time.perf_counter()
-            row = _epoch(model, train_set, files, planner, optimizer, config, epoch, progress)
+            row = _epoch(model, train_set, files, planner, optimizer, config=config,
+                         epoch=epoch, progress=progress)
             row.update(_validate(model, val_set, files, planner, config))
             epoch += 1
             row.update(epoch=float(epoch), lr=config.lr, seconds=time.perf_counter() - t0)
@@ -244,8 +245,8 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], planner: Vi
 
 
 def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
-           planner: VisitationPlanner, optimizer: torch.optim.Optimizer, config: TrainConfig,
-           epoch: int, progress: ProgressMode) -> Row:
+           planner: VisitationPlanner, optimizer: torch.optim.Optimizer, *,
+           config: TrainConfig, epoch: int, progress: ProgressMode) -> Row:
     settings = config.medirl
     model.train()
     order_seed = epoch_seed(config.seed, epoch)
