@@ -89,9 +89,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     o.add_argument("--executor", choices=("local", "ray"), default="local",
                    help="medirl: where the plans run (default local)")
     m = parser.add_argument_group("model variants")
-    m.add_argument("--head", choices=("relu", "sigmoid", "softplus"), default=None,
+    m.add_argument("--head", choices=("relu", "sigmoid", "cost"), default=None,
                    help="output activation (default relu; sigmoid with --loss bce/dice; "
-                        "softplus with --objective medirl)")
+                        "cost with --objective medirl)")
     m.add_argument("--coarse-width", type=int, default=None, help="coarse filters (16)")
     m.add_argument("--fine-width", type=int, default=None, help="fine filters (32)")
     m.add_argument("--dropout", type=float, default=None, help="dropout (0.1)")
@@ -170,7 +170,7 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
     encoding = given.get("encoding", "five")
     loss = given.get("loss", "mse")
     medirl = given.get("objective") == "medirl"
-    model_given.setdefault("head", "softplus" if medirl else "relu" if loss == "mse"
+    model_given.setdefault("head", "cost" if medirl else "relu" if loss == "mse"
                            else "sigmoid")
     model_given.setdefault("in_channels", encoding_channels(encoding))
     if medirl:  # the planner in the loop runs on the CPU; so does the network (docs/medirl.md)

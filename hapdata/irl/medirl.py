@@ -10,7 +10,8 @@ line), so the planned visitation and the demonstration's label are the same kind
 The planning problem is ``hapdata plan``'s (:func:`hapdata.plan.problem_from_episode`: the
 input raster's obstacles and people, robot radius 0.2 m, the goal moved onto the window's
 edge when beyond it), with the cost map as its cost grid (``cost='social'``, the plan stage's
-slot for an externally computed cost) and uniform samples; so the cost is learned on the
+slot for an externally computed cost) and a share ``bias`` of the samples drawn from its
+cheap cells, as ``hapdata plan --model RUN`` plans on it; so the cost is learned on the
 problems ``hapdata plan --model RUN`` plans on. This module sits above plan and train in the
 layers; the workers import only it and plan (never torch).
 """
@@ -35,9 +36,11 @@ from hapdata.executor import ExecutorKind, WorkerPool, run_batch
 from hapdata.grid import GridSpec, RasterStyle
 from hapdata.mcapio import read_episode
 from hapdata.metrics import mu
-from hapdata.plan import MIN_CELL_COST, PlanningProblem, RRTStarConfig, plan, problem_from_episode
+from hapdata.plan import PlanningProblem, RRTStarConfig, plan, problem_from_episode
+from hapdata.plan.batch import cost_map_problem_inputs
 from hapdata.progress import ProgressMode
 from hapdata.raster import rasterize_path
+from hapdata.results import PredictionGrid
 
 if TYPE_CHECKING:
     from hapdata.train import EpochRecord, TrainConfig, TrainResult
@@ -58,6 +61,10 @@ class VisitTask:
     iterations: int
     robot_radius_m: float
     measure: bool = False
+    """Also measure μ of the plans to the demonstration."""
+    bias: float = 0.0
+    """Share of samples drawn from the cost map's cheap cells
+    (:func:`hapdata.plan.batch.cost_map_problem_inputs`)."""
     """Also measure μ of the plans to the demonstration."""
 
 
@@ -114,10 +121,10 @@ def plan_visits(task: VisitTask) -> Visits:
     """Plan the task's RRT* paths and rasterise them (the module docstring)."""
     cpu0 = time.process_time()
     sample = load_sample(task.episode_file)
-    cost = np.maximum(np.asarray(task.cost, dtype=np.float64), MIN_CELL_COST)
-    problem = dataclasses.replace(sample.problem, social_cost=cost)
+    density, cost = cost_map_problem_inputs(PredictionGrid(task.cost, sample.grid), task.bias)
+    problem = dataclasses.replace(sample.problem, social_cost=cost, prediction=density)
     config = RRTStarConfig(max_iterations=task.iterations, max_time_s=0.0, cost="social",
-                           bias=0.0, robot_radius_m=task.robot_radius_m)
+                           bias=task.bias, robot_radius_m=task.robot_radius_m)
     total = np.zeros(sample.grid.shape, np.float32)
     solved = 0
     mus: list[float] = []
@@ -149,9 +156,10 @@ class RRTStarVisitations:
 
     def visitations(self, files: Sequence[str], costs: Float32Array,
                     seeds: Sequence[Sequence[int]], iterations: int, *, measure: bool,
+                    bias: float = 0.0,
                     ) -> tuple[Float32Array, npt.NDArray[np.int64], npt.NDArray[np.float64]]:
         tasks = [VisitTask(f, np.ascontiguousarray(c, np.float32), tuple(s), iterations,
-                           self.robot_radius_m, measure)
+                           self.robot_radius_m, measure, bias)
                  for f, c, s in zip(files, costs, seeds, strict=True)]
         report = run_batch(plan_visits, tasks, pool=self.pool, desc="plan", progress="never")
         if not report.ok:

@@ -38,7 +38,7 @@ def medirl_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
         empty_val = any(name in parts and not parts[name] for name in VAL_NAMES)
         config = TrainConfig(dataset_dir=str(layout.episodes), split=split,
                              run_dir=str(run_dir), objective="medirl",
-                             model=ModelConfig(head="softplus"), epochs=options.medirl_epochs,
+                             model=ModelConfig(head="cost"), epochs=options.medirl_epochs,
                              batch_size=options.batch_size, seed=options.seed, device="cpu",
                              precision="fp32", threads=options.threads,
                              val_fraction=options.val_fraction,

@@ -15,7 +15,8 @@ the sampling bias), or a learned social cost (``hapdata irl fit``: a folder with
 the samples stay uniform, as in the authors' planner), or a learned cost map
 (``hapdata train --objective medirl``, :func:`is_cost_model`: the network's output is the
 cost per metre, in the ``social`` slot of an externally computed cost grid; with ``bias``
-> 0 the samples come from ``min(c) / c``, 1 on the cheapest cells; the result records the
+> 0 (default: the bias the run learned with) the samples come from ``(max c − c) / (max c −
+min c)``, 1 on the cheapest cells; the result records the
 cost map as its prediction, so that inspect shows it beside the plan).
 """
 
@@ -85,7 +86,8 @@ class PlanOptions:
     cost's weights and shapes (None: the authors' fixed weights)."""
     cost_map: bool = False
     """``model`` is a learned cost map (:func:`is_cost_model`): its output is the cost
-    (``cost='social'``), and with ``bias`` > 0 the sampling density is ``min(c) / c``."""
+    (``cost='social'``), and with ``bias`` > 0 the sampling density is
+    :func:`cost_map_problem_inputs`'s."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -131,7 +133,7 @@ def make_options(out_dir: str | os.PathLike[str], *, model: str | os.PathLike[st
         cost = "prediction" if fcn else "social" if social is not None or cost_map \
             else "length"
     if bias is None:
-        bias = PAPER_BIAS if fcn else 0.0
+        bias = PAPER_BIAS if fcn else cost_model_bias(model) if cost_map and model else 0.0
     if time_s is None:
         time_s = 0.0 if iterations > 0 else 1.0
     cfg = RRTStarConfig(cost=cost, bias=bias, max_iterations=iterations, max_time_s=time_s,
@@ -159,12 +161,25 @@ def is_cost_model(model: str | os.PathLike[str]) -> bool:
 
 def cost_map_problem_inputs(cost: PredictionGrid, bias: float
                             ) -> tuple[PredictionGrid | None, npt.NDArray[np.float64]]:
-    """A learned cost map's sampling density (``min(c) / c``, when ``bias`` > 0; else None)
-    and its cost grid (float64, at least :data:`~hapdata.plan.MIN_CELL_COST`)."""
+    """A learned cost map's sampling density (``(max c − c) / (max c − min c)``, 1 on the
+    cheapest cells, 0 on the dearest, when ``bias`` > 0; else None) and its cost grid
+    (float64, at least :data:`~hapdata.plan.MIN_CELL_COST`)."""
     c = np.maximum(cost.values.astype(np.float64), MIN_CELL_COST)
-    density = (PredictionGrid((c.min() / c).astype(np.float32), cost.grid) if bias > 0
-               else None)
+    density = None
+    if bias > 0:
+        span = float(c.max() - c.min())
+        p = (c.max() - c) / span if span > 0 else np.ones_like(c)
+        density = PredictionGrid(p.astype(np.float32), cost.grid)
     return density, c
+
+
+def cost_model_bias(model: str | os.PathLike[str]) -> float:
+    """The sampling bias a medirl run learned with (its ``medirl.bias``; 0 when unknown)."""
+    try:
+        data = json.loads((Path(model) / "config.json").read_text(encoding="utf-8"))
+        return float(data["config"]["medirl"]["bias"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0.0
 
 
 @functools.lru_cache(maxsize=2)

@@ -20,7 +20,7 @@ from hapdata.train.config import ModelConfig, TrainConfig, load_config, save_con
 from hapdata.train.data import GridDataset, Parts, carve_validation, resolve_parts
 from hapdata.train.encoding import ENCODING_NAMES, GridEncoder, encoding_channels
 from hapdata.train.evaluation import EvalResult, evaluate
-from hapdata.train.medirl import COST_FLOOR, MedirlConfig
+from hapdata.train.medirl import COST_RANGE, MedirlConfig
 from hapdata.train.medirl.trainer import VisitationPlanner, cost_maps, train_medirl
 from hapdata.train.model import MSFCN8, build_model, parameter_count
 from hapdata.train.onnx_export import export_onnx
@@ -29,7 +29,7 @@ from hapdata.train.store import GridStore, open_store
 from hapdata.train.trainer import EpochRecord, TrainResult, train
 
 __all__ = [
-    "COST_FLOOR",
+    "COST_RANGE",
     "ENCODING_NAMES",
     "MSFCN8",
     "Checkpoint",

@@ -31,7 +31,7 @@ from hapdata.files import write_json
 from hapdata.references import relative_reference, resolve_entry
 from hapdata.train.medirl.config import MedirlConfig
 
-Head = Literal["relu", "sigmoid", "softplus"]
+Head = Literal["relu", "sigmoid", "cost"]
 Loss = Literal["mse", "bce", "dice"]
 DeviceChoice = Literal["auto", "cpu", "cuda"]
 Precision = Literal["auto", "fp32", "bf16", "fp16"]
@@ -62,9 +62,9 @@ class ModelConfig:
     """Dropout after every conv but the last (paper 0.1); identity in eval mode."""
     head: Head = "relu"
     """Activation of the last 1x1 conv: ``relu`` (paper, with MSE), ``sigmoid`` (BCE/Dice;
-    the network outputs logits and the sigmoid is applied at prediction time) or ``softplus``
-    (a cost map, ``objective='medirl'``: logits, and ``softplus(z) + 0.05`` at prediction
-    time, :mod:`hapdata.train.medirl`)."""
+    the network outputs logits and the sigmoid is applied at prediction time) or ``cost``
+    (a cost map, ``objective='medirl'``: logits, and ``1 + 10 sigmoid(z)`` per metre at
+    prediction time, :mod:`hapdata.train.medirl`)."""
     pool_origin: Annotated[int, one_of(POOL_ORIGINS)] = 0
     """Where the 2x2/stride-2 max-pool windows start: 0 (PyTorch/TensorFlow: window i covers
     cells 2i, 2i+1) or -1 (Keras-Theano 'same' pooling: cells 2i-1, 2i; use it to run weights
@@ -143,7 +143,7 @@ class TrainConfig:
     objective: Objective = "fcn"
     """What the network learns: ``fcn`` (the paper: the path grid, by regression on the label)
     or ``medirl`` (a cost map, by maximum-entropy deep IRL through RRT*, docs/medirl.md; needs
-    the ``softplus`` head)."""
+    the ``cost`` head)."""
     medirl: MedirlConfig = dataclasses.field(default_factory=MedirlConfig)
     """The planner in the loop of the ``medirl`` objective (unused by ``fcn``)."""
     init_from: str = ""
@@ -156,10 +156,10 @@ class TrainConfig:
         from hapdata.train.augment import group_size
 
         group_size(self.augment)  # refuses an unknown name
-        if (self.objective == "medirl") != (self.model.head == "softplus"):
+        if (self.objective == "medirl") != (self.model.head == "cost"):
             raise ConfigFieldError("objective", f"{self.objective!r} with model.head = "
                                    f"{self.model.head!r}: the medirl objective learns a cost "
-                                   f"map with the softplus head, and only it", "TrainConfig")
+                                   f"map with the cost head, and only it", "TrainConfig")
         if self.loss in ("bce", "dice") and self.model.head != "sigmoid":
             raise ConfigFieldError("loss", f"{self.loss!r} needs the sigmoid head "
                                    f"(model.head = 'sigmoid'), got model.head = "

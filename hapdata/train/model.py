@@ -16,7 +16,7 @@ function with less memory traffic. ReLU + dropout run fused on CPU in both.
 
 The variants keep the interface: more input channels (multi-channel encodings), a
 ``sigmoid`` head (the net then returns logits; :meth:`MSFCN8.activate` applies the head), a
-``softplus`` head (logits too; the activation is a positive cost map, docs/medirl.md),
+``cost`` head (logits too; the activation is a bounded cost map, docs/medirl.md),
 wider branches (``coarse_width``, ``fine_width``).
 """
 
@@ -31,7 +31,7 @@ from torch import nn
 from hapdata.train import cpu
 from hapdata.train.architecture import AppendInput, Conv, Layer, Pool, Upsample, msfcn8_layers
 from hapdata.train.config import ModelConfig
-from hapdata.train.medirl.config import COST_FLOOR
+from hapdata.train.medirl.config import COST_RANGE
 
 
 def max_pool(x: torch.Tensor, origin: int) -> torch.Tensor:
@@ -125,15 +125,13 @@ class MSFCN8(nn.Module):
         return y
 
     def activate(self, out: torch.Tensor) -> torch.Tensor:
-        """The prediction from :meth:`forward`'s output (identity for the relu head; the cost
-        map for the softplus head: ``s = softplus(z)`` divided by its mean over the grid, plus
-        ``COST_FLOOR``: a planner's best path does not change when a cost map is scaled, so
-        the scale is fixed here rather than left to drift, docs/medirl.md)."""
+        """The prediction from :meth:`forward`'s output (identity for the relu head; for the
+        cost head the cost map ``1 + COST_RANGE · sigmoid(z)``, per metre: bounded, so that
+        the planner's cost never loses its scale, docs/medirl.md)."""
         if self.config.head == "relu":
             return out
-        if self.config.head == "softplus":
-            s = nnf.softplus(out)
-            return s / s.mean(dim=(-2, -1), keepdim=True).clamp(min=1e-6) + COST_FLOOR
+        if self.config.head == "cost":
+            return 1.0 + COST_RANGE * torch.sigmoid(out)
         return torch.sigmoid(out)
 
     def predict_tensor(self, x: torch.Tensor) -> torch.Tensor:

@@ -2,13 +2,13 @@
 
 ``hapdata train --objective medirl`` (:func:`~hapdata.train.medirl.trainer.train_medirl`,
 exported by :mod:`hapdata.train`, with the planner of :mod:`hapdata.irl.medirl`): MSFCN8 with
-the ``softplus`` head outputs a positive cost map; each step plans ``K`` RRT* paths per sample
+the ``cost`` head outputs a positive cost map; each step plans ``K`` RRT* paths per sample
 on it and back-propagates ``v_demo − mean v_plan``. See docs/medirl.md.
 
 (This ``__init__`` holds only the settings, which :mod:`hapdata.train.config` imports; the
 loop is in :mod:`~hapdata.train.medirl.trainer`.)
 """
 
-from hapdata.train.medirl.config import COST_FLOOR, MedirlConfig
+from hapdata.train.medirl.config import COST_RANGE, MedirlConfig
 
-__all__ = ["COST_FLOOR", "MedirlConfig"]
+__all__ = ["COST_RANGE", "MedirlConfig"]

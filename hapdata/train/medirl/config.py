@@ -10,18 +10,28 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from hapdata.config import NonNegative, PositiveInt, check_fields, from_mapping, to_mapping
+from hapdata.config import (
+    Fraction,
+    NonNegative,
+    PositiveInt,
+    check_fields,
+    from_mapping,
+    to_mapping,
+)
 
-COST_FLOOR = 0.05
-"""Lowest cost per metre the cost head outputs (``softplus(z) + COST_FLOOR``): RRT*'s rewiring
-needs strictly positive edge costs (``hapdata.plan.MIN_CELL_COST`` is 0.01), and a floor
-bounds how much cheaper than the rest a cell can become."""
+COST_RANGE = 10.0
+"""The cost head's map is ``1 + COST_RANGE · sigmoid(z)`` per metre, in (1, 11): a floor of 1
+keeps every metre priced (RRT*'s rewiring needs positive edge costs, and of two ways along
+cheap cells the shorter wins), and the bound keeps the maximum-entropy gradient from driving
+the contrast without limit where the planner cannot follow the demonstration (measured with
+an unbounded, mean-normalised softplus head on set1: validation μ 0.40 m after 6 epochs,
+1.1 m after 16, docs/medirl.md)."""
 
 
 @dataclass(frozen=True)
 class MedirlConfig:
     """How the planner in the loop plans (the network is ``TrainConfig.model``, with the
-    ``softplus`` head)."""
+    ``cost`` head)."""
 
     repetitions: PositiveInt = 2
     """RRT* paths planned per sample and step on the current cost map (``K``; RRT_MEDIRL's
@@ -31,6 +41,11 @@ class MedirlConfig:
     val_iterations: PositiveInt = 10000
     """RRT* iterations of the validation plans (one per validation sample and epoch, the same
     seed every epoch, so validation μ compares cost maps, not luck)."""
+    bias: Fraction = 0.5
+    """Share of the learning and validation plans' samples drawn from the cost map's cheap
+    cells (density ``(max c − c) / (max c − min c)``, as ``hapdata plan --model RUN --bias``
+    draws them): uniform RRT* at a few thousand iterations seldom finds a narrow cheap
+    corridor, and a gradient from plans that cannot follow the map is noise."""
     robot_radius_m: NonNegative = 0.20
     """Robot radius of the collision check, metres (``hapdata plan``'s default)."""
 

@@ -1,10 +1,9 @@
 """A medirl run's per-epoch table, ``RUN_DIR/history.csv``, rewritten whole each epoch, and
 its plot ``history.png``.
 
-Columns: ``epoch`` (1-based); ``train_loss`` (the maximum-entropy surrogate
-``Σ c (v_demo − v_plan) / Σ v_demo`` averaged over the epoch's samples: the cost per demonstrated
-cell of the demonstration minus that of the planned paths, ≤ 0 once the planner finds paths
-costlier than the demonstration), ``train_mse`` (per-cell MSE of the planned visitation against
+Columns: ``epoch`` (1-based); ``train_loss`` (the maximum-entropy surrogate averaged over the
+epoch's samples: the mean cost per visited cell of the demonstration minus that of the planned
+paths, :func:`~hapdata.train.medirl.trainer.surrogate_loss`), ``train_mse`` (per-cell MSE of the planned visitation against
 the label), ``train_solved`` (share of learning plans that reached the goal); ``val_loss`` (mean
 μ of the validation plans to their demonstrations, metres: what picks the best checkpoint),
 ``val_mu_median_m``, ``val_mse``, ``val_solved``; ``lr``; ``seconds`` (the epoch's wall time),
@@ -70,7 +69,7 @@ def plot_history(path: Path, rows: Sequence[Row], title: str = "") -> None:
               label="train surrogate")
     left.axhline(0.0, color="grey", lw=0.8)
     left.set_xlabel("epoch")
-    left.set_ylabel("cost(demo) − cost(plans) per demo cell")
+    left.set_ylabel("mean cell cost: demo − plans")
     left.grid(True, alpha=0.3)
     left.legend()
     right = fig.add_subplot(1, 2, 2)

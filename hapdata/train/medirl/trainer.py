@@ -1,16 +1,17 @@
 """The training loop of the ``medirl`` objective: :func:`train_medirl`.
 
 Maximum-entropy deep IRL through RRT* (after Mier, Pérez-Higueras, Caballero, Merino, IROS
-2018; docs/medirl.md). The network (MSFCN8 with the ``softplus`` head) maps an input grid to
+2018; docs/medirl.md). The network (MSFCN8 with the ``cost`` head) maps an input grid to
 a cost map ``c > 0`` over the 200 x 200 cells. Each step, for every sample of the batch, a
 :class:`VisitationPlanner` plans ``K`` RRT* paths on the current cost map and rasterises
 them as the labels are drawn; ``v_plan`` is their mean, ``v_demo`` the label. The
 maximum-entropy gradient of the demonstration's negative log-likelihood with respect to the
 cost map is ``v_demo − v_plan``; it flows into the network through the surrogate
 
-    ``L = mean over samples of  Σ_cells c · (v_demo − v_plan) / Σ_cells v_demo``
+    ``L = mean over samples of  Σ_cells c · (v_demo / Σ v_demo − v_plan / Σ v_plan)``
 
-whose gradient in ``c`` is exactly that (the visitations are constants of the step). A
+whose gradient in ``c`` is that, each visitation scaled to unit mass (the visitations are
+constants of the step; :func:`surrogate_loss` says why the masses are equalised). A
 sample none of whose plans reached the goal adds nothing. After every epoch one plan per
 validation sample on the eval-mode cost map (``val_iterations``, the same seed every epoch)
 measures μ to the demonstration: ``val_loss`` is its mean and picks the best checkpoint.
@@ -78,9 +79,11 @@ class VisitationPlanner(Protocol):
 
     def visitations(self, files: Sequence[str], costs: Float32Array,
                     seeds: Sequence[Sequence[int]], iterations: int, *, measure: bool,
+                    bias: float = 0.0,
                     ) -> tuple[Float32Array, npt.NDArray[np.int64], npt.NDArray[np.float64]]:
         """For each episode file ``files[i]`` and its cost map ``costs[i]`` (per metre, ``(H,
-        W)``), one RRT* plan per seed of ``seeds[i]`` with ``iterations`` iterations: the mean
+        W)``), one RRT* plan per seed of ``seeds[i]`` with ``iterations`` iterations (a share
+        ``bias`` of the samples drawn from the map's cheap cells): the mean
         rasterised visitation of the solved plans ``(N, H, W)`` (0 where none was solved),
         the number solved ``(N,)`` and, with ``measure``, their mean μ to the demonstration
         ``(N,)`` (NaN otherwise)."""
@@ -105,12 +108,18 @@ def _seed(*parts: object) -> int:
 def surrogate_loss(cost: torch.Tensor, demo: torch.Tensor, visits: torch.Tensor,
                    solved: torch.Tensor) -> torch.Tensor:
     """The maximum-entropy surrogate (module docstring) of cost maps ``(B, H, W)``, label
-    visitations ``(B, H, W)`` and planned ones, for the samples with ``solved > 0``; its
-    gradient in ``cost`` is ``(v_demo − v_plan) / Σ v_demo / B`` on those samples."""
+    visitations ``(B, H, W)`` and planned ones, for the samples with ``solved > 0``: the mean
+    cost per visited cell of the demonstration minus that of the plans. Its gradient in
+    ``cost`` is ``(v_demo / Σ v_demo − v_plan / Σ v_plan) / B`` on those samples: each
+    visitation has unit mass, so a path longer or shorter than the demonstration does not
+    push the whole map's level up or down (measured: with unnormalised visitations the
+    shorter plans drove every cell to the floor within an epoch on set1, the plans then
+    those on length)."""
     used = (solved > 0).to(cost.dtype)
-    grad = (demo - visits) * used[:, None, None]
-    norm = demo.sum(dim=(1, 2)).clamp(min=1.0)
-    return ((cost * grad).sum(dim=(1, 2)) / norm).mean()
+    demo_unit = demo / demo.sum(dim=(1, 2), keepdim=True).clamp(min=1.0)
+    plan_unit = visits / visits.sum(dim=(1, 2), keepdim=True).clamp(min=1e-6)
+    grad = (demo_unit - plan_unit) * used[:, None, None]
+    return (cost * grad).sum(dim=(1, 2)).mean()
 
 
 @dataclass
@@ -267,7 +276,8 @@ def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
             seeds = [[plan_seed(config.seed, epoch, e, k) for k in range(settings.repetitions)]
                      for e in ids]
             visits, solved, _ = planner.visitations([files[e] for e in ids], costs, seeds,
-                                                    settings.iterations, measure=False)
+                                                    settings.iterations, measure=False,
+                                                    bias=settings.bias)
             t2 = time.perf_counter()
             demo = y[:, 0].float()
             loss = surrogate_loss(cost, demo, torch.from_numpy(visits),
@@ -305,7 +315,7 @@ def _validate(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
         costs = cost_maps(model, dataset, idx)
         visits, solved, mu = planner.visitations(
             [files[e] for e in ids], costs, [[validation_seed(config.seed, e)] for e in ids],
-            config.medirl.val_iterations, measure=True)
+            config.medirl.val_iterations, measure=True, bias=config.medirl.bias)
         _, y = dataset.batch(np.asarray(idx, np.int64))
         sums.add_visits(visits, y[:, 0].numpy(), solved, 1)
         mus.extend(float(m) for m, s in zip(mu, solved, strict=True) if s > 0)

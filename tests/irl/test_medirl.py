@@ -1,0 +1,115 @@
+"""The planner in the loop (hapdata.irl.medirl) and a whole medirl run through it: the run
+folder, exact resume, and ``plan --model`` on the learned cost map."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hapdata.executor import WorkerPool
+from hapdata.irl.medirl import RRTStarVisitations, VisitTask, fit_medirl, plan_visits
+from hapdata.mcapio import read_episode, read_result
+from hapdata.raster import clip_path_to_window, rasterize_path
+from hapdata.train import MedirlConfig, ModelConfig, TrainConfig, load_checkpoint, load_model
+from hapdata.train.medirl.history import HISTORY_FILE, read_history
+from tests.irl.conftest import SPLIT
+
+
+def medirl_config(dataset: Path, run_dir: Path, **fields: object) -> TrainConfig:
+    base: dict[str, object] = {"epochs": 2, "batch_size": 4, "seed": 3, "device": "cpu",
+                               "precision": "fp32"}
+    return TrainConfig(dataset_dir=str(dataset), split=SPLIT, run_dir=str(run_dir),
+                       objective="medirl", model=ModelConfig(head="cost"),
+                       medirl=MedirlConfig(repetitions=2, iterations=2000,
+                                           val_iterations=2000),
+                       **{**base, **fields})  # type: ignore[arg-type]
+
+
+def _files(dataset: Path) -> list[Path]:
+    return sorted(dataset.glob("*.mcap"))
+
+
+def test_visitation_is_the_label_raster_of_the_plan(dataset: Path) -> None:
+    f = _files(dataset)[0]
+    episode = read_episode(f, frames=False)
+    cost = np.ones(episode.grid.shape, np.float32)
+    visits = plan_visits(VisitTask(str(f), cost, (1, 2), 3000, 0.2, measure=True))
+    assert visits.solved == 2
+    assert np.isfinite(visits.mu_m)
+    assert set(np.unique(visits.visitation)) <= {0.0, 0.5, 1.0}
+    # the demonstration rasterised by the same rule is the episode's own label
+    demo = clip_path_to_window(episode.path.xy_m, episode.grid)  # type: ignore[union-attr]
+    drawn = rasterize_path(demo, episode.grid, episode.style)
+    np.testing.assert_array_equal(drawn > 127, episode.label_grid > 127)
+
+
+def test_a_cheap_corridor_draws_the_plans_into_it(dataset: Path) -> None:
+    f = _files(dataset)[1]
+    episode = read_episode(f, frames=False)
+    label = (episode.label_grid > 127).astype(np.float32)
+    cost = np.where(label > 0, 1.0, 11.0).astype(np.float32)
+    flat = plan_visits(VisitTask(str(f), np.ones_like(cost), (5,), 5000, 0.2, measure=True))
+    corridor = plan_visits(VisitTask(str(f), cost, (5,), 5000, 0.2, measure=True, bias=0.5))
+    assert corridor.mu_m < flat.mu_m
+    assert float((corridor.visitation * label).sum()) > 0.5 * float(corridor.visitation.sum())
+
+
+def test_run_folder_resume_and_plan_on_the_cost_map(dataset: Path, tmp_path: Path) -> None:
+    full = fit_medirl(medirl_config(dataset, tmp_path / "full"), workers=1, progress="never")
+    assert full.epochs_done == 2
+    run = tmp_path / "full"
+    for name in ("config.json", "best.json", "best.safetensors", "last.json",
+                 "last.safetensors", HISTORY_FILE, "history.png"):
+        assert (run / name).is_file(), name
+    rows = read_history(run / HISTORY_FILE)
+    assert [r["epoch"] for r in rows] == [1, 2]
+    assert all(r["train_solved"] > 0 and np.isfinite(r["val_loss"]) for r in rows)
+
+    # stopped after one epoch and resumed: the weights of the uninterrupted run
+    part = tmp_path / "part"
+    fit_medirl(medirl_config(dataset, part, epochs=1), workers=1, progress="never")
+    fit_medirl(medirl_config(dataset, part), resume=True, workers=1, progress="never")
+    a = load_checkpoint(run, "last").model_state
+    b = load_checkpoint(part, "last").model_state
+    assert all(np.array_equal(a[k].numpy(), b[k].numpy()) for k in a)
+
+    # hapdata plan --model RUN: the learned cost map is the cost, recorded as the prediction
+    from hapdata.plan.batch import make_options, plan_episodes
+
+    f = _files(dataset)[-1]
+    for bias in (0.0, 0.5):
+        options = make_options(tmp_path / f"plan{bias}", model=run, iterations=2000,
+                               bias=bias)
+        assert options.cost_map and options.config.cost == "social"
+        report = plan_episodes([f], options, workers=1, progress="never")
+        assert report.ok
+        result = read_result(report.done[0].result_file)
+        assert result.stats.success
+        assert result.metadata.params["cost_map"] is True
+        episode = read_episode(f, frames=False)
+        expected = load_model(run).predict(episode.input_grid).values
+        assert result.prediction is not None
+        np.testing.assert_array_equal(result.prediction.values, expected)
+    assert make_options(tmp_path / "p", model=run, iterations=10).config.bias == 0.5
+
+
+def test_two_workers_learn_what_one_does(dataset: Path, tmp_path: Path) -> None:
+    one = medirl_config(dataset, tmp_path / "one", epochs=1)
+    fit_medirl(one, workers=1, progress="never")
+    two = dataclasses.replace(one, run_dir=str(tmp_path / "two"))
+    fit_medirl(two, workers=2, progress="never")
+    a = load_checkpoint(tmp_path / "one", "last").model_state
+    b = load_checkpoint(tmp_path / "two", "last").model_state
+    assert all(np.array_equal(a[k].numpy(), b[k].numpy()) for k in a)
+
+
+def test_the_planner_refuses_a_missing_file(tmp_path: Path) -> None:
+    from hapdata.errors import HapdataError
+
+    with WorkerPool(1) as pool, pytest.raises(HapdataError, match="could not be planned"):
+        RRTStarVisitations(pool, 0.2).visitations(
+            [str(tmp_path / "nope.mcap")], np.ones((1, 200, 200), np.float32), [[1]], 100,
+            measure=False)

@@ -1,0 +1,67 @@
+"""The medirl objective's torch side: the surrogate's gradient is the maximum-entropy one,
+the cost head's map is bounded, the config refuses a head that is not a cost."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from hapdata.errors import ConfigError
+from hapdata.train import COST_RANGE, ModelConfig, TrainConfig, build_model
+from hapdata.train.medirl.trainer import plan_seed, surrogate_loss, validation_seed
+
+
+def test_surrogate_gradient_is_demo_minus_planned_visitation() -> None:
+    gen = torch.Generator().manual_seed(0)
+    cost = (1.0 + torch.rand(3, 8, 8, generator=gen)).requires_grad_(True)
+    demo = (torch.rand(3, 8, 8, generator=gen) > 0.7).float()
+    visits = torch.rand(3, 8, 8, generator=gen)
+    solved = torch.tensor([2, 0, 1])
+    surrogate_loss(cost, demo, visits, solved).backward()  # type: ignore[no-untyped-call]
+    assert cost.grad is not None
+    for i in (0, 2):  # solved samples: (v_demo / |v_demo| - v_plan / |v_plan|) / B
+        expected = (demo[i] / demo[i].sum() - visits[i] / visits[i].sum()) / 3
+        torch.testing.assert_close(cost.grad[i], expected)
+    assert torch.count_nonzero(cost.grad[1]) == 0  # no plan reached the goal: no gradient
+
+
+def test_surrogate_is_zero_when_the_plans_follow_the_demonstration() -> None:
+    demo = torch.zeros(1, 6, 6)
+    demo[0, 2, :] = 1.0
+    cost = torch.full((1, 6, 6), 2.0)
+    assert float(surrogate_loss(cost, demo, demo.clone(), torch.tensor([1]))) == 0.0
+    # a uniform cost map gets no push up or down, however long the plans are
+    short = torch.zeros(1, 6, 6)
+    short[0, 4, :3] = 1.0
+    flat = torch.full((1, 6, 6), 3.0, requires_grad=True)
+    surrogate_loss(flat, demo, short, torch.tensor([1])).backward()  # type: ignore[no-untyped-call]
+    assert flat.grad is not None
+    assert abs(float(flat.grad.sum())) < 1e-6
+
+
+def test_cost_head_is_bounded_and_positive() -> None:
+    torch.manual_seed(0)
+    model = build_model(ModelConfig(head="cost"))
+    x = torch.rand(2, 1, 48, 48)
+    model.eval()
+    with torch.inference_mode():
+        c = model.predict_tensor(x)
+    assert float(c.min()) >= 1.0
+    assert float(c.max()) <= 1.0 + COST_RANGE
+    assert float(c.max()) > float(c.min())  # (not saturated at the start)
+
+
+def test_objective_and_head_go_together(tmp_path: object) -> None:
+    with pytest.raises(ConfigError, match="objective"):
+        TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl")
+    with pytest.raises(ConfigError, match="objective"):
+        TrainConfig(dataset_dir="d", split="s", run_dir="r", model=ModelConfig(head="cost"))
+    config = TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
+                         model=ModelConfig(head="cost"))
+    assert TrainConfig.from_dict(config.to_dict()) == config
+
+
+def test_plan_seeds_differ_by_epoch_episode_and_repetition() -> None:
+    seeds = {plan_seed(0, e, i, k) for e in range(2) for i in ("a", "b") for k in range(2)}
+    assert len(seeds) == 8
+    assert validation_seed(0, "a") == validation_seed(0, "a") != validation_seed(1, "a")
