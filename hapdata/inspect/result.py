@@ -67,9 +67,12 @@ Metrics = Mapping[str, float]
 
 
 def result_name(result: PlanResult) -> str:
-    """The default sub-tree name of a result (:func:`hapdata.inspect.entities.plan_name`)."""
+    """The default sub-tree name of a result (:func:`hapdata.inspect.entities.plan_name`);
+    a plan on a learned cost map (``hapdata train --objective medirl``) is ``costmap``, its
+    prediction view then the cost map itself."""
     md = result.metadata
-    return ent.plan_name(md.planner, md.cost, md.bias)
+    cost = "costmap" if md.params.get("cost_map") else md.cost
+    return ent.plan_name(md.planner, cost, md.bias)
 
 
 def prediction_legend(scale: float, top: float, grid: GridSpec) -> rr.GridMap:

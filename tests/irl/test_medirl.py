@@ -83,7 +83,8 @@ def test_run_folder_resume_and_plan_on_the_cost_map(dataset: Path, tmp_path: Pat
     for bias in (0.0, 0.5):
         options = make_options(tmp_path / f"plan{bias}", model=run, iterations=2000,
                                bias=bias)
-        assert options.cost_map and options.config.cost == "social"
+        assert options.cost_map
+        assert options.config.cost == "social"
         report = plan_episodes([f], options, workers=1, progress="never")
         assert report.ok
         result = read_result(report.done[0].result_file)

@@ -1,0 +1,149 @@
+"""Benchmark: the medirl objective (``hapdata train --objective medirl``): the synthetic check
+at full size, and the time of an epoch against an FCN epoch on the same data.
+
+- ``check``: :func:`hapdata.irl.medirl_recovery.medirl_check` with ``--learning`` (a tenth
+  carved out for validation) and ``--test`` held-out synthetic demonstrations made by RRT* on
+  known social weights w*. Passes when RRT* on the learned cost map is within 15 % of RRT* on
+  the true cost in mean μ to the held-out demonstrations and the learned map ranks the free
+  cells like the true cost (Spearman ≥ 0.5).
+- ``speed``: one epoch of ``hapdata train`` (the FCN, MSE) and one medirl epoch at each
+  ``--iterations`` budget, on the same split (``--dataset DIR --split set1``), one after the
+  other in this process: the wall time of each (training and validation), the medirl epoch's
+  time waiting for plans, and the ratio to the FCN epoch. Run it on a quiet machine, under
+  ``flock /tmp/hapdata-cpu.lock`` where others share it.
+
+- ``figure``: a learned cost map next to its input grid and the demonstration, with the plan
+  RRT* makes on it (``--run RUN --episode FILE -o docs/img/medirl_costmap.png``).
+
+    python -P benchmarks/medirl.py check [--learning 120] [--test 30] [--epochs 30]
+    python -P benchmarks/medirl.py figure --run runs/medirl-set1 --episode E.mcap -o OUT.png
+    python -P benchmarks/medirl.py speed --dataset episodes/upo --split set1 \\
+        [--iterations 2000,5000,10000] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+
+def check(args: argparse.Namespace, root: Path) -> None:
+    from hapdata.irl.medirl_recovery import MedirlCheckOptions, medirl_check
+
+    options = MedirlCheckOptions(learning=args.learning, test=args.test, seed=args.seed,
+                                 train={"epochs": args.epochs, "batch_size": args.batch_size,
+                                        "lr": args.lr},
+                                 medirl={"iterations": args.iterations})
+    t0 = time.perf_counter()
+    r = medirl_check(root / "check", options, workers=args.workers, progress="never")
+    print("| demonstrations (learning / test) | epochs (best) | μ on the true cost, m | "
+          "μ on the learned map, m | ratio (≤ 1.15) | μ on length, m | Spearman (≥ 0.5) | "
+          "learning wall, s | pass |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    print(f"| {args.learning} / {args.test} | {r.epochs} ({r.best_epoch}) | "
+          f"{r.mu_true_m:.3f} | {r.mu_learned_m:.3f} | {r.mu_ratio:.3f} | "
+          f"{r.mu_uniform_m:.3f} | {r.spearman:.3f} | {r.learn_seconds:.0f} | "
+          f"{'yes' if r.passed() else 'no'} |")
+    print(f"(whole check {time.perf_counter() - t0:.0f} s)")
+
+
+def speed(args: argparse.Namespace, root: Path) -> None:
+    from hapdata.irl.medirl import fit_medirl
+    from hapdata.train import MedirlConfig, ModelConfig, TrainConfig, train
+
+    base = {"dataset_dir": str(args.dataset), "split": args.split, "epochs": 1,
+            "device": "cpu", "precision": "fp32", "threads": args.threads,
+            "test_part": "-"}
+    # A first, untimed pass builds (or checks) the grid store and loads the kernels.
+    train(TrainConfig(run_dir=str(root / "warm"), **base), progress="never")  # type: ignore[arg-type]
+    t0 = time.perf_counter()
+    fcn = train(TrainConfig(run_dir=str(root / "fcn"), **base), progress="never")  # type: ignore[arg-type]
+    fcn_s = time.perf_counter() - t0
+    print(f"FCN epoch: {fcn_s:.1f} s ({len(fcn.parts.train)} learning, "
+          f"{len(fcn.parts.val)} validation episodes)")
+    print("| RRT* iterations per learning plan | K | medirl epoch, s | of it planning, s | "
+          "network, s | ratio to the FCN epoch | validation μ after 1 epoch, m |")
+    print("|---|---|---|---|---|---|---|")
+    for iterations in (int(i) for i in args.iterations.split(",")):
+        config = TrainConfig(run_dir=str(root / f"medirl-{iterations}"), objective="medirl",
+                             model=ModelConfig(head="cost"),
+                             medirl=MedirlConfig(repetitions=args.plans, iterations=iterations),
+                             **base)  # type: ignore[arg-type]
+        t0 = time.perf_counter()
+        out = fit_medirl(config, workers=args.workers, progress="never")
+        wall = time.perf_counter() - t0
+        row = out.history[-1]
+        print(f"| {iterations} | {args.plans} | {wall:.1f} | {row['plan_s']:.1f} | "
+              f"{row['net_s']:.1f} | {wall / fcn_s:.2f} | {row['val_loss']:.3f} |")
+
+
+def figure(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no files)
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    from hapdata.irl.medirl import VisitTask, plan_visits
+    from hapdata.mcapio import read_episode
+    from hapdata.train import load_model
+
+    episode = read_episode(args.episode, frames=False)
+    cost = load_model(args.run).predict(episode.input_grid).values
+    plan = plan_visits(VisitTask(str(args.episode), cost, (0,), 30000, 0.2, measure=True,
+                                 bias=args.bias))
+    ext = (-5.0, 5.0, -5.0, 5.0)  # the window, metres (x right, y up)
+    fig = Figure(figsize=(12, 4.3), dpi=110)
+    panels = (("input grid (grey levels)", episode.input_grid, "gray", None),
+              ("learned cost map, per metre (RRT* plan in cyan)", cost, "magma", plan),
+              ("demonstration (label)", episode.label_grid, "gray", None))
+    for k, (name, img, cmap, visits) in enumerate(panels):
+        ax = fig.add_subplot(1, 3, k + 1)
+        title = name
+        shown = ax.imshow(img, cmap=cmap, extent=ext)
+        if visits is not None:
+            mask = np.ma.masked_where(visits.visitation < 0.5, visits.visitation)
+            ax.imshow(mask, cmap="cool", extent=ext, alpha=0.9, vmin=0, vmax=1)
+            fig.colorbar(shown, ax=ax, fraction=0.046, pad=0.04)
+            title += f"\nμ to the demonstration {visits.mu_m:.2f} m"
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("x, m")
+    fig.suptitle(f"{episode.episode_id}: {Path(args.run).name}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(args.out)
+    print(f"wrote {args.out}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="what", required=True)
+    c = sub.add_parser("check")
+    c.add_argument("--learning", type=int, default=120)
+    c.add_argument("--test", type=int, default=30)
+    c.add_argument("--epochs", type=int, default=30)
+    c.add_argument("--batch-size", type=int, default=6)
+    c.add_argument("--lr", type=float, default=1e-3)
+    c.add_argument("--iterations", type=int, default=5000)
+    c.add_argument("--seed", type=int, default=0)
+    s = sub.add_parser("speed")
+    s.add_argument("--dataset", type=Path, required=True)
+    s.add_argument("--split", default="set1")
+    s.add_argument("--iterations", default="2000,5000,10000")
+    s.add_argument("--plans", type=int, default=2)
+    s.add_argument("--threads", type=int, default=1)
+    f = sub.add_parser("figure")
+    f.add_argument("--run", type=Path, required=True)
+    f.add_argument("--episode", type=Path, required=True)
+    f.add_argument("--bias", type=float, default=0.5)
+    f.add_argument("-o", "--out", type=Path, required=True)
+    for p in (c, s, f):
+        p.add_argument("--workers", type=int, default=2)
+        p.add_argument("--root", type=Path, default=None)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        root = args.root or Path(tmp)
+        root.mkdir(parents=True, exist_ok=True)
+        {"check": check, "speed": speed, "figure": figure}[args.what](args, root)
+
+
+if __name__ == "__main__":
+    main()

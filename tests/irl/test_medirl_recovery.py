@@ -1,0 +1,41 @@
+"""The check that can fail, small: a cost map learned through RRT* from RRT* demonstrations on
+a known social cost plans as close to held-out demonstrations as the true cost, and ranks the
+free cells like it. The benchmark (benchmarks/medirl.py check) runs the full size."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hapdata.irl.medirl_recovery import MedirlCheckOptions, medirl_check, ranks, spearman
+
+MU_TOLERANCE = 0.15
+MIN_SPEARMAN = 0.5
+
+
+def test_ranks_share_ties() -> None:
+    np.testing.assert_array_equal(ranks([3.0, 1.0, 3.0, 2.0]), [3.5, 1.0, 3.5, 2.0])
+
+
+def test_spearman_is_a_rank_correlation() -> None:
+    x = np.linspace(0.0, 1.0, 50)
+    assert spearman(x, np.exp(5 * x)) == pytest.approx(1.0)  # any increasing map
+    assert spearman(x, -x) == pytest.approx(-1.0)
+    assert math.isnan(spearman(x, np.ones_like(x)))
+
+
+@pytest.mark.slow
+def test_learned_cost_map_plans_like_the_true_cost(tmp_path: Path) -> None:
+    options = MedirlCheckOptions(learning=24, test=8, expert_iterations=5000,
+                                 test_iterations=5000, test_repetitions=1,
+                                 train={"epochs": 12, "batch_size": 4},
+                                 medirl={"iterations": 3000, "val_iterations": 3000})
+    result = medirl_check(tmp_path, options, workers=1, progress="never")
+    # the untrained start plans on a flat map (length); learning must beat it...
+    assert result.mu_learned_m < result.mu_uniform_m, result
+    # ...and come within the bar of the expert's own cost, ranking cells like it
+    assert result.mu_ratio <= 1.0 + MU_TOLERANCE, result
+    assert result.spearman >= MIN_SPEARMAN, result
