@@ -6,8 +6,9 @@ epoch's samples: the mean cost per visited cell of the demonstration minus that 
 paths, :func:`~hapdata.train.medirl.trainer.surrogate_loss`), ``train_mse`` (per-cell MSE
 of the planned visitation against the label), ``train_solved`` (share of learning plans that
 reached the goal); ``val_loss`` (mean μ of the validation plans to their demonstrations,
-metres: what picks the best checkpoint), ``val_mu_median_m``, ``val_mse``, ``val_solved``; ``lr``; ``seconds`` (the epoch's wall time),
-``plan_s`` (of it, waiting for the planner) and ``net_s`` (the network's forward and backward).
+metres: what picks the best checkpoint), ``val_mu_median_m``, ``val_mse``, ``val_solved``;
+``lr``; ``seconds`` (the epoch's wall time), ``plan_s`` (of it, waiting for the planner) and
+``net_s`` (the network's forward and backward).
 """
 
 from __future__ import annotations
