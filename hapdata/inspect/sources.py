@@ -16,6 +16,7 @@ its file name next to the result or one folder up), else alone.
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -107,9 +108,20 @@ class _Found:
         except ValueError as exc:  # a bias that is not a number
             self.failures.append(Failure(str(path), f"{path}: malformed result metadata: {exc}"))
             return
-        name = plan_name(record.get("planner", ""), record.get("cost", ""), bias)
+        cost = "costmap" if _cost_map(record) else record.get("cost", "")
+        name = plan_name(record.get("planner", ""), cost, bias)
         self.results.append(ResultSource(path, record.get("episode_id", ""),
                                          record.get("episode_file", ""), name))
+
+
+def _cost_map(record: dict[str, str]) -> bool:
+    """Whether a result was planned on a learned cost map (its params say so; the name is
+    then ``..._costmap``, as :func:`hapdata.inspect.result.result_name` gives it)."""
+    try:
+        params = json.loads(record.get("params", "{}"))
+    except json.JSONDecodeError:
+        return False
+    return isinstance(params, dict) and params.get("cost_map") is True
 
 
 def find_sources(paths: Sequence[str | os.PathLike[str]]) -> Sources:

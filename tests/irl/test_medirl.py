@@ -94,6 +94,11 @@ def test_run_folder_resume_and_plan_on_the_cost_map(dataset: Path, tmp_path: Pat
         expected = load_model(run).predict(episode.input_grid).values
         assert result.prediction is not None
         np.testing.assert_array_equal(result.prediction.values, expected)
+        # inspect names the plan by its cost map (its prediction view is the cost map)
+        from hapdata.inspect.sources import find_sources
+
+        names = [r.name for r in find_sources([report.done[0].result_file]).results]
+        assert names == ["rrtstar_costmap" + ("_bias50" if bias else "")]
     assert make_options(tmp_path / "p", model=run, iterations=10).config.bias == 0.5
 
 
