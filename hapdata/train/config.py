@@ -63,8 +63,8 @@ class ModelConfig:
     head: Head = "relu"
     """Activation of the last 1x1 conv: ``relu`` (paper, with MSE), ``sigmoid`` (BCE/Dice;
     the network outputs logits and the sigmoid is applied at prediction time) or ``cost``
-    (a cost map, ``objective='medirl'``: logits, and ``1 + 10 sigmoid(z)`` per metre at
-    prediction time, :mod:`hapdata.train.medirl`)."""
+    (a cost map, ``objective='medirl'``: logits ``z``, and ``1 + 10 sigmoid(z − mean z)``
+    per metre at prediction time, :mod:`hapdata.train.medirl`)."""
     pool_origin: Annotated[int, one_of(POOL_ORIGINS)] = 0
     """Where the 2x2/stride-2 max-pool windows start: 0 (PyTorch/TensorFlow: window i covers
     cells 2i, 2i+1) or -1 (Keras-Theano 'same' pooling: cells 2i-1, 2i; use it to run weights

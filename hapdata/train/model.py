@@ -126,12 +126,14 @@ class MSFCN8(nn.Module):
 
     def activate(self, out: torch.Tensor) -> torch.Tensor:
         """The prediction from :meth:`forward`'s output (identity for the relu head; for the
-        cost head the cost map ``1 + COST_RANGE · sigmoid(z)``, per metre: bounded, so that
-        the planner's cost never loses its scale, docs/medirl.md)."""
+        cost head the cost map ``1 + COST_RANGE · sigmoid(z − mean z)``, per metre, the mean
+        over the grid: bounded, so that the cost never loses its scale, and centred, so that
+        the whole map cannot drift into the sigmoid's flat ends, docs/medirl.md)."""
         if self.config.head == "relu":
             return out
         if self.config.head == "cost":
-            return 1.0 + COST_RANGE * torch.sigmoid(out)
+            centred = out - out.mean(dim=(-2, -1), keepdim=True)
+            return 1.0 + COST_RANGE * torch.sigmoid(centred)
         return torch.sigmoid(out)
 
     def predict_tensor(self, x: torch.Tensor) -> torch.Tensor:

@@ -20,7 +20,9 @@ from hapdata.config import (
 )
 
 COST_RANGE = 10.0
-"""The cost head's map is ``1 + COST_RANGE · sigmoid(z)`` per metre, in (1, 11): a floor of 1
+"""The cost head's map is ``1 + COST_RANGE · sigmoid(z − mean z)`` per metre, in (1, 11) (the
+logits centred per map: measured without, on set2 every cell drifted to 11 within 6 epochs
+and the gradient died in the sigmoid's flat end, docs/medirl.md): a floor of 1
 keeps every metre priced (RRT*'s rewiring needs positive edge costs, and of two ways along
 cheap cells the shorter wins), and the bound keeps the maximum-entropy gradient from driving
 the contrast without limit where the planner cannot follow the demonstration (measured with
