@@ -119,3 +119,19 @@ def test_the_planner_refuses_a_missing_file(tmp_path: Path) -> None:
         RRTStarVisitations(pool, 0.2).visitations(
             [str(tmp_path / "nope.mcap")], np.ones((1, 200, 200), np.float32), [[1]], 100,
             measure=False)
+
+
+def test_bad_medirl_options_are_one_line(dataset: Path, tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    from hapdata.cli.main import main
+
+    base = ["train", str(dataset), "--split", SPLIT, "-o", str(tmp_path / "r"),
+            "--objective", "medirl", "--no-progress"]
+    assert main([*base, "--head", "relu"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["hapdata train: error: --objective: 'medirl' with model.head = 'relu': the "
+                   "medirl objective learns a cost map with the cost head, and only it"]
+    assert main([*base, "--plans", "0"]) == 1
+    assert capsys.readouterr().err.strip() == ("hapdata train: error: --plans: expected an "
+                                               "integer ≥ 1, got 0")
+    assert not (tmp_path / "r").exists()  # refused before the run folder is made
