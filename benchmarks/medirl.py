@@ -94,7 +94,7 @@ def figure(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no fi
     ext = (-5.0, 5.0, -5.0, 5.0)  # the window, metres (x right, y up)
     fig = Figure(figsize=(12, 4.3), dpi=110)
     panels = (("input grid (grey levels)", episode.input_grid, "gray", None),
-              ("learned cost map, per metre (RRT* plan in cyan)", cost, "magma", plan),
+              ("learned cost map, per metre (its RRT* plan in magenta)", cost, "magma", plan),
               ("demonstration (label)", episode.label_grid, "gray", None))
     for k, (name, img, cmap, visits) in enumerate(panels):
         ax = fig.add_subplot(1, 3, k + 1)
