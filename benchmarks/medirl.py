@@ -27,6 +27,7 @@ import argparse
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 
 def check(args: argparse.Namespace, root: Path) -> None:
@@ -53,13 +54,13 @@ def speed(args: argparse.Namespace, root: Path) -> None:
     from hapdata.irl.medirl import fit_medirl
     from hapdata.train import MedirlConfig, ModelConfig, TrainConfig, train
 
-    base = {"dataset_dir": str(args.dataset), "split": args.split, "epochs": 1,
+    base: dict[str, Any] = {"dataset_dir": str(args.dataset), "split": args.split, "epochs": 1,
             "device": "cpu", "precision": "fp32", "threads": args.threads,
             "test_part": "-"}
     # A first, untimed pass builds (or checks) the grid store and loads the kernels.
-    train(TrainConfig(run_dir=str(root / "warm"), **base), progress="never")  # type: ignore[arg-type]
+    train(TrainConfig(run_dir=str(root / "warm"), **base), progress="never")
     t0 = time.perf_counter()
-    fcn = train(TrainConfig(run_dir=str(root / "fcn"), **base), progress="never")  # type: ignore[arg-type]
+    fcn = train(TrainConfig(run_dir=str(root / "fcn"), **base), progress="never")
     fcn_s = time.perf_counter() - t0
     print(f"FCN epoch: {fcn_s:.1f} s ({len(fcn.parts.train)} learning, "
           f"{len(fcn.parts.val)} validation episodes)")
@@ -70,7 +71,7 @@ def speed(args: argparse.Namespace, root: Path) -> None:
         config = TrainConfig(run_dir=str(root / f"medirl-{iterations}"), objective="medirl",
                              model=ModelConfig(head="cost"),
                              medirl=MedirlConfig(repetitions=args.plans, iterations=iterations),
-                             **base)  # type: ignore[arg-type]
+                             **base)
         t0 = time.perf_counter()
         out = fit_medirl(config, workers=args.workers, progress="never")
         wall = time.perf_counter() - t0
@@ -93,9 +94,10 @@ def figure(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no fi
                                  bias=args.bias))
     ext = (-5.0, 5.0, -5.0, 5.0)  # the window, metres (x right, y up)
     fig = Figure(figsize=(12, 4.3), dpi=110)
-    panels = (("input grid (grey levels)", episode.input_grid, "gray", None),
-              ("learned cost map, per metre (its RRT* plan in magenta)", cost, "magma", plan),
-              ("demonstration (label)", episode.label_grid, "gray", None))
+    panels: tuple[tuple[str, Any, str, Any], ...] = (
+        ("input grid (grey levels)", episode.input_grid, "gray", None),
+        ("learned cost map, per metre (its RRT* plan in magenta)", cost, "magma", plan),
+        ("demonstration (label)", episode.label_grid, "gray", None))
     for k, (name, img, cmap, visits) in enumerate(panels):
         ax = fig.add_subplot(1, 3, k + 1)
         title = name
