@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 TRAIN_FIELDS = ("epochs", "batch_size", "lr", "loss", "encoding", "device", "precision",
                 "seed", "patience", "threshold", "val_fraction", "train_part", "val_part",
                 "test_part", "threads", "cache_dir", "rerun", "init_from", "augment",
-                "objective")
+                "objective", "nproc", "shards", "sampling")
 # Options of the medirl objective (argparse dest -> MedirlConfig field).
 MEDIRL_FIELDS = {"plans": "repetitions", "plan_iterations": "iterations",
                  "val_iterations": "val_iterations"}
@@ -101,7 +101,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.add_argument("--device", choices=("auto", "cpu", "cuda"), default=None,
                    help="default auto (CUDA when available)")
     r.add_argument("--precision", choices=("auto", "fp32", "bf16", "fp16"), default=None,
-                   help="default auto: fp32 on CPU, bf16 (else fp16) autocast on a GPU")
+                   help="default auto: on CPU bf16 where it has bf16 units (AMX-BF16, "
+                        "AVX512-BF16), else fp32; on a GPU bf16 (else fp16) autocast. bf16 on "
+                        "a CPU without them warns: emulated, slower than fp32")
     r.add_argument("--threads", type=int, default=None, help="CPU threads (default: torch's)")
     r.add_argument("--rerun", default=None, metavar="FILE.rrd",
                    help="log loss curves and a sample prediction to a Rerun recording")
@@ -112,6 +114,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         "model's, scores written into RUN_DIR) on --test-split-part (default "
                         "test) of --split (default the run's)")
     add_progress_option(r, help="no progress bars")
+    p = parser.add_argument_group("data-parallel training (docs/distributed-training.md)")
+    p.add_argument("--nproc", type=int, default=None,
+                   help="ranks to start on this machine (default 1; leave it out under "
+                        "torchrun): --batch-size is the global batch, split over them")
+    p.add_argument("--shards", type=int, default=None,
+                   help="shard files of the grid store (default 1: one file)")
+    p.add_argument("--sampling", choices=("global", "shard"), default=None,
+                   help="data order over the ranks: global (default: the single-process "
+                        "order, split) or shard (each rank reads only its shards)")
     parser.set_defaults(handler=run)
 
 
@@ -242,6 +253,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         out = train(config, resume=args.resume, progress=progress,
                     on_epoch=lambda record: say(args, epoch_line(record)))
+    if out.rank:  # another rank of a torchrun run: rank 0 reports
+        return 0
     for note in out.notes:
         print(f"hapdata train: note: {note}", file=sys.stderr)
     lines = [f"{out.runtime}: {out.epochs_done} epoch(s) on {len(out.parts.train)} episodes "

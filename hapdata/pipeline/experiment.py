@@ -42,6 +42,12 @@ REAL_PLANNER: dict[str, Any] = {"prediction_scale": "max", "alpha": 30.0}
 """How FCN+RRT* plans on the real demonstrations by default (``reproduce upo-real``): the
 prediction divided by its maximum, α = 30. Chosen on validation folds carved from set1's
 learning bags (docs/results.md); the paper's planner is ``raw``, α = 3."""
+REAL_TRAINING: dict[str, Any] = {"init_from": "pretrained:synthetic-paper", "patience": 8}
+"""How the FCN trains on the real demonstrations by default (``reproduce upo-real``): from
+hapdata's shipped synthetic pretraining, stopped 8 epochs after the best validation loss.
+Chosen on the validation bags carved from set1's and set2's learning parts
+(docs/results.md); the paper trains from random weights for 80 epochs
+(``--init-from none --patience 0``)."""
 
 
 @dataclass(frozen=True)
@@ -121,6 +127,12 @@ class RunOptions:
     """Epochs of the medirl objective (docs/medirl.md)."""
     medirl_iterations: PositiveInt = 5000
     """RRT* iterations per learning plan of the medirl objective (docs/medirl.md)."""
+    patience: NonNegativeInt = 0
+    """Stop training this many epochs after the best validation loss (0: never, as the
+    paper)."""
+    init_from: str = ""
+    """Weights the FCN starts from: a run folder, a published ``.h5`` or shipped weights
+    (``pretrained:<name>``); '' : random, as the paper."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -129,8 +141,11 @@ class RunOptions:
                                    "plan are both 0", "RunOptions")
 
     def train_params(self) -> dict[str, Any]:
+        """The training step's parameters (no empty ``init_from`` nor zero ``patience``, so
+        the paper's runs keep the digests of their finished steps)."""
         return {k: v for k, v in asdict(self).items()
-                if k in ("epochs", "batch_size", "val_fraction", "seed", "device")}
+                if k in ("epochs", "batch_size", "val_fraction", "seed", "device")
+                or (k in ("init_from", "patience") and v)}
 
     def irl_params(self) -> dict[str, Any]:
         return {k: v for k, v in asdict(self).items()
@@ -202,6 +217,20 @@ def _weights_digest(run_dir: Path) -> str:
     return str(data.get("weights_sha256", ""))
 
 
+def _init_digest(spec: str) -> str:
+    """The identity of the weights a training starts from (a file's SHA-256, or a run's
+    weights hash)."""
+    from hapdata.train import resolve_model_path
+
+    path = resolve_model_path(spec)
+    if path.is_file():
+        return file_digest(path)
+    if not (path / "best.json").is_file():
+        raise ConfigError(f"--init-from {spec}: no such model (a run folder with best.json, "
+                          f"a published .h5 or pretrained:<name>)")
+    return _weights_digest(path)
+
+
 def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                options: RunOptions, upstream: str) -> StepRecord:
     """Train the FCN of ``test_set`` on the learning part of ``split`` (resuming a run
@@ -221,7 +250,8 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                              batch_size=options.batch_size, seed=options.seed,
                              device=options.device,  # type: ignore[arg-type]
                              threads=options.threads, val_fraction=options.val_fraction,
-                             val_part=NO_PART if empty_val else "")
+                             val_part=NO_PART if empty_val else "",
+                             init_from=options.init_from, patience=options.patience)
         resume = (run_dir / "config.json").is_file()
         result = train(config, resume=resume, progress=options.progress,
                        on_epoch=lambda e: steps.say(
@@ -236,8 +266,10 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                 "test_episodes": len(result.parts.test), "test_mse": test.get("mse"),
                 "runtime": result.runtime, "weights_sha256": _weights_digest(run_dir)}
 
-    return steps.run(f"train-{test_set}",
-                     {"split": split, "upstream": upstream, **options.train_params()}, work,
+    params: dict[str, Any] = {"split": split, "upstream": upstream, **options.train_params()}
+    if options.init_from:  # new starting weights under the same name re-run the training
+        params["init_sha256"] = _init_digest(options.init_from)
+    return steps.run(f"train-{test_set}", params, work,
                      expect=[run_dir / "best.json", run_dir / "best.safetensors"])
 
 

@@ -185,9 +185,9 @@ def cost_model_bias(model: str | os.PathLike[str]) -> float:
 @functools.lru_cache(maxsize=2)
 def predictor(run_dir: str, device: str) -> Predictor:
     """The model of a run directory, loaded once per process (workers plan many episodes)."""
-    from hapdata.train import load_model  # torch is imported only when a model is used
+    from hapdata.train import load_predictor  # torch is imported only when a model is used
 
-    model: Predictor = load_model(run_dir, device=device)
+    model: Predictor = load_predictor(run_dir, device=device)
     return model
 
 
@@ -295,5 +295,5 @@ def plan_episodes(paths: list[str | os.PathLike[str]], options: PlanOptions, *,
               f"model {options.model}" if options.model is not None else "no model")
     fn = functools.partial(plan_episode, options=options)
     return run_batch(fn, files, workers=workers, executor=executor, address=address,
-                     desc="plan", progress=progress)
+                     desc="plan", progress=progress, shared_dir=options.out_dir)
 

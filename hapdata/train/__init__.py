@@ -1,6 +1,6 @@
 """hapdata.train: the authors' FCN (MSFCN8) and its variants, trained on episode grids.
 
-``train(TrainConfig(...))`` runs ``hapdata train``: a memory-mapped grid store built once
+``train(TrainConfig(...))`` runs ``hapdata train``: a fixed-record grid store built once
 per set of episode files (:mod:`~hapdata.train.store`), on-the-fly encodings
 (:mod:`~hapdata.train.encoding`), per-epoch validation, ``metrics.csv`` and ``loss.png``,
 ``best``/``last`` checkpoints in safetensors + JSON (:mod:`~hapdata.train.checkpoint`,
@@ -19,12 +19,14 @@ from hapdata.train.checkpoint import Checkpoint, load_checkpoint, save_checkpoin
 from hapdata.train.config import ModelConfig, TrainConfig, load_config, save_config
 from hapdata.train.data import GridDataset, Parts, carve_validation, resolve_parts
 from hapdata.train.encoding import ENCODING_NAMES, GridEncoder, encoding_channels
+from hapdata.train.ensemble import Ensemble, write_ensemble
 from hapdata.train.evaluation import EvalResult, evaluate
 from hapdata.train.medirl import COST_RANGE, MedirlConfig
 from hapdata.train.medirl.trainer import VisitationPlanner, cost_maps, train_medirl
 from hapdata.train.model import MSFCN8, build_model, parameter_count
 from hapdata.train.onnx_export import export_onnx
-from hapdata.train.predictor import Predictor, load_model
+from hapdata.train.predictor import Predictor, load_model, load_predictor
+from hapdata.train.pretrained import model_card, pretrained_names, resolve_model_path
 from hapdata.train.store import GridStore, open_store
 from hapdata.train.trainer import EpochRecord, TrainResult, train
 
@@ -33,6 +35,7 @@ __all__ = [
     "ENCODING_NAMES",
     "MSFCN8",
     "Checkpoint",
+    "Ensemble",
     "EpochRecord",
     "EvalResult",
     "GridDataset",
@@ -56,11 +59,16 @@ __all__ = [
     "load_checkpoint",
     "load_config",
     "load_model",
+    "load_predictor",
+    "model_card",
     "open_store",
     "parameter_count",
+    "pretrained_names",
+    "resolve_model_path",
     "resolve_parts",
     "save_checkpoint",
     "save_config",
     "train",
     "train_medirl",
+    "write_ensemble",
 ]

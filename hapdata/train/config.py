@@ -36,12 +36,14 @@ Loss = Literal["mse", "bce", "dice"]
 DeviceChoice = Literal["auto", "cpu", "cuda"]
 Precision = Literal["auto", "fp32", "bf16", "fp16"]
 Objective = Literal["fcn", "medirl"]
+Sampling = Literal["global", "shard"]
 
 HEADS: tuple[str, ...] = get_args(Head)
 LOSSES: tuple[str, ...] = get_args(Loss)
 DEVICES: tuple[str, ...] = get_args(DeviceChoice)
 PRECISIONS: tuple[str, ...] = get_args(Precision)
 OBJECTIVES: tuple[str, ...] = get_args(Objective)
+SAMPLINGS: tuple[str, ...] = get_args(Sampling)
 POOL_ORIGINS = (0, -1)
 
 MODEL_DOWNSAMPLE = 8
@@ -125,8 +127,10 @@ class TrainConfig:
     device: DeviceChoice = "auto"
     """``auto`` (CUDA when available), ``cpu`` or ``cuda``."""
     precision: Precision = "auto"
-    """``auto`` (fp32 on CPU; bf16 autocast on a GPU that has it, else fp16 with a gradient
-    scaler), or one of ``fp32``, ``bf16``, ``fp16`` explicitly."""
+    """``auto`` (on CPU: bf16 autocast where the CPU has bf16 units, AMX-BF16 or
+    AVX512-BF16, else fp32; on a GPU: bf16 autocast where it has it, else fp16 with a
+    gradient scaler), or one of ``fp32``, ``bf16``, ``fp16`` explicitly
+    (:mod:`hapdata.train.runtime`)."""
     channels_last: bool = True
     """Keep activations in NHWC memory format (faster convolutions on CPU and GPU)."""
     threads: NonNegativeInt = 0
@@ -150,6 +154,16 @@ class TrainConfig:
     """A run folder whose best weights start this run (fine-tuning, e.g. a model trained on
     synthetic episodes refined on real ones; '' : fresh weights). Its network must be the
     same; the optimiser starts fresh."""
+    nproc: PositiveInt = 1
+    """Data-parallel ranks to start on this machine (``--nproc``), over which ``batch_size``
+    (the global batch) is split; 1: this process alone, or the ranks ``torchrun`` started
+    (docs/distributed-training.md)."""
+    shards: PositiveInt = 1
+    """Shard files of the grid store (1: one file; :mod:`hapdata.train.store`)."""
+    sampling: Sampling = "global"
+    """Data order of a distributed run: ``global`` (the single-process order, each global
+    batch split over the ranks) or ``shard`` (each rank reads only its shards of the store;
+    :mod:`hapdata.train.sampling`)."""
 
     def __post_init__(self) -> None:
         check_fields(self)

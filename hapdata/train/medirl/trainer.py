@@ -162,6 +162,9 @@ def train_medirl(config: TrainConfig, planner: VisitationPlanner, *, resume: boo
         # a network that is not the bottleneck: kept to the tested path)
         raise ConfigError("--objective medirl trains on the CPU in fp32 (--device cpu "
                           "--precision fp32)")
+    if config.nproc > 1:
+        raise ConfigError("--objective medirl trains in one process (its planning workers are "
+                          "the parallel part): --nproc 1")
     channels = encoding_channels(config.encoding)
     if config.model.in_channels != channels:
         raise ConfigError(f"--encoding {config.encoding} has {channels} channel(s), the model "
