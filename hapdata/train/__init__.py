@@ -5,6 +5,8 @@ per set of episode files (:mod:`~hapdata.train.store`), on-the-fly encodings
 (:mod:`~hapdata.train.encoding`), per-epoch validation, ``metrics.csv`` and ``loss.png``,
 ``best``/``last`` checkpoints in safetensors + JSON (:mod:`~hapdata.train.checkpoint`,
 never unpickled), exact resume. ``evaluate(run_dir, part)`` scores a run on a split part;
+``train_medirl(config, planner)`` learns a cost map through a planner instead (deep
+maximum-entropy IRL, :mod:`~hapdata.train.medirl`, docs/medirl.md).
 ``load_model(run_dir)`` gives a :class:`Predictor` whose ``predict(grid_u8)`` returns a
 :class:`~hapdata.results.PredictionGrid`; ``export_onnx(run_dir, out)`` writes ONNX.
 
@@ -19,6 +21,8 @@ from hapdata.train.data import GridDataset, Parts, carve_validation, resolve_par
 from hapdata.train.encoding import ENCODING_NAMES, GridEncoder, encoding_channels
 from hapdata.train.ensemble import Ensemble, write_ensemble
 from hapdata.train.evaluation import EvalResult, evaluate
+from hapdata.train.medirl import COST_RANGE, MedirlConfig
+from hapdata.train.medirl.trainer import VisitationPlanner, cost_maps, train_medirl
 from hapdata.train.model import MSFCN8, build_model, parameter_count
 from hapdata.train.onnx_export import export_onnx
 from hapdata.train.predictor import Predictor, load_model, load_predictor
@@ -27,6 +31,7 @@ from hapdata.train.store import GridStore, open_store
 from hapdata.train.trainer import EpochRecord, TrainResult, train
 
 __all__ = [
+    "COST_RANGE",
     "ENCODING_NAMES",
     "MSFCN8",
     "Checkpoint",
@@ -36,15 +41,18 @@ __all__ = [
     "GridDataset",
     "GridEncoder",
     "GridStore",
+    "MedirlConfig",
     "ModelConfig",
     "Parts",
     "Predictor",
     "TrainConfig",
     "TrainResult",
     "TrainingDivergedError",
+    "VisitationPlanner",
     "build_model",
     "carve_validation",
     "conv_macs",
+    "cost_maps",
     "encoding_channels",
     "evaluate",
     "export_onnx",
@@ -61,5 +69,6 @@ __all__ = [
     "save_checkpoint",
     "save_config",
     "train",
+    "train_medirl",
     "write_ensemble",
 ]

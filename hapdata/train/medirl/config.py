@@ -1,0 +1,63 @@
+"""The settings of the deep maximum-entropy IRL objective (``hapdata train --objective medirl``).
+
+:class:`MedirlConfig` is a field of :class:`~hapdata.train.config.TrainConfig` (``medirl``),
+saved with the run; it only matters when the run's ``objective`` is ``medirl``. What each
+setting does, and why the defaults are what they are: docs/medirl.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from hapdata.config import (
+    Fraction,
+    NonNegative,
+    PositiveInt,
+    check_fields,
+    from_mapping,
+    to_mapping,
+)
+
+COST_RANGE = 10.0
+"""The cost head's map is ``1 + COST_RANGE · sigmoid(z − mean z)`` per metre, in (1, 11) (the
+logits centred per map: measured without, on set2 every cell drifted to 11 within 6 epochs
+and the gradient died in the sigmoid's flat end, docs/medirl.md): a floor of 1
+keeps every metre priced (RRT*'s rewiring needs positive edge costs, and of two ways along
+cheap cells the shorter wins), and the bound keeps the maximum-entropy gradient from driving
+the contrast without limit where the planner cannot follow the demonstration (measured with
+an unbounded, mean-normalised softplus head on set1: validation μ 0.40 m after 6 epochs,
+1.1 m after 16, docs/medirl.md)."""
+
+
+@dataclass(frozen=True)
+class MedirlConfig:
+    """How the planner in the loop plans (the network is ``TrainConfig.model``, with the
+    ``cost`` head)."""
+
+    repetitions: PositiveInt = 2
+    """RRT* paths planned per sample and step on the current cost map (``K``; RRT_MEDIRL's
+    ``N_REP_NET`` is 2); their mean visitation is subtracted from the demonstration's."""
+    iterations: PositiveInt = 5000
+    """RRT* iterations of every learning plan (an iteration limit: reproducible plans)."""
+    val_iterations: PositiveInt = 10000
+    """RRT* iterations of the validation plans (one per validation sample and epoch, the same
+    seed every epoch, so validation μ compares cost maps, not luck)."""
+    bias: Fraction = 0.5
+    """Share of the learning and validation plans' samples drawn from the cost map's cheap
+    cells (density ``(max c − c) / (max c − min c)``, as ``hapdata plan --model RUN --bias``
+    draws them): uniform RRT* at a few thousand iterations seldom finds a narrow cheap
+    corridor, and a gradient from plans that cannot follow the map is noise."""
+    robot_radius_m: NonNegative = 0.20
+    """Robot radius of the collision check, metres (``hapdata plan``'s default)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = to_mapping(self)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: object) -> MedirlConfig:
+        return from_mapping(cls, data)
