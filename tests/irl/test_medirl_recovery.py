@@ -34,7 +34,8 @@ def test_spearman_is_a_rank_correlation() -> None:
 @pytest.mark.slow
 @pytest.mark.xfail(reason="not met yet: the learned map plans no closer than length (small: "
                           "0.418 vs 0.395 m, true cost 0.321; benchmark 60/20: 0.467 vs "
-                          "0.475, true cost 0.099), docs/medirl.md", strict=False)
+                          "0.475, true cost 0.099), docs/medirl.md", strict=False,
+                   raises=AssertionError)  # a crash still fails
 def test_learned_cost_map_plans_like_the_true_cost(tmp_path: Path) -> None:
     options = MedirlCheckOptions(learning=24, test=8, expert_iterations=5000,
                                  test_iterations=5000, test_repetitions=1,
