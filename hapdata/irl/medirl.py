@@ -1,6 +1,6 @@
 """The planner in the loop of deep maximum-entropy IRL (``hapdata train --objective medirl``).
 
-:func:`fit_medirl` trains a cost-map network (:func:`hapdata.train.medirl.train_medirl`, the
+:func:`fit_medirl` trains a cost-map network (:func:`hapdata.train.medirl.trainer.train_medirl`, the
 torch side) with :class:`RRTStarVisitations` planning for it: each call plans, for every
 sample, RRT* paths on the sample's cost map through the executor (one task per sample, on a
 :class:`~hapdata.executor.WorkerPool` that lives as long as the run) and rasterises each path
@@ -82,7 +82,10 @@ class Visits:
 
 
 @dataclass(frozen=True)
-class _Sample:
+class Sample:
+    """One demonstration as the learner plans on it: its planning problem, its path (None
+    if it has none) and its grid."""
+
     problem: PlanningProblem
     demo_xy_m: FloatArray | None
     grid: GridSpec
@@ -90,17 +93,17 @@ class _Sample:
 
 
 @functools.lru_cache(maxsize=1024)
-def _read(file: str, size: int, mtime_ns: int) -> _Sample:  # noqa: ARG001 (the cache's key)
+def _read(file: str, size: int, mtime_ns: int) -> Sample:  # noqa: ARG001 (the cache's key)
     path = Path(file)
     episode = read_episode(path, frames=False)
     try:
         problem = problem_from_episode(episode)
     except (ConfigError, ValueError) as exc:
         raise PlanError(path, f"cannot build the planning problem: {exc}") from exc
-    return _Sample(problem, demonstration_path(episode), episode.grid, episode.style)
+    return Sample(problem, demonstration_path(episode), episode.grid, episode.style)
 
 
-def load_sample(episode_file: str) -> _Sample:
+def load_sample(episode_file: str) -> Sample:
     """The planning problem, demonstration and raster geometry of an episode file, kept per
     process (keyed by path, size and modification time: workers plan on the same samples
     every epoch)."""
@@ -144,7 +147,7 @@ def plan_visits(task: VisitTask) -> Visits:
 
 
 class RRTStarVisitations:
-    """:class:`hapdata.train.medirl.VisitationPlanner` on a :class:`WorkerPool`."""
+    """:class:`hapdata.train.medirl.trainer.VisitationPlanner` on a :class:`WorkerPool`."""
 
     def __init__(self, pool: WorkerPool, robot_radius_m: float,
                  progress: ProgressMode = "never") -> None:

@@ -163,7 +163,7 @@ def cost_map_problem_inputs(cost: PredictionGrid, bias: float
                             ) -> tuple[PredictionGrid | None, npt.NDArray[np.float64]]:
     """A learned cost map's sampling density (``(max c − c) / (max c − min c)``, 1 on the
     cheapest cells, 0 on the dearest, when ``bias`` > 0; else None) and its cost grid
-    (float64, at least :data:`~hapdata.plan.MIN_CELL_COST`)."""
+    (float64, at least :data:`~hapdata.plan.cost.MIN_CELL_COST`)."""
     c = np.maximum(cost.values.astype(np.float64), MIN_CELL_COST)
     density = None
     if bias > 0:
