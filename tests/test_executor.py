@@ -301,9 +301,12 @@ def test_a_worker_pool_keeps_its_processes_across_batches() -> None:
         pids = [set(run_batch(jobs.pid, range(8), pool=pool, progress="never").done)
                 for _ in range(3)]
     assert _normalised(first) == _expected_fail_some(N_ITEMS)
-    assert os.getpid() not in pids[0]
-    assert pids[0] == pids[1] == pids[2]  # the same processes served every batch
-    assert _wait_dead(sorted(pids[0])) == []  # and stopped with the pool
+    served = set().union(*pids)
+    assert os.getpid() not in served
+    # The same two processes served every batch (which of them takes the tiny jobs of one
+    # batch is up to the scheduler: a pool made anew per batch would show 3 pids or more).
+    assert len(served) <= 2
+    assert _wait_dead(sorted(served)) == []  # and stopped with the pool
 
 
 def test_a_worker_pool_replaces_a_dead_worker_and_goes_on() -> None:
