@@ -12,10 +12,17 @@ at full size, and the time of an epoch against an FCN epoch on the same data.
   time waiting for plans, and the ratio to the FCN epoch. Run it on a quiet machine, under
   ``flock /tmp/hapdata-cpu.lock`` where others share it.
 
+- ``freemap``: the loop without the network, on the check's held-out demonstrations: a free
+  cost map per demonstration, descended ``--steps`` times along the trainer's surrogate
+  gradient (two plans per step), against RRT* on a flat and on the true cost. It shows
+  whether the planner in the loop and the gradient can bring the plans onto a demonstration
+  at all (they can: a network that fails the check fails to generalise, not to follow).
+
 - ``figure``: a learned cost map next to its input grid and the demonstration, with the plan
   RRT* makes on it (``--run RUN --episode FILE -o docs/img/medirl_costmap.png``).
 
     python -P benchmarks/medirl.py check [--learning 120] [--test 30] [--epochs 30]
+    python -P benchmarks/medirl.py freemap [--learning 60] [--test 20] [--steps 25]
     python -P benchmarks/medirl.py figure --run runs/medirl-set1 --episode E.mcap -o OUT.png
     python -P benchmarks/medirl.py speed --dataset episodes/upo --split set1 \\
         [--iterations 2000,5000,10000] [--workers 2]
@@ -48,6 +55,56 @@ def check(args: argparse.Namespace, root: Path) -> None:
           f"{r.mu_uniform_m:.3f} | {r.spearman:.3f} | {r.learn_seconds:.0f} | "
           f"{'yes' if r.passed() else 'no'} |")
     print(f"(whole check {time.perf_counter() - t0:.0f} s)")
+
+
+def freemap(args: argparse.Namespace, root: Path) -> None:
+    import numpy as np
+    import torch
+
+    from hapdata.dataset import load_index, load_split
+    from hapdata.irl.demos import load_demonstration
+    from hapdata.irl.medirl import VisitTask, load_sample, plan_visits, visitation_grid
+    from hapdata.irl.plans import PlanSettings, cost_grid
+    from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
+    from hapdata.train.medirl.trainer import surrogate_loss
+
+    dataset = make_demonstrations(root / "episodes", RecoveryOptions(
+        learning=args.learning, test=args.test, seed=args.seed, expert_iterations=10000,
+        robot_radius_m=0.2), workers=args.workers,
+        progress="never")
+    index = load_index(dataset)
+    by_id = dict(zip(index["episode_id"].astype(str), index["file"].astype(str), strict=True))
+    t0 = time.perf_counter()
+    mus: dict[str, list[float]] = {"flat": [], "true": [], "free": []}
+    for i, e in enumerate(sorted(load_split(dataset, SPLIT)["test"])):
+        f = str(dataset / by_id[e])
+        sample = load_sample(f)
+        assert sample.demo_xy_m is not None
+        demo = torch.from_numpy(visitation_grid(sample.demo_xy_m, sample.grid, sample.style))
+        true_c = cost_grid(load_demonstration(f), TRUE_WEIGHTS,
+                           PlanSettings(10000, 0.2)).astype(np.float32)
+        seeds = (7919 * i, 7919 * i + 1)
+        cost = np.full(sample.grid.shape, 6.0, np.float32)
+        for name, c, bias in (("flat", cost, 0.5), ("true", true_c, 0.0)):
+            mus[name].append(plan_visits(VisitTask(f, c, seeds, 10000, 0.2, measure=True,
+                                                   bias=bias)).mu_m)
+        for k in range(args.steps):
+            v = plan_visits(VisitTask(f, cost, (100 + 2 * k, 101 + 2 * k), 5000, 0.2,
+                                      bias=0.5))
+            t = torch.from_numpy(cost)[None].requires_grad_()
+            surrogate_loss(t, demo[None], torch.from_numpy(v.visitation)[None],
+                           torch.tensor([v.solved])).backward()  # type: ignore[no-untyped-call]
+            assert t.grad is not None
+            cost = np.clip(cost - float(demo.sum()) * t.grad[0].numpy(), 1, 11).astype(
+                np.float32)
+        mus["free"].append(plan_visits(VisitTask(f, cost, seeds, 10000, 0.2, measure=True,
+                                                 bias=0.5)).mu_m)
+    print("| held-out demonstrations | steps | μ flat, m | μ true cost, m | μ free map, m |")
+    print("|---|---|---|---|---|")
+    m = {k: float(np.nanmean(v)) for k, v in mus.items()}
+    print(f"| {args.test} | {args.steps} | {m['flat']:.3f} | {m['true']:.3f} | "
+          f"{m['free']:.3f} |")
+    print(f"({time.perf_counter() - t0:.0f} s)")
 
 
 def speed(args: argparse.Namespace, root: Path) -> None:
@@ -132,19 +189,25 @@ def main() -> None:
     s.add_argument("--iterations", default="2000,5000,10000")
     s.add_argument("--plans", type=int, default=2)
     s.add_argument("--threads", type=int, default=1)
+    m = sub.add_parser("freemap")
+    m.add_argument("--learning", type=int, default=60)
+    m.add_argument("--test", type=int, default=20)
+    m.add_argument("--steps", type=int, default=25)
+    m.add_argument("--seed", type=int, default=0)
     f = sub.add_parser("figure")
     f.add_argument("--run", type=Path, required=True)
     f.add_argument("--episode", type=Path, required=True)
     f.add_argument("--bias", type=float, default=0.5)
     f.add_argument("-o", "--out", type=Path, required=True)
-    for p in (c, s, f):
+    for p in (c, s, m, f):
         p.add_argument("--workers", type=int, default=2)
         p.add_argument("--root", type=Path, default=None)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         root = args.root or Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
-        {"check": check, "speed": speed, "figure": figure}[args.what](args, root)
+        jobs = {"check": check, "speed": speed, "freemap": freemap, "figure": figure}
+        jobs[args.what](args, root)
 
 
 if __name__ == "__main__":

@@ -57,6 +57,46 @@ def test_a_cheap_corridor_draws_the_plans_into_it(dataset: Path) -> None:
     assert float((corridor.visitation * label).sum()) > 0.5 * float(corridor.visitation.sum())
 
 
+def _descend_free_map(f: Path, steps: int, sign: float) -> tuple[float, float]:
+    """μ on a flat map and after ``steps`` of gradient descent of the trainer's surrogate on a
+    free cost map (no network) of episode ``f``; ``sign`` -1 ascends instead."""
+    import torch
+
+    from hapdata.train.medirl.trainer import surrogate_loss
+
+    episode = read_episode(f, frames=False)
+    demo = torch.from_numpy((episode.label_grid > 127).astype(np.float32))[None]
+    cost = np.full(episode.grid.shape, 6.0, np.float32)
+    flat = plan_visits(VisitTask(str(f), cost, (1, 2), 5000, 0.2, measure=True, bias=0.5))
+    for k in range(steps):
+        visits = plan_visits(VisitTask(str(f), cost, (10 + 2 * k, 11 + 2 * k), 5000, 0.2,
+                                       bias=0.5))
+        c = torch.from_numpy(cost)[None].requires_grad_()
+        surrogate_loss(c, demo, torch.from_numpy(visits.visitation)[None],
+                       torch.tensor([visits.solved])).backward()  # type: ignore[no-untyped-call]
+        assert c.grad is not None
+        # a step of about one cost unit on the cells where the two visitations differ
+        step = float(demo.sum()) * c.grad[0].numpy()
+        cost = np.clip(cost - sign * step, 1.0, 11.0).astype(np.float32)
+    final = plan_visits(VisitTask(str(f), cost, (1, 2), 5000, 0.2, measure=True, bias=0.5))
+    return flat.mu_m, final.mu_m
+
+
+def test_the_surrogate_gradient_through_the_planner_recovers_a_demonstration(
+        dataset: Path) -> None:
+    # The loop without the network: descending the surrogate on a free cost map (cheaper where
+    # the demonstration went, dearer where the plans went) brings the plans onto the
+    # demonstration; ascending it drives them away. (Measured on these scenes: μ 0.19 / 0.14 m
+    # flat, 0.073 / 0.065 m after 15 steps, 0.23 m ascending; on the medirl check's scenes
+    # 0.22-0.49 m flat, under 0.06 m after 25 steps: the planner in the loop and the gradient
+    # are sound, and what the check misses is the network's generalisation, docs/medirl.md.)
+    for f in _files(dataset)[:2]:
+        flat, learned = _descend_free_map(f, 15, 1.0)
+        assert learned < 0.6 * flat, (f.name, flat, learned)
+    flat, wrong = _descend_free_map(_files(dataset)[0], 15, -1.0)
+    assert wrong > flat
+
+
 def test_run_folder_resume_and_plan_on_the_cost_map(dataset: Path, tmp_path: Path) -> None:
     full = fit_medirl(medirl_config(dataset, tmp_path / "full"), workers=1, progress="never")
     assert full.epochs_done == 2
