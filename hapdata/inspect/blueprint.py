@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import rerun.blueprint as rrb
 
 from hapdata.inspect import entities as ent
+from hapdata.inspect.run import CHARTS
 
 FOV_RATIO = 1.04
 """Height of the scene seen by a top-down view, per metre of eye height (Rerun 0.41's
@@ -58,6 +59,10 @@ class Contents:
     """The names among :attr:`plans` that have a prediction in some slot."""
     runs: tuple[tuple[str, tuple[str, ...]], ...] = ()
     """``(run name, sample titles)`` per training run."""
+    run_charts: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = ()
+    """``(run name, its charts' (metric, label))`` where a run's charts are not the FCN's
+    loss and MSE (a medirl run: validation μ and visitation MSE, whose samples are cost
+    maps)."""
 
 
 SAMPLE_HEIGHT_M = 11.4
@@ -100,6 +105,13 @@ TOP_SHARE = 0.6
 """Share of the screen's height of the episodes' top row."""
 
 
+def _prediction_kind(plan: str) -> str:
+    """What a plan's prediction view shows: a learned cost map for a plan on one
+    (:func:`hapdata.inspect.result.result_name` names it ``..._costmap...``), else the
+    network's predicted path grid."""
+    return "Cost map" if "costmap" in plan else "Prediction"
+
+
 def _episode_views(c: Contents, prefix: str) -> rrb.Container:
     predictions = [p for p in c.plans if p in c.predictions]
     beside = predictions if len(predictions) <= MAX_SIDE_BY_SIDE else []
@@ -116,7 +128,7 @@ def _episode_views(c: Contents, prefix: str) -> rrb.Container:
         _inc(prefix, ent.INPUT_GRID), *scene, _inc(prefix, f"{ent.PLANS}/{name}/tree"),
         _inc(prefix, f"{ent.PLANS}/{name}/path")], aspect) for name in c.plans]
     pixels = rrb.Spatial2DView(origin=ent.join(prefix, "grids"), name="Input grid (pixels)")
-    pred_views = [_top_down(f"Prediction: {name} (scaled to its range)", [
+    pred_views = [_top_down(f"{_prediction_kind(name)}: {name} (scaled to its range)", [
         _inc(prefix, f"{ent.PLANS}/{name}/prediction"),
         _inc(prefix, f"{ent.PLANS}/{name}/legend"),
         _inc(prefix, f"{ent.PLANS}/{name}/path"), *scene], aspect) for name in predictions]
@@ -174,7 +186,10 @@ def _per_episode(c: Contents, prefix: str) -> rrb.Container:
     return rrb.Grid(*views, grid_columns=3, name="Stats per episode")
 
 
-def _run_view(prefix: str, run: str, samples: Sequence[str]) -> rrb.Container:
+def _run_view(prefix: str, run: str, samples: Sequence[str],
+              charts: Sequence[tuple[str, str]] = CHARTS) -> rrb.Container:
+    cost_map = tuple(charts) != CHARTS  # (a medirl run: its samples are cost maps)
+
     def chart(metric: str, title: str) -> rrb.Tabs:
         return rrb.Tabs(
             rrb.Spatial2DView(origin=ent.run_entity(prefix, run, f"charts/{metric}"),
@@ -183,7 +198,7 @@ def _run_view(prefix: str, run: str, samples: Sequence[str]) -> rrb.Container:
                                name=f"{title} (interactive, timeline 'epoch')"))
 
     curves = rrb.Horizontal(
-        chart("loss", "Loss"), chart("mse", "MSE"),
+        *(chart(metric, label[:1].upper() + label[1:]) for metric, label in charts),
         rrb.TextDocumentView(origin=ent.run_entity(prefix, run, "summary"), name="Run"),
         column_shares=[1.0, 1.0, 0.8])
     if not samples:
@@ -196,7 +211,7 @@ def _run_view(prefix: str, run: str, samples: Sequence[str]) -> rrb.Container:
         marks = [f"+ {base}/path/**", f"+ {base}/scene/**"]
         inputs.append(_top_down(f"Input: {title}", [f"+ {base}/input/**", *marks], aspect,
                                 needed_height_m=SAMPLE_HEIGHT_M, centre_y_m=-0.3))
-        predictions.append(_top_down(f"Prediction: {title}",
+        predictions.append(_top_down(f"{'Cost map' if cost_map else 'Prediction'}: {title}",
                                      [f"+ {base}/prediction/**", *marks], aspect,
                                      needed_height_m=SAMPLE_HEIGHT_M, centre_y_m=-0.3))
     return rrb.Vertical(curves, rrb.Grid(*inputs, *predictions, grid_columns=n),
@@ -212,7 +227,9 @@ def default_blueprint(contents: Contents, *, prefix: str = "") -> rrb.Blueprint:
     tabs: list[rrb.Container | rrb.View] = []
     if contents.episodes:
         tabs.append(_episode_views(contents, prefix))
-    tabs.extend(_run_view(prefix, run, titles) for run, titles in contents.runs)
+    charts = dict(contents.run_charts)
+    tabs.extend(_run_view(prefix, run, titles, charts.get(run, CHARTS))
+                for run, titles in contents.runs)
     timeline = ent.TIME_TIMELINE if contents.episodes else ent.EPOCH_TIMELINE
     root: Sequence[rrb.Container | rrb.View] = tabs if len(tabs) == 1 else [rrb.Tabs(*tabs)]
     return rrb.Blueprint(*root, rrb.TimePanel(state="collapsed", timeline=timeline,

@@ -77,6 +77,8 @@ class Logged:
     """A result's measured values (μ, social metrics, stats), by name; {} otherwise."""
     titles: tuple[str, ...] = ()
     """A run's sample predictions, as their views name them (``<episode id> (MSE x)``)."""
+    charts: tuple[tuple[str, str], ...] = ()
+    """A run's per-epoch charts, ``(metric, label)`` (``runs/<run>/charts/<metric>``)."""
 
 
 class Sender:

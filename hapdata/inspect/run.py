@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -44,30 +45,47 @@ from hapdata.references import resolve_entry
 
 CHARTS: tuple[tuple[str, str], ...] = (("loss", "loss"), ("mse", "MSE"))
 """The per-epoch charts: metric (``train_X``/``val_X`` columns) and its axis label."""
+MEDIRL_CHARTS: tuple[tuple[str, str], ...] = (
+    ("mu_m", "validation μ to the demonstration (m)"), ("mse", "visitation MSE"))
+"""A medirl run's charts (its validation loss is μ, its training loss a surrogate whose level
+means nothing; its MSE compares the plans' visitation with the demonstration's)."""
+MEDIRL_COLUMNS = {"train_loss": "train_surrogate", "val_loss": "val_mu_m"}
+"""A medirl ``history.csv``'s columns under the names that say what they hold."""
 CHART_SIZE = (560, 300)
 METRICS_FILE = "metrics.csv"
+HISTORY_FILE = "history.csv"
+"""A medirl run's per-epoch table in place of ``metrics.csv`` (hapdata.train.medirl.history)."""
 CONFIG_FILE = "config.json"
 BEST_FILE = "best.json"
 
 
 def is_run_dir(path: Path) -> bool:
-    """Whether ``path`` looks like a training run directory (``metrics.csv`` and
-    ``config.json`` in it)."""
-    return (path / METRICS_FILE).is_file() and (path / CONFIG_FILE).is_file()
+    """Whether ``path`` looks like a training run directory (``config.json`` and
+    ``metrics.csv``, or a medirl run's ``history.csv``, in it)."""
+    return ((path / METRICS_FILE).is_file() or (path / HISTORY_FILE).is_file()) \
+        and (path / CONFIG_FILE).is_file()
 
 
 @dataclass(frozen=True)
 class RunCurves:
-    """The per-epoch columns of ``metrics.csv``."""
+    """The per-epoch columns of ``metrics.csv`` (or of a medirl run's ``history.csv``)."""
 
     epochs: np.ndarray
     columns: dict[str, np.ndarray] = field(default_factory=dict)
     """Column name -> values, one per epoch (NaN where the table says ``nan``)."""
+    medirl: bool = False
+    """A cost-map run (``hapdata train --objective medirl``): its columns renamed by
+    :data:`MEDIRL_COLUMNS`, its charts :data:`MEDIRL_CHARTS`."""
+
+    @property
+    def charts(self) -> tuple[tuple[str, str], ...]:
+        return MEDIRL_CHARTS if self.medirl else CHARTS
 
 
 def read_curves(run_dir: Path) -> RunCurves:
     """The per-epoch table of a run (``FileError`` naming the file if unreadable)."""
-    path = run_dir / METRICS_FILE
+    medirl = not (run_dir / METRICS_FILE).is_file() and (run_dir / HISTORY_FILE).is_file()
+    path = run_dir / (HISTORY_FILE if medirl else METRICS_FILE)
     try:
         with path.open(encoding="utf-8", newline="") as f:
             reader = csv.DictReader(f)
@@ -80,8 +98,9 @@ def read_curves(run_dir: Path) -> RunCurves:
     if "epoch" not in names:
         raise FileError(path, f"not a hapdata metrics table (no 'epoch' column: {names})")
     epochs = np.array([r["epoch"] for r in rows], np.int64)
-    cols = {n: np.array([r[n] for r in rows], np.float64) for n in names if n != "epoch"}
-    return RunCurves(epochs, cols)
+    cols = {MEDIRL_COLUMNS.get(n, n) if medirl else n: np.array([r[n] for r in rows], np.float64)
+            for n in names if n != "epoch"}
+    return RunCurves(epochs, cols, medirl)
 
 
 def _read_json(path: Path) -> dict[str, Any]:
@@ -142,13 +161,18 @@ def _summary(run_dir: Path, curves: RunCurves, samples: list[str], note: str) ->
     config = run_config(run_dir)
     best = _read_json(run_dir / BEST_FILE)
     rows = [("run", f"`{run_dir}`"), ("epochs", str(len(curves.epochs)))]
-    rows.extend((key, f"{config[key]}") for key in
-                ("dataset_dir", "split", "encoding", "loss", "lr", "batch_size", "seed")
-                if key in config)
+    keys = ("dataset_dir", "split", "encoding", "loss", "lr", "batch_size", "seed")
+    rows.extend((key, f"{config[key]}") for key in keys
+                if key in config and not (curves.medirl and key == "loss"))
     if "epoch" in best:
         rows.append(("best epoch", str(best["epoch"])))
+    if curves.medirl:
+        rows.append(("objective", "medirl (the samples show cost maps)"))
+        mu_val = curves.columns.get("val_mu_m")
+        if mu_val is not None and np.isfinite(mu_val).any():
+            rows.append(("best val μ", f"{np.nanmin(mu_val):.3f} m"))
     val = curves.columns.get("val_mse")
-    if val is not None and np.isfinite(val).any():
+    if val is not None and np.isfinite(val).any() and not curves.medirl:
         rows.append(("best val MSE", f"{np.nanmin(val):.5f}"))
     for path in sorted(run_dir.glob("eval-*.json")):
         scores = _read_json(path).get("scores", {})
@@ -164,9 +188,10 @@ def _summary(run_dir: Path, curves: RunCurves, samples: list[str], note: str) ->
 
 
 def curve_charts(curves: RunCurves, run: str) -> dict[str, bytes]:
-    """PNG charts of :data:`CHARTS` (train and validation per epoch), by metric."""
+    """PNG charts of the run's :attr:`~RunCurves.charts` (train and validation per epoch),
+    by metric."""
     out = {}
-    for metric, label in CHARTS:
+    for metric, label in curves.charts:
         series = [Series(part, curves.epochs, curves.columns[f"{part}_{metric}"],
                          CURVE_COLORS[part])
                   for part in ("train", "val") if f"{part}_{metric}" in curves.columns]
@@ -174,14 +199,15 @@ def curve_charts(curves: RunCurves, run: str) -> dict[str, bytes]:
             else np.zeros(0)
         good = values[np.isfinite(values) & (values > 0)]
         log_y = bool(good.size) and float(good.max() / good.min()) > 20.0
-        out[metric] = line_chart(series, title=f"{run}: {label} per epoch", x_label="epoch",
-                                 y_label=label + (" (log scale)" if log_y else ""),
+        text = label.replace("μ", "mu")  # (PIL's built-in font has no Greek letters)
+        out[metric] = line_chart(series, title=f"{run}: {text} per epoch", x_label="epoch",
+                                 y_label=text + (" (log scale)" if log_y else ""),
                                  size=CHART_SIZE, log_y=log_y)
     return out
 
 
 def _log_samples(send: Sender, prefix: str, run: str, run_dir: Path,
-                 files: list[tuple[str, Path]]) -> list[str]:
+                 files: list[tuple[str, Path]], *, cost_map: bool = False) -> list[str]:
     from hapdata.mcapio import read_episode
     from hapdata.train import load_model
 
@@ -208,9 +234,17 @@ def _log_samples(send: Sender, prefix: str, run: str, run_dir: Path,
             send.static(ent.run_entity(prefix, run, f"{base}/path"), rr.LineStrips3D(
                 [xyz(episode.path.xy_m, Z_MARKS)], radii=PATH_RADIUS_UI,
                 class_ids=CLASS_ID["path"], colors=[COLOR["path"]], show_labels=False))
-        send.static(ent.run_entity(prefix, run, f"{base}/info"), rr.TextDocument(
-            f"`{episode_id}`: MSE {mse:.5f}", media_type="text/markdown"))
-        shown.append(f"{episode_id} (MSE {mse:.4f})")
+        if cost_map:  # (a cost per metre, not a path grid: an MSE to the label means nothing)
+            low, high = float(np.min(pred.values)), float(np.max(pred.values))
+            on_path = float(pred.values[label > 0].mean()) if label.any() else math.nan
+            info = (f"`{episode_id}`: cost map {low:.2f}-{high:.2f} per metre, "
+                    f"{on_path:.2f} on the demonstration")
+            shown.append(f"{episode_id} (cost {on_path:.2f} on the path)")
+        else:
+            info = f"`{episode_id}`: MSE {mse:.5f}"
+            shown.append(f"{episode_id} (MSE {mse:.4f})")
+        send.static(ent.run_entity(prefix, run, f"{base}/info"),
+                    rr.TextDocument(info, media_type="text/markdown"))
     return shown
 
 
@@ -240,7 +274,8 @@ def log_run(run_dir: str | Path, stream: rr.RecordingStream, *, prefix: str = ""
     note = ""
     titles: list[str] = []
     try:
-        titles = _log_samples(send, prefix, run, root, sample_files(root, samples))
+        titles = _log_samples(send, prefix, run, root, sample_files(root, samples),
+                              cost_map=curves.medirl)
     except HapdataError as exc:
         note = f"no sample predictions: {exc}"
     except (KeyError, ValueError) as exc:  # an index or split that does not fit the run
@@ -251,4 +286,5 @@ def log_run(run_dir: str | Path, stream: rr.RecordingStream, *, prefix: str = ""
               "curves": len(curves.columns)}
     if note:
         counts["sample_errors"] = 1
-    return Logged(frozenset(send.entities), Placement(), counts, titles=tuple(titles))
+    return Logged(frozenset(send.entities), Placement(), counts, titles=tuple(titles),
+                  charts=curves.charts)

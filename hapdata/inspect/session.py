@@ -153,6 +153,7 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
     for data in read_slots(plan_slots(sources), frames=frames, workers=workers):
         session.slot(data)
     runs: list[tuple[str, tuple[str, ...]]] = []
+    charts: list[tuple[str, tuple[tuple[str, str], ...]]] = []
     for run in sources.runs:
         session.tell(run.path)
         name = path_part(run.path.resolve().name)
@@ -167,10 +168,12 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
         if logged.counts.get("sample_errors"):
             session.notes.append(f"{run.path}: no sample predictions (see the run's summary)")
         runs.append((name, logged.titles))
+        charts.append((name, logged.charts))
         _add(session.counts, logged.counts)
     contents = Contents(episodes=session.episodes + session.results > 0,
                         frames=session.with_frames, plans=tuple(session.plans),
-                        predictions=tuple(session.predictions), runs=tuple(runs))
+                        predictions=tuple(session.predictions), runs=tuple(runs),
+                        run_charts=tuple(charts))
     return InspectReport(session.episodes, session.results, len(runs),
                          tuple(session.failures), tuple(session.notes), contents,
                          session.counts)

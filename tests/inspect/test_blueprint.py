@@ -92,6 +92,25 @@ def test_run_views(tmp_path: Path) -> None:
         views["Prediction: ep7 (MSE 0.0100)"]["contents"]
 
 
+def test_cost_map_views(tmp_path: Path) -> None:
+    """A plan on a learned cost map and a medirl run's samples are named cost maps; the run's
+    charts are its own (validation μ, visitation MSE), not a loss that means nothing."""
+    from hapdata.inspect.run import MEDIRL_CHARTS
+
+    rec = _written(tmp_path, Contents(
+        episodes=True, plans=("rrtstar_costmap_bias50", "fcn"),
+        predictions=("rrtstar_costmap_bias50", "fcn"),
+        runs=(("m", ("ep7 (cost 1.20 on the path)",)),), run_charts=(("m", MEDIRL_CHARTS),)))
+    views = rec.views
+    assert "Cost map: rrtstar_costmap_bias50 (scaled to its range)" in views
+    assert "Prediction: fcn (scaled to its range)" in views
+    assert "Cost map: ep7 (cost 1.20 on the path)" in views
+    assert views["Validation μ to the demonstration (m) per epoch"]["origin"] == \
+        "/runs/m/charts/mu_m"
+    assert views["Visitation MSE per epoch"]["origin"] == "/runs/m/charts/mse"
+    assert "Loss per epoch" not in views
+
+
 @pytest.mark.parametrize("aspect", [0.4, 0.8, 1.0, 2.0])
 def test_eye_height_fits_the_window(aspect: float) -> None:
     """A narrower view gets a higher eye: the 10 m window is never cropped sideways."""

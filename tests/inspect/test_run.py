@@ -103,3 +103,58 @@ def test_sample_predictions(tmp_path: Path, trained_run: Path) -> None:
         assert rec.has(f"{base}/prediction/legend", "GridMap:data")
     assert [r["epoch"] for r in rec.rows("/runs/run/loss/val", "Scalars:scalars")] == [1]
     assert [t.split(" (MSE ")[0] for t in logged.titles] == ["ep6", "ep7"]
+
+
+@pytest.fixture(scope="module")
+def medirl_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A medirl run (``hapdata train --objective medirl``) trained for two epochs on six
+    synthetic episodes (4 learning, 1 validation, 1 test)."""
+    from hapdata.dataset import index_dataset, write_split
+    from hapdata.dataset.split import Split
+    from hapdata.irl.medirl import fit_medirl
+    from hapdata.synth import SynthConfig, generate_dataset
+    from hapdata.train import MedirlConfig, ModelConfig, TrainConfig
+
+    data = tmp_path_factory.mktemp("medirl-data")
+    assert generate_dataset(data, 6, seed=5, config=SynthConfig(
+        expert="rrtstar", rrt_iterations=2000, smooth=False, round_corners_m=0.0),
+        workers=1, progress="never").ok
+    ids = sorted(index_dataset(data, progress="never").table["episode_id"].astype(str))
+    write_split(data, Split("tiny", {"train": tuple(ids[:4]), "val": (ids[4],),
+                                     "test": (ids[5],)}))
+    run = tmp_path_factory.mktemp("medirl-runs") / "costs"
+    fit_medirl(TrainConfig(dataset_dir=str(data), split="tiny", run_dir=str(run), epochs=2,
+                           batch_size=4, objective="medirl", model=ModelConfig(head="cost"),
+                           device="cpu", precision="fp32", threads=1,
+                           medirl=MedirlConfig(iterations=1000, val_iterations=1000)),
+               workers=1, progress="never")
+    return run
+
+
+def test_a_medirl_run_shows_its_mu_and_its_cost_maps(tmp_path: Path, medirl_run: Path) -> None:
+    from hapdata.train.medirl.history import read_history
+
+    assert is_run_dir(medirl_run)
+    assert not (medirl_run / "metrics.csv").exists()
+    rec, logged = _log(tmp_path, medirl_run, samples=2)
+    # its validation loss is μ to the demonstration, charted as such; no "loss" chart
+    history = read_history(medirl_run / "history.csv")
+    mu = [r["Scalars:scalars"][0] for r in rec.rows("/runs/costs/mu_m/val", "Scalars:scalars")]
+    np.testing.assert_allclose(mu, [r["val_loss"] for r in history])
+    assert rec.has("/runs/costs/surrogate/train", "Scalars:scalars")
+    assert logged.charts == (("mu_m", "validation μ to the demonstration (m)"),
+                             ("mse", "visitation MSE"))
+    for metric in ("mu_m", "mse"):
+        png = bytes(rec.one(f"/runs/costs/charts/{metric}", "EncodedImage:blob")[0])
+        assert png.startswith(b"\x89PNG")
+    assert "/runs/costs/charts/loss" not in rec.entities
+    # the sample is the learned cost map (per metre, within the head's bounds)
+    assert logged.counts["samples"] == 1
+    info = rec.one("/runs/costs/samples/0/info", "TextDocument:text")[0]
+    assert "cost map" in info
+    assert "MSE" not in info
+    low, high = (float(v) for v in info.split("cost map ")[1].split(" per metre")[0].split("-"))
+    assert 1.0 <= low < high <= 11.0
+    summary = rec.one("/runs/costs/summary", "TextDocument:text")[0]
+    assert "best val μ" in summary
+    assert "medirl" in summary
