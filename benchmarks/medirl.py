@@ -21,7 +21,8 @@ at full size, and the time of an epoch against an FCN epoch on the same data.
 - ``figure``: a learned cost map next to its input grid and the demonstration, with the plan
   RRT* makes on it (``--run RUN --episode FILE -o docs/img/medirl_costmap.png``).
 
-    python -P benchmarks/medirl.py check [--learning 120] [--test 30] [--epochs 30]
+    python -P benchmarks/medirl.py check [--learning 120] [--test 30] [--epochs 30] \\
+        [--init-from pretrained:synthetic-paper]
     python -P benchmarks/medirl.py freemap [--learning 60] [--test 20] [--steps 25]
     python -P benchmarks/medirl.py figure --run runs/medirl-set1 --episode E.mcap -o OUT.png
     python -P benchmarks/medirl.py speed --dataset episodes/upo --split set1 \\
@@ -42,7 +43,7 @@ def check(args: argparse.Namespace, root: Path) -> None:
 
     options = MedirlCheckOptions(learning=args.learning, test=args.test, seed=args.seed,
                                  train={"epochs": args.epochs, "batch_size": args.batch_size,
-                                        "lr": args.lr},
+                                        "lr": args.lr, "init_from": args.init_from},
                                  medirl={"iterations": args.iterations})
     t0 = time.perf_counter()
     r = medirl_check(root / "check", options, workers=args.workers, progress="never")
@@ -183,6 +184,9 @@ def main() -> None:
     c.add_argument("--lr", type=float, default=1e-3)
     c.add_argument("--iterations", type=int, default=5000)
     c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--init-from", default="", help="start from a run's weights (a path "
+                   "predictor's: its features, the cost head from zero), e.g. "
+                   "pretrained:synthetic-paper")
     s = sub.add_parser("speed")
     s.add_argument("--dataset", type=Path, required=True)
     s.add_argument("--split", default="set1")

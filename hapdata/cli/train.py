@@ -171,22 +171,24 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
         return dataclasses.replace(base, **given)
     if args.split is None:
         raise ConfigError("--split NAME is required (the split file splits/NAME.json)")
-    if args.init_from is not None:  # the network (and its input) of the model it starts from
-        init = load_checkpoint(args.init_from, "best")
-        given.setdefault("encoding", str(init.train_config.get("encoding", "five")))
-        return TrainConfig(dataset_dir=str(args.dataset), split=args.split,
-                           run_dir=str(args.out),
-                           model=dataclasses.replace(init.model_config, **model_given),
-                           **given)
-    encoding = given.get("encoding", "five")
-    loss = given.get("loss", "mse")
     medirl = given.get("objective") == "medirl"
-    model_given.setdefault("head", "cost" if medirl else "relu" if loss == "mse"
-                           else "sigmoid")
-    model_given.setdefault("in_channels", encoding_channels(encoding))
     if medirl:  # the planner in the loop runs on the CPU; so does the network (docs/medirl.md)
         given.setdefault("device", "cpu")
         given.setdefault("precision", "fp32")
+    if args.init_from is not None:  # the network (and its input) of the model it starts from
+        init = load_checkpoint(args.init_from, "best")
+        given.setdefault("encoding", str(init.train_config.get("encoding", "five")))
+        if medirl:  # (a path predictor's features under a cost head, hapdata.train.medirl.init)
+            model_given.setdefault("head", "cost")
+        return TrainConfig(dataset_dir=str(args.dataset), split=args.split,
+                           run_dir=str(args.out),
+                           model=dataclasses.replace(init.model_config, **model_given),
+                           medirl=MedirlConfig(**medirl_given), **given)
+    encoding = given.get("encoding", "five")
+    loss = given.get("loss", "mse")
+    model_given.setdefault("head", "cost" if medirl else "relu" if loss == "mse"
+                           else "sigmoid")
+    model_given.setdefault("in_channels", encoding_channels(encoding))
     return TrainConfig(dataset_dir=str(args.dataset), split=args.split, run_dir=str(args.out),
                        model=ModelConfig(**model_given), medirl=MedirlConfig(**medirl_given),
                        **given)

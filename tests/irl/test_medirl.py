@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from hapdata.executor import WorkerPool
 from hapdata.irl.medirl import RRTStarVisitations, VisitTask, fit_medirl, plan_visits
@@ -175,3 +176,25 @@ def test_bad_medirl_options_are_one_line(dataset: Path, tmp_path: Path,
     assert capsys.readouterr().err.strip() == ("hapdata train: error: --plans: expected an "
                                                "integer ≥ 1, got 0")
     assert not (tmp_path / "r").exists()  # refused before the run folder is made
+
+
+def test_train_cli_starts_from_a_path_predictor(dataset: Path, tmp_path: Path) -> None:
+    from hapdata.cli.main import main
+    from hapdata.train import load_config
+
+    run = tmp_path / "from-fcn"
+    assert main(["train", str(dataset), "--split", SPLIT, "-o", str(run), "--objective",
+                 "medirl", "--init-from", "pretrained:synthetic-paper", "--epochs", "1",
+                 "--batch-size", "4", "--plans", "1", "--plan-iterations", "1000",
+                 "--val-iterations", "1000", "--no-progress"]) == 0
+    config = load_config(run)
+    assert (config.model.head, config.init_from, config.device) == (
+        "cost", "pretrained:synthetic-paper", "cpu")
+    assert config.medirl.repetitions == 1
+    # one epoch from the predictor's features: the cost map is no longer flat, and its
+    # first layers still carry the predictor's features (a step of Adam moves them a little)
+    learned = load_checkpoint(run, "last").model_state
+    source = load_checkpoint("pretrained:synthetic-paper", "best").model_state
+    assert torch.count_nonzero(learned["out.weight"]) > 0
+    w, w0 = learned["coarse.0.weight"], source["coarse.0.weight"]
+    assert float((w - w0).abs().max()) < 0.1 * float(w0.abs().max())

@@ -58,6 +58,7 @@ from hapdata.train.medirl.history import (
     read_history,
     write_history,
 )
+from hapdata.train.medirl.init import initial_cost_weights
 from hapdata.train.model import MSFCN8, build_model, set_memory_format
 from hapdata.train.runtime import resolve_runtime, set_threads
 from hapdata.train.store import open_store
@@ -180,24 +181,29 @@ def train_medirl(config: TrainConfig, planner: VisitationPlanner, *, resume: boo
                           val_part=config.val_part, test_part="-",
                           val_fraction=config.val_fraction)
     files = episode_files(_index_files(dataset_dir), parts.all_ids(), dataset_dir)
-    if config.init_from:
-        raise ConfigError("--objective medirl: --init-from is not supported yet")
+    fresh = not (resume and _holds_checkpoints(Path(config.run_dir)))
+    # (checked before the run folder is made: a bad --init-from leaves nothing behind)
+    initial = (initial_cost_weights(config.init_from, config.model)
+               if config.init_from and fresh else None)
     if resume:
         load_config(config.run_dir)
     with run_folder_lock(config.run_dir):
         config = prepare_run_dir(config, resume)
         return _train(config, parts, {e: str(dataset_dir / f) for e, f in files.items()},
-                      planner, resume=resume, progress=progress, on_epoch=on_epoch)
+                      planner, initial=initial, resume=resume, progress=progress,
+                      on_epoch=on_epoch)
 
 
 def _train(config: TrainConfig, parts: Parts, files: dict[str, str], planner: VisitationPlanner,
-           *, resume: bool, progress: ProgressMode,
+           *, initial: dict[str, torch.Tensor] | None, resume: bool, progress: ProgressMode,
            on_epoch: Callable[[EpochRecord], None] | None) -> TrainResult:
     run_dir = Path(config.run_dir)
     resume_from, note = (load_resume_point(run_dir) if resume and _holds_checkpoints(run_dir)
                          else (None, None))
     torch.manual_seed(config.seed)
     model = build_model(config.model)
+    if initial is not None and resume_from is None:
+        model.load_state_dict(initial)
     start, history = 0, []
     state: dict[str, Any] = {"best_val_loss": math.inf, "best_epoch": 0, "bad_epochs": 0,
                              "stopped_early": False}

@@ -1,0 +1,49 @@
+"""Where a medirl run's weights start from: ``hapdata train --objective medirl --init-from``.
+
+From another medirl run (the ``cost`` head): its weights as they are (fine-tuning a cost map,
+e.g. one learned on synthetic scenes, on other demonstrations). From a path-prediction run
+(the FCN, ``relu`` or ``sigmoid`` head, e.g. ``pretrained:synthetic-paper``): every layer
+but the last, which starts at zero, so the cost map starts flat (``1 + COST_RANGE / 2`` per
+metre everywhere, the plans length's) on the predictor's features: what the network learned
+about obstacles, people and the goal transfers, the cost is learned from the demonstrations.
+(Negating the predictor's last layer instead, a cost cheap where it predicts the path, was
+measured on set1's validation bags: μ 0.43-0.76 m depending on its scale, against 0.39 for the
+same network as a prediction: its output below the ReLU was never trained and comes out as
+noise across the map, docs/medirl.md.)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import torch
+
+from hapdata.errors import ConfigError
+from hapdata.train.architecture import Conv
+from hapdata.train.checkpoint import load_checkpoint
+from hapdata.train.config import ModelConfig
+from hapdata.train.model import build_model
+
+
+def last_conv(config: ModelConfig) -> str:
+    """The module name of the network's output convolution."""
+    convs = [layer.module for layer in build_model(config).layers if isinstance(layer, Conv)]
+    return convs[-1]
+
+
+def initial_cost_weights(init_from: str, model: ModelConfig) -> dict[str, torch.Tensor]:
+    """The starting weights of a medirl network ``model`` (the ``cost`` head) from the best
+    checkpoint of ``init_from`` (module docstring); ``ConfigError`` when its network differs
+    in more than the head and the dropout rate."""
+    ckpt = load_checkpoint(init_from, "best")
+    theirs = ckpt.model_config
+    if dataclasses.replace(theirs, head=model.head, dropout=model.dropout) != model:
+        raise ConfigError(f"--init-from {init_from}: its network "
+                          f"{dataclasses.asdict(theirs)} is not this run's "
+                          f"{dataclasses.asdict(model)} (only the head may differ)")
+    state = dict(ckpt.model_state)
+    if theirs.head != "cost":
+        out = last_conv(model)
+        for name in (f"{out}.weight", f"{out}.bias"):
+            state[name] = torch.zeros_like(state[name])
+    return state
