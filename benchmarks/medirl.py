@@ -46,14 +46,16 @@ def check(args: argparse.Namespace, root: Path) -> None:
                                         "lr": args.lr, "init_from": args.init_from},
                                  medirl={"iterations": args.iterations})
     t0 = time.perf_counter()
-    r = medirl_check(root / "check", options, workers=args.workers, progress="never")
-    print("| demonstrations (learning / test) | epochs (best) | μ on the true cost, m | "
+    r = medirl_check(root / "check", options, workers=args.workers, progress="never",
+                     resume=args.resume)
+    print("| demonstrations (learning / test) | start | epochs (best) | μ on the true cost, m | "
           "μ on the learned map, m | ratio (≤ 1.15) | μ on length, m | Spearman (≥ 0.5) | "
-          "learning wall, s | pass |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    print(f"| {args.learning} / {args.test} | {r.epochs} ({r.best_epoch}) | "
-          f"{r.mu_true_m:.3f} | {r.mu_learned_m:.3f} | {r.mu_ratio:.3f} | "
-          f"{r.mu_uniform_m:.3f} | {r.spearman:.3f} | {r.learn_seconds:.0f} | "
+          "fit: learned / length on learning demos, m | learning wall, s | pass |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print(f"| {args.learning} / {args.test} | {args.init_from or 'random'} | {r.epochs} "
+          f"({r.best_epoch}) | {r.mu_true_m:.3f} | {r.mu_learned_m:.3f} | {r.mu_ratio:.3f} | "
+          f"{r.mu_uniform_m:.3f} | {r.spearman:.3f} | {r.mu_learned_fit_m:.3f} / "
+          f"{r.mu_uniform_fit_m:.3f} | {r.learn_seconds:.0f} | "
           f"{'yes' if r.passed() else 'no'} |")
     print(f"(whole check {time.perf_counter() - t0:.0f} s)")
 
@@ -184,6 +186,8 @@ def main() -> None:
     c.add_argument("--lr", type=float, default=1e-3)
     c.add_argument("--iterations", type=int, default=5000)
     c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--resume", action="store_true", help="continue the run in --root, or "
+                   "measure it again when it is complete")
     c.add_argument("--init-from", default="", help="start from a run's weights (a path "
                    "predictor's: its features, the cost head from zero), e.g. "
                    "pretrained:synthetic-paper")

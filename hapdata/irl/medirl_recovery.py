@@ -81,6 +81,11 @@ class MedirlCheckResult:
     cost map nearly flat)."""
     spearman: float
     """Mean over the held-out episodes of the rank correlation over free cells."""
+    mu_learned_fit_m: float
+    """Mean μ of RRT* on the learned cost map to learning demonstrations (as many as held out,
+    the first): how well the map fits what it learned from, beside how it generalises."""
+    mu_uniform_fit_m: float
+    """Mean μ of RRT* on a uniform cost to the same learning demonstrations."""
     learn_seconds: float
     epochs: int
     best_epoch: int
@@ -115,11 +120,12 @@ def spearman(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
 
 
 def _test_plans(files: list[Path], costs: list[FloatArray], options: MedirlCheckOptions,
-                pool: WorkerPool, progress: ProgressMode) -> float:
+                pool: WorkerPool, progress: ProgressMode, *, bias: float = 0.0) -> float:
     tasks = [VisitTask(str(f), c.astype(np.float32),
                        tuple(options.seed * 1000 + 7919 * i + k
                              for k in range(options.test_repetitions)),
-                       options.test_iterations, options.robot_radius_m, measure=True)
+                       options.test_iterations, options.robot_radius_m, measure=True,
+                       bias=bias)
              for i, (f, c) in enumerate(zip(files, costs, strict=True))]
     report = run_batch(plan_visits, tasks, pool=pool, desc="test plans", progress=progress)
     if not report.ok:
@@ -131,9 +137,11 @@ def _test_plans(files: list[Path], costs: list[FloatArray], options: MedirlCheck
 
 
 def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOptions(), *,
-                 workers: int | None = None, progress: ProgressMode = "auto"
-                 ) -> MedirlCheckResult:
-    """Run the check in ``root`` (``root/episodes``, ``root/run``); see the module doc."""
+                 workers: int | None = None, progress: ProgressMode = "auto",
+                 resume: bool = False) -> MedirlCheckResult:
+    """Run the check in ``root`` (``root/episodes``, ``root/run``); see the module doc. With
+    ``resume``, a run already in ``root/run`` is continued (an interrupted check) or, when it
+    is complete, only measured again."""
     from hapdata.mcapio import read_episode
     from hapdata.train import MedirlConfig, ModelConfig, TrainConfig, load_model
 
@@ -154,14 +162,17 @@ def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOpti
                          medirl=MedirlConfig(robot_radius_m=options.robot_radius_m,
                                              **options.medirl))
     t0 = time.perf_counter()
-    run = fit_medirl(config, workers=workers, progress=progress)
+    run = fit_medirl(config, resume=resume and (root / "run" / "config.json").is_file(),
+                     workers=workers, progress=progress)
     learn_s = time.perf_counter() - t0
 
     from hapdata.dataset import load_index, load_split
 
     index = load_index(dataset)
     by_id = dict(zip(index["episode_id"].astype(str), index["file"].astype(str), strict=True))
-    test_files = [dataset / by_id[e] for e in sorted(load_split(dataset, SPLIT)["test"])]
+    split = load_split(dataset, SPLIT)
+    test_files = [dataset / by_id[e] for e in sorted(split["test"])]
+    fit_files = [dataset / by_id[e] for e in sorted(split["train"])[:len(test_files)]]
     learned = load_model(root / "run")
     settings = PlanSettings(iterations=options.test_iterations,
                             robot_radius_m=options.robot_radius_m)
@@ -177,12 +188,21 @@ def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOpti
         true_costs.append(true_c)
         learned_costs.append(c)
         uniform.append(np.ones_like(c))
+    fit_costs = [learned.predict(read_episode(f, frames=False).input_grid).values
+                 .astype(np.float64) for f in fit_files]
     with WorkerPool(workers) as pool:
-        mu_learned = _test_plans(test_files, learned_costs, options, pool, progress)
+        # (the learned map is planned on as `hapdata plan --model RUN` plans on it: a share
+        # of the samples from its cheap cells, the run's bias; the true cost as the expert
+        # planned, uniformly)
+        bias = config.medirl.bias
+        mu_learned = _test_plans(test_files, learned_costs, options, pool, progress, bias=bias)
         mu_true = _test_plans(test_files, true_costs, options, pool, progress)
         mu_uniform = _test_plans(test_files, uniform, options, pool, progress)
+        mu_fit = _test_plans(fit_files, fit_costs, options, pool, progress, bias=bias)
+        mu_fit_uniform = _test_plans(fit_files, [np.ones_like(c) for c in fit_costs], options,
+                                     pool, progress)
     return MedirlCheckResult(
         mu_learned_m=mu_learned, mu_true_m=mu_true, mu_uniform_m=mu_uniform,
-        spearman=float(np.nanmean(rho)),
+        spearman=float(np.nanmean(rho)), mu_learned_fit_m=mu_fit, mu_uniform_fit_m=mu_fit_uniform,
         learn_seconds=learn_s, epochs=run.epochs_done, best_epoch=run.best_epoch)
 

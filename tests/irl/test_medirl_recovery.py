@@ -9,12 +9,17 @@ what was tried are in docs/medirl.md and BENCHMARKS.md."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from hapdata.irl.medirl_recovery import MedirlCheckOptions, medirl_check, ranks, spearman
+from hapdata.irl.medirl_recovery import (
+    MedirlCheckOptions,
+    MedirlCheckResult,
+    medirl_check,
+    ranks,
+    spearman,
+)
 
 MU_TOLERANCE = 0.15
 MIN_SPEARMAN = 0.5
@@ -31,17 +36,23 @@ def test_spearman_is_a_rank_correlation() -> None:
     assert math.isnan(spearman(x, np.ones_like(x)))
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(reason="not met yet: the learned map plans no closer than length (small: "
-                          "0.418 vs 0.395 m, true cost 0.321; benchmark 60/20: 0.467 vs "
-                          "0.475, true cost 0.099), docs/medirl.md", strict=False,
-                   raises=AssertionError)  # a crash still fails
-def test_learned_cost_map_plans_like_the_true_cost(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def small_check(tmp_path_factory: pytest.TempPathFactory) -> MedirlCheckResult:
     options = MedirlCheckOptions(learning=24, test=8, expert_iterations=5000,
                                  test_iterations=5000, test_repetitions=1,
                                  train={"epochs": 12, "batch_size": 4},
                                  medirl={"iterations": 3000, "val_iterations": 3000})
-    result = medirl_check(tmp_path, options, workers=1, progress="never")
+    return medirl_check(tmp_path_factory.mktemp("medirl-check"), options, workers=1,
+                        progress="never")
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="not met yet: the learned map plans no closer than length on held-out "
+                          "demonstrations (benchmark 60/20: 0.465 vs 0.475 m, true cost "
+                          "0.099), docs/medirl.md", strict=False,
+                   raises=AssertionError)  # a crash still fails
+def test_learned_cost_map_plans_like_the_true_cost(small_check: MedirlCheckResult) -> None:
+    result = small_check
     # the untrained start plans on a flat map (length); learning must beat it...
     assert result.mu_learned_m < result.mu_uniform_m, result
     # ...and come within the bar of the expert's own cost, ranking cells like it
