@@ -97,6 +97,15 @@ def run(args: argparse.Namespace) -> int:
             sizes = " / ".join(f"{k} {len(v)}" for k, v in build.split.parts.items())
             split_line = f"; split {build.split.name}: {sizes} -> {build.split_path}"
             split_path = build.split_path
+        if report.ok and build.split is not None:
+            # A recipe builds a dataset to train on: indexed too, so that `hapdata train
+            # OUT --split NAME` runs right after it (a dataset in pieces, --start, is indexed
+            # once all its pieces are there, with `hapdata index`).
+            from hapdata.dataset import index_dataset
+
+            index_dataset(args.out, workers=args.workers, executor=args.executor,
+                          progress=progress)
+            split_line += "; indexed"
     else:
         if args.n is None:
             raise ConfigError("-n: the number of episodes is required (or give --recipe)")

@@ -44,6 +44,12 @@ def test_recipe_with_fewer_episodes(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert code == 0, captured.err
     assert "split s: train 4 / test 1" in captured.out
     assert (tmp_path / "o" / "splits" / "s.json").is_file()
+    # indexed too: the dataset trains right away
+    from hapdata.dataset import load_index
+
+    assert "indexed" in captured.out
+    assert sorted(load_index(tmp_path / "o")["episode_id"].astype(str)) == [
+        f"synth-2-00000{i}" for i in range(5)]
 
 
 def test_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
