@@ -2,9 +2,10 @@
 a known social cost plans as close to held-out demonstrations as the true cost, and ranks the
 free cells like it. The benchmark (benchmarks/medirl.py check) runs a larger size.
 
-It fails today (marked xfail, not strict, so that it reports XPASS the day it holds): the
-learned map plans no closer to the held-out demonstrations than length does. The numbers and
-what was tried are in docs/medirl.md and BENCHMARKS.md."""
+It fails today (marked xfail, not strict, so that it reports XPASS the day it holds): at this
+size the learned map's μ happens to pass (0.243 m vs the true cost's 0.321) but it ranks the
+cells unlike the true cost (Spearman −0.06); at the benchmark's sizes it plans no closer
+than length. The numbers and what was tried are in docs/medirl.md and BENCHMARKS.md."""
 
 from __future__ import annotations
 
@@ -47,9 +48,10 @@ def small_check(tmp_path_factory: pytest.TempPathFactory) -> MedirlCheckResult:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="not met yet: the learned map plans no closer than length on held-out "
-                          "demonstrations (benchmark 60/20: 0.465 vs 0.475 m, true cost "
-                          "0.099), docs/medirl.md", strict=False,
+@pytest.mark.xfail(reason="not met yet: the learned map ranks cells unlike the true cost "
+                          "(Spearman -0.06 here) and, at the benchmark's sizes, plans no closer "
+                          "than length (60/20: 0.496 vs 0.475 m, true cost 0.099), "
+                          "docs/medirl.md", strict=False,
                    raises=AssertionError)  # a crash still fails
 def test_learned_cost_map_plans_like_the_true_cost(small_check: MedirlCheckResult) -> None:
     result = small_check
