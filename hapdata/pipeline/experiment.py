@@ -42,7 +42,7 @@ REAL_PLANNER: dict[str, Any] = {"prediction_scale": "max", "alpha": 30.0}
 """How FCN+RRT* plans on the real demonstrations by default (``reproduce upo-real``): the
 prediction divided by its maximum, α = 30. Chosen on validation folds carved from set1's
 learning bags (docs/results.md); the paper's planner is ``raw``, α = 3."""
-REAL_TRAINING: dict[str, Any] = {"init_from": "pretrained:synthetic-paper", "patience": 8}
+REAL_TRAINING: dict[str, Any] = {"init_from": "pretrained:synthetic-paper-10k", "patience": 8}
 """How the FCN trains on the real demonstrations by default (``reproduce upo-real``): from
 hapdata's shipped synthetic pretraining, stopped 8 epochs after the best validation loss.
 Chosen on the validation bags carved from set1's and set2's learning parts

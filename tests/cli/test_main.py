@@ -83,7 +83,7 @@ def test_reproduce_options_pick_the_datasets_defaults() -> None:
     args = parser.parse_args(["reproduce", "upo-real", "--bags", "b", "-o", "o"])
     run = run_options(args, defaults)
     assert (run.init_from, run.patience, run.prediction_scale) == (
-        "pretrained:synthetic-paper", 8, "max")
+        "pretrained:synthetic-paper-10k", 8, "max")
     args = parser.parse_args(["reproduce", "upo-real", "--bags", "b", "-o", "o",
                               "--init-from", "none", "--patience", "0"])
     run = run_options(args, defaults)

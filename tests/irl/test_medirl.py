@@ -178,12 +178,14 @@ def test_bad_medirl_options_are_one_line(dataset: Path, tmp_path: Path,
     assert not (tmp_path / "r").exists()  # refused before the run folder is made
 
 
-def test_train_cli_starts_from_a_path_predictor(dataset: Path, tmp_path: Path) -> None:
+def test_train_cli_starts_from_a_path_predictor(dataset: Path, tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
     from hapdata.cli.main import main
     from hapdata.train import load_config
 
     run = tmp_path / "from-fcn"
-    assert main(["train", str(dataset), "--split", SPLIT, "-o", str(run), "--objective",
+    monkeypatch.chdir(dataset.parent)  # the dataset given relative to the working folder
+    assert main(["train", dataset.name, "--split", SPLIT, "-o", str(run), "--objective",
                  "medirl", "--init-from", "pretrained:synthetic-paper", "--epochs", "1",
                  "--batch-size", "4", "--plans", "1", "--plan-iterations", "1000",
                  "--val-iterations", "1000", "--no-progress"]) == 0

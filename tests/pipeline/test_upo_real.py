@@ -111,7 +111,7 @@ def test_reproduce_cli_quick_run(bags: Path, tmp_path: Path,
     assert "set1: medirl cost map learned on 2 (+1 validation): best epoch 1" in stdout
     # The real data's default: the FCN starts from the shipped synthetic pretraining.
     config = json.loads((out / "models" / "set1" / "config.json").read_text(encoding="utf-8"))
-    assert config["config"]["init_from"] == "pretrained:synthetic-paper"
+    assert config["config"]["init_from"] == "pretrained:synthetic-paper-10k"
     assert config["config"]["patience"] == 8
     assert main(["reproduce", "upo-real", "--bags", str(bags), "-o", str(out), "--sets", "4",
                  "--no-progress"]) == 1

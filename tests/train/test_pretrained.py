@@ -71,8 +71,10 @@ def unseen_synthetic(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def test_the_shipped_synthetic_model_loads_and_predicts_paths(unseen_synthetic: Path) -> None:
-    """``pretrained:synthetic-paper`` ships with its card, loads by name and predicts the
+@pytest.mark.parametrize("name", ["synthetic-paper", "synthetic-paper-10k"])
+def test_the_shipped_synthetic_model_loads_and_predicts_paths(unseen_synthetic: Path,
+                                                              name: str) -> None:
+    """``pretrained:<name>`` ships with its card, loads by name and predicts the
     expert's path on unseen scenes: far better than predicting no path at all (an untrained
     network or a wrong grey-level encoding does not pass), and higher on the path than off it."""
     import numpy as np
@@ -82,11 +84,11 @@ def test_the_shipped_synthetic_model_loads_and_predicts_paths(unseen_synthetic: 
     from hapdata.train.predictor import load_model
     from hapdata.train.pretrained import model_card
 
-    assert "synthetic-paper" in pretrained_names()
-    card = model_card("synthetic-paper")
+    assert name in pretrained_names()
+    card = model_card(name)
     for heading in ("## Data", "## Command", "## Scores", "## Licence"):
         assert heading in card
-    model = load_model("pretrained:synthetic-paper")
+    model = load_model(f"pretrained:{name}")
     errors, zero_errors, on, off = [], [], [], []
     for path in sorted(unseen_synthetic.glob("*.mcap")):
         episode = read_episode(path, frames=False)

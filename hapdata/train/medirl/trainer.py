@@ -189,13 +189,15 @@ def train_medirl(config: TrainConfig, planner: VisitationPlanner, *, resume: boo
         load_config(config.run_dir)
     with run_folder_lock(config.run_dir):
         config = prepare_run_dir(config, resume)
-        return _train(config, parts, {e: str(dataset_dir / f) for e, f in files.items()},
+        # (the store reads the files relative to the dataset, the planners open them by path)
+        return _train(config, parts, files, {e: str(dataset_dir / f) for e, f in files.items()},
                       planner, initial=initial, resume=resume, progress=progress,
                       on_epoch=on_epoch)
 
 
-def _train(config: TrainConfig, parts: Parts, files: dict[str, str], planner: VisitationPlanner,
-           *, initial: dict[str, torch.Tensor] | None, resume: bool, progress: ProgressMode,
+def _train(config: TrainConfig, parts: Parts, files: dict[str, str], paths: dict[str, str],
+           planner: VisitationPlanner, *, initial: dict[str, torch.Tensor] | None,
+           resume: bool, progress: ProgressMode,
            on_epoch: Callable[[EpochRecord], None] | None) -> TrainResult:
     run_dir = Path(config.run_dir)
     resume_from, note = (load_resume_point(run_dir) if resume and _holds_checkpoints(run_dir)
@@ -232,9 +234,9 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], planner: Vi
         epoch = start
         while epoch < config.epochs and not state["stopped_early"]:
             t0 = time.perf_counter()
-            row = _epoch(model, train_set, files, planner, optimizer, config=config,
+            row = _epoch(model, train_set, paths, planner, optimizer, config=config,
                          epoch=epoch, progress=progress)
-            row.update(_validate(model, val_set, files, planner, config))
+            row.update(_validate(model, val_set, paths, planner, config))
             epoch += 1
             row.update(epoch=float(epoch), lr=config.lr, seconds=time.perf_counter() - t0)
             history.append(row)
