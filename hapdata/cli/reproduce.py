@@ -49,6 +49,10 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
                    help="parallel workers of ingest/synth, plan and eval (default: all CPUs)")
     g.add_argument("--medirl-epochs", type=int, default=30, metavar="N",
                    help="epochs of the medirl objective's cost map (default 30)")
+    g.add_argument("--medirl-init-from", default=None, metavar="RUN|pretrained:NAME",
+                   help="weights the medirl cost network starts from ('none': random; "
+                        "default: upo-real pretrained:synthetic-paper-10k, synthetic-paper "
+                        "none)")
     g.add_argument("--medirl-iterations", type=int, default=5000, metavar="N",
                    help="RRT* iterations per plan while the medirl cost map learns "
                         "(default 5000)")
@@ -107,13 +111,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run_options(args: argparse.Namespace, defaults: dict[str, Any] | None = None) -> RunOptions:
     """The run options of the command line; ``defaults`` holds the dataset's own defaults
-    (``prediction_scale``, ``alpha``, ``init_from``, ``patience``; none: the paper's)."""
+    (``prediction_scale``, ``alpha``, ``init_from``, ``patience``, ``medirl_init_from``; none:
+    the paper's)."""
     from hapdata.pipeline import RunOptions
 
     time_s = args.time if args.time is not None else (0.0 if args.iterations else 1.0)
-    init = None if args.init_from is None else "" if args.init_from == "none" else args.init_from
+    def model(spec: str | None) -> str | None:
+        return None if spec is None else "" if spec == "none" else spec
+
     given = {"prediction_scale": args.prediction_scale, "alpha": args.alpha,
-             "init_from": init, "patience": args.patience}
+             "init_from": model(args.init_from), "patience": args.patience,
+             "medirl_init_from": model(args.medirl_init_from)}
     chosen = {**(defaults or {}), **{k: v for k, v in given.items() if v is not None}}
     flags = {"epochs": "--epochs", "batch_size": "--batch-size", "time_s": "--time",
              "iterations": "--iterations", "bias": "--bias", "seed": "--seed",

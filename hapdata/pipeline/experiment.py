@@ -42,12 +42,15 @@ REAL_PLANNER: dict[str, Any] = {"prediction_scale": "max", "alpha": 30.0}
 """How FCN+RRT* plans on the real demonstrations by default (``reproduce upo-real``): the
 prediction divided by its maximum, α = 30. Chosen on validation folds carved from set1's
 learning bags (docs/results.md); the paper's planner is ``raw``, α = 3."""
-REAL_TRAINING: dict[str, Any] = {"init_from": "pretrained:synthetic-paper-10k", "patience": 8}
+REAL_TRAINING: dict[str, Any] = {"init_from": "pretrained:synthetic-paper-10k", "patience": 8,
+                                 "medirl_init_from": "pretrained:synthetic-paper-10k"}
 """How the FCN trains on the real demonstrations by default (``reproduce upo-real``): from
 hapdata's shipped synthetic pretraining, stopped 8 epochs after the best validation loss.
 Chosen on the validation bags carved from set1's and set2's learning parts
 (docs/results.md); the paper trains from random weights for 80 epochs
-(``--init-from none --patience 0``)."""
+(``--init-from none --patience 0``). The medirl cost network starts from the same
+pretraining's features (validation μ set1 0.44 → 0.28 m, set2 0.31 → 0.18, docs/medirl.md;
+``--medirl-init-from none``: random)."""
 
 
 @dataclass(frozen=True)
@@ -133,6 +136,9 @@ class RunOptions:
     init_from: str = ""
     """Weights the FCN starts from: a run folder, a published ``.h5`` or shipped weights
     (``pretrained:<name>``); '' : random, as the paper."""
+    medirl_init_from: str = ""
+    """Weights the medirl cost network starts from (``hapdata.train.medirl.init``: a path
+    predictor's features under a flat cost head, or a medirl run's map); '' : random."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -152,9 +158,11 @@ class RunOptions:
                 if k in ("irl_epochs", "irl_iterations", "val_fraction", "seed")}
 
     def medirl_params(self) -> dict[str, Any]:
+        """The medirl step's parameters (no empty ``medirl_init_from``: the runs made before
+        it existed keep their digests)."""
         return {k: v for k, v in asdict(self).items()
                 if k in ("medirl_epochs", "medirl_iterations", "batch_size", "val_fraction",
-                         "seed")}
+                         "seed") or (k == "medirl_init_from" and v)}
 
     def plan_params(self) -> dict[str, Any]:
         return {k: v for k, v in asdict(self).items()
@@ -217,7 +225,7 @@ def _weights_digest(run_dir: Path) -> str:
     return str(data.get("weights_sha256", ""))
 
 
-def _init_digest(spec: str) -> str:
+def init_digest(spec: str) -> str:
     """The identity of the weights a training starts from (a file's SHA-256, or a run's
     weights hash)."""
     from hapdata.train import resolve_model_path
@@ -268,7 +276,7 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
 
     params: dict[str, Any] = {"split": split, "upstream": upstream, **options.train_params()}
     if options.init_from:  # new starting weights under the same name re-run the training
-        params["init_sha256"] = _init_digest(options.init_from)
+        params["init_sha256"] = init_digest(options.init_from)
     return steps.run(f"train-{test_set}", params, work,
                      expect=[run_dir / "best.json", run_dir / "best.safetensors"])
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from hapdata.pipeline.experiment import Approach, Layout, RunOptions
+from hapdata.pipeline.experiment import Approach, Layout, RunOptions, init_digest
 from hapdata.pipeline.steps import StepRecord, Steps
 
 MEDIRL_APPROACH = Approach("medirl-rrtstar", "social", False, irl="medirl",
@@ -43,6 +43,7 @@ def medirl_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                              precision="fp32", threads=options.threads,
                              val_fraction=options.val_fraction,
                              val_part=NO_PART if empty_val else "",
+                             init_from=options.medirl_init_from,
                              medirl=MedirlConfig(iterations=options.medirl_iterations))
         resume = (run_dir / "last.json").is_file()
         result = fit_medirl(config, resume=resume, workers=options.workers,
@@ -56,7 +57,9 @@ def medirl_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                 "learning_episodes": len(result.parts.train),
                 "validation_episodes": len(result.parts.val)}
 
-    return steps.run(f"irl-{test_set}-medirl",
-                     {"split": split, "method": "medirl", "upstream": upstream,
-                      **options.medirl_params()}, work,
+    params: dict[str, Any] = {"split": split, "method": "medirl", "upstream": upstream,
+                              **options.medirl_params()}
+    if options.medirl_init_from:  # new starting weights under the same name re-run it
+        params["init_sha256"] = init_digest(options.medirl_init_from)
+    return steps.run(f"irl-{test_set}-medirl", params, work,
                      expect=[run_dir / "best.json", run_dir / "best.safetensors"])

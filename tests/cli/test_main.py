@@ -82,12 +82,13 @@ def test_reproduce_options_pick_the_datasets_defaults() -> None:
     parser = build_parser()
     args = parser.parse_args(["reproduce", "upo-real", "--bags", "b", "-o", "o"])
     run = run_options(args, defaults)
-    assert (run.init_from, run.patience, run.prediction_scale) == (
-        "pretrained:synthetic-paper-10k", 8, "max")
+    assert (run.init_from, run.patience, run.prediction_scale, run.medirl_init_from) == (
+        "pretrained:synthetic-paper-10k", 8, "max", "pretrained:synthetic-paper-10k")
     args = parser.parse_args(["reproduce", "upo-real", "--bags", "b", "-o", "o",
-                              "--init-from", "none", "--patience", "0"])
+                              "--init-from", "none", "--patience", "0",
+                              "--medirl-init-from", "none"])
     run = run_options(args, defaults)
-    assert (run.init_from, run.patience) == ("", 0)
+    assert (run.init_from, run.patience, run.medirl_init_from) == ("", 0, "")
     assert "init_from" not in run.train_params()  # the paper's steps keep their digests
     args = parser.parse_args(["reproduce", "synthetic-paper", "-o", "o"])
     assert (run_options(args).init_from, run_options(args).patience) == ("", 0)

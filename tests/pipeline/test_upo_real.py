@@ -113,6 +113,10 @@ def test_reproduce_cli_quick_run(bags: Path, tmp_path: Path,
     config = json.loads((out / "models" / "set1" / "config.json").read_text(encoding="utf-8"))
     assert config["config"]["init_from"] == "pretrained:synthetic-paper-10k"
     assert config["config"]["patience"] == 8
+    # and the medirl cost network from the same pretraining's features
+    medirl = json.loads((out / "models" / "set1-medirl" / "config.json").read_text(
+        encoding="utf-8"))
+    assert medirl["config"]["init_from"] == "pretrained:synthetic-paper-10k"
     assert main(["reproduce", "upo-real", "--bags", str(bags), "-o", str(out), "--sets", "4",
                  "--no-progress"]) == 1
     assert "--sets" in capsys.readouterr().err
