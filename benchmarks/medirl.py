@@ -65,8 +65,9 @@ def freemap(args: argparse.Namespace, root: Path) -> None:
     import torch
 
     from hapdata.dataset import load_index, load_split
+    from hapdata.eval.validation import load_sample
     from hapdata.irl.demos import load_demonstration
-    from hapdata.irl.medirl import VisitTask, load_sample, plan_visits, visitation_grid
+    from hapdata.irl.medirl import VisitTask, plan_visits, visitation_grid
     from hapdata.irl.plans import PlanSettings, cost_grid
     from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
     from hapdata.train.medirl.trainer import surrogate_loss

@@ -26,6 +26,9 @@ TRAIN_FIELDS = ("epochs", "batch_size", "lr", "loss", "encoding", "device", "pre
 # Options of the medirl objective (argparse dest -> MedirlConfig field).
 MEDIRL_FIELDS = {"plans": "repetitions", "plan_iterations": "iterations",
                  "val_iterations": "val_iterations"}
+# Options of the checkpoint selection (argparse dest -> SelectionConfig field).
+SELECT_FIELDS = {"select_by": "by", "select_iterations": "iterations", "select_bias": "bias",
+                 "select_scale": "prediction_scale", "select_alpha": "alpha"}
 MODEL_FIELDS = ("head", "coarse_width", "fine_width", "dropout", "pool_origin")
 
 
@@ -62,6 +65,21 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="start from the best weights of another run, or of one of the "
                         "authors' published Keras models (fine-tuning; the network follows "
                         "that model's unless model options say otherwise)")
+    s = parser.add_argument_group("checkpoint selection (hapdata.train.selection)")
+    s.add_argument("--select-by", choices=("loss", "mu"), default=None,
+                   help="which epoch is best: loss (default, the paper: the lowest validation "
+                        "loss) or mu (the lowest mean μ of one RRT* plan per validation "
+                        "episode on the prediction; --patience counts it too)")
+    s.add_argument("--select-iterations", type=int, default=None,
+                   help="--select-by mu: RRT* iterations per validation plan (default 30000)")
+    s.add_argument("--select-bias", type=float, default=None,
+                   help="--select-by mu: share of samples from the prediction (default 0.7)")
+    s.add_argument("--select-scale", choices=("raw", "max"), default=None,
+                   help="--select-by mu: the prediction as a cost, as hapdata plan "
+                        "--prediction-scale (default raw)")
+    s.add_argument("--select-alpha", type=float, default=None,
+                   help="--select-by mu: α of the prediction cost, as hapdata plan --alpha "
+                        "(default 3)")
     d = parser.add_argument_group("data")
     d.add_argument("--train-part", default=None, help="part to learn from (train/learning)")
     d.add_argument("--val-part", default=None,
@@ -85,9 +103,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     o.add_argument("--val-iterations", type=int, default=None,
                    help="medirl: RRT* iterations per validation plan (default 10000)")
     o.add_argument("--workers", type=int, default=None,
-                   help="medirl: planning processes (default: every CPU)")
+                   help="medirl and --select-by mu: planning processes (default: every CPU)")
     o.add_argument("--executor", choices=("local", "ray"), default="local",
-                   help="medirl: where the plans run (default local)")
+                   help="medirl and --select-by mu: where the plans run (default local)")
     m = parser.add_argument_group("model variants")
     m.add_argument("--head", choices=("relu", "sigmoid", "cost"), default=None,
                    help="output activation (default relu; sigmoid with --loss bce/dice; "
@@ -135,7 +153,10 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
              if getattr(args, f) is not None}
     flags.update({field: "--" + dest.replace("_", "-") for dest, field in MEDIRL_FIELDS.items()
                   if getattr(args, dest) is not None})
-    with named_by_options(flags, ("TrainConfig", "ModelConfig", "MedirlConfig")):
+    select = {field: "--" + dest.replace("_", "-") for dest, field in SELECT_FIELDS.items()
+              if getattr(args, dest) is not None}  # (field names shared with MedirlConfig)
+    with named_by_options(select, ("SelectionConfig",)), named_by_options(
+            flags, ("TrainConfig", "ModelConfig", "MedirlConfig")):
         return _build_config(args)
 
 
@@ -146,6 +167,7 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
     from hapdata.train import (
         MedirlConfig,
         ModelConfig,
+        SelectionConfig,
         TrainConfig,
         encoding_channels,
         load_config,
@@ -158,6 +180,8 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
                                    if getattr(args, f) is not None}
     medirl_given = {field: getattr(args, dest) for dest, field in MEDIRL_FIELDS.items()
                     if getattr(args, dest) is not None}
+    select_given = {field: getattr(args, dest) for dest, field in SELECT_FIELDS.items()
+                    if getattr(args, dest) is not None}
     if args.resume:
         saved = load_config(args.out)
         model = dataclasses.replace(saved.model, **model_given)
@@ -168,6 +192,9 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
         if medirl_given:
             base = dataclasses.replace(base, medirl=dataclasses.replace(saved.medirl,
                                                                         **medirl_given))
+        if select_given:
+            base = dataclasses.replace(base, selection=dataclasses.replace(saved.selection,
+                                                                           **select_given))
         return dataclasses.replace(base, **given)
     if args.split is None:
         raise ConfigError("--split NAME is required (the split file splits/NAME.json)")
@@ -183,7 +210,8 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
         return TrainConfig(dataset_dir=str(args.dataset), split=args.split,
                            run_dir=str(args.out),
                            model=dataclasses.replace(init.model_config, **model_given),
-                           medirl=MedirlConfig(**medirl_given), **given)
+                           medirl=MedirlConfig(**medirl_given),
+                           selection=SelectionConfig(**select_given), **given)
     encoding = given.get("encoding", "five")
     loss = given.get("loss", "mse")
     model_given.setdefault("head", "cost" if medirl else "relu" if loss == "mse"
@@ -191,7 +219,7 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
     model_given.setdefault("in_channels", encoding_channels(encoding))
     return TrainConfig(dataset_dir=str(args.dataset), split=args.split, run_dir=str(args.out),
                        model=ModelConfig(**model_given), medirl=MedirlConfig(**medirl_given),
-                       **given)
+                       selection=SelectionConfig(**select_given), **given)
 
 
 def _num(value: float) -> str:
@@ -207,10 +235,12 @@ def epoch_line(record: EpochRecord) -> str:
                 f"{_num(r['val_loss'])} m (median {_num(r['val_mu_median_m'])})  "
                 f"{r['seconds']:.1f} s (plans {r['plan_s']:.1f}, net {r['net_s']:.1f})"
                 f"{'  *best' if record.best else ''}")
+    planned = (f" mu {_num(r['val_mu_m'])} m (median {_num(r['val_mu_median_m'])})"
+               if "val_mu_m" in r else "")
     return (f"epoch {int(r['epoch'])}/{record.epochs}  "
           f"train loss {_num(r['train_loss'])} mse {_num(r['train_mse'])}  |  "
           f"val loss {_num(r['val_loss'])} mse {_num(r['val_mse'])} "
-          f"P {_num(r['val_precision'])} R {_num(r['val_recall'])}  "
+          f"P {_num(r['val_precision'])} R {_num(r['val_recall'])}{planned}  "
           f"{r['seconds']:.1f} s{'  *best' if record.best else ''}")
 
 
@@ -252,6 +282,11 @@ def run(args: argparse.Namespace) -> int:
         out = fit_medirl(config, resume=args.resume, workers=args.workers,
                          executor=args.executor, progress=progress,
                          on_epoch=lambda record: say(args, epoch_line(record)))
+    elif config.selection.by == "mu":
+        from hapdata.eval.validation import fit  # the validation plans
+
+        out = fit(config, resume=args.resume, workers=args.workers, executor=args.executor,
+                  progress=progress, on_epoch=lambda record: say(args, epoch_line(record)))
     else:
         out = train(config, resume=args.resume, progress=progress,
                     on_epoch=lambda record: say(args, epoch_line(record)))
@@ -259,10 +294,12 @@ def run(args: argparse.Namespace) -> int:
         return 0
     for note in out.notes:
         print(f"hapdata train: note: {note}", file=sys.stderr)
+    score = ("mu" if config.objective == "medirl" or config.selection.by == "mu"
+             else "loss")
     lines = [f"{out.runtime}: {out.epochs_done} epoch(s) on {len(out.parts.train)} episodes "
              f"({out.parts.train_part}), validated on {len(out.parts.val)} "
              f"({out.parts.val_part}){'; stopped early' if out.stopped_early else ''}",
-             f"best epoch {out.best_epoch}: val loss {_num(out.best_val_loss)}; run in "
+             f"best epoch {out.best_epoch}: val {score} {_num(out.best_val_loss)}; run in "
              f"{out.run_dir}"]
     if out.test is not None:
         lines += eval_lines(out.test)

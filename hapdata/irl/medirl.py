@@ -19,24 +19,21 @@ layers; the workers import only it and plan (never torch).
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.errors import ConfigError, HapdataError, PlanError
-from hapdata.eval.measure import demonstration_path
+from hapdata.errors import HapdataError
+from hapdata.eval.validation import load_sample
 from hapdata.executor import ExecutorKind, WorkerPool, run_batch
 from hapdata.grid import GridSpec, RasterStyle
-from hapdata.mcapio import read_episode
 from hapdata.metrics import mu
-from hapdata.plan import PlanningProblem, RRTStarConfig, plan, problem_from_episode
+from hapdata.plan import RRTStarConfig, plan
 from hapdata.plan.batch import cost_map_problem_inputs
 from hapdata.progress import ProgressMode
 from hapdata.raster import rasterize_path
@@ -79,39 +76,6 @@ class Visits:
     mu_m: float = math.nan
     """Mean μ of the solved plans to the demonstration (``measure``; else NaN)."""
     cpu_s: float = 0.0
-
-
-@dataclass(frozen=True)
-class Sample:
-    """One demonstration as the learner plans on it: its planning problem, its path (None
-    if it has none) and its grid."""
-
-    problem: PlanningProblem
-    demo_xy_m: FloatArray | None
-    grid: GridSpec
-    style: RasterStyle
-
-
-@functools.lru_cache(maxsize=1024)
-def _read(file: str, size: int, mtime_ns: int) -> Sample:  # noqa: ARG001 (the cache's key)
-    path = Path(file)
-    episode = read_episode(path, frames=False)
-    try:
-        problem = problem_from_episode(episode)
-    except (ConfigError, ValueError) as exc:
-        raise PlanError(path, f"cannot build the planning problem: {exc}") from exc
-    return Sample(problem, demonstration_path(episode), episode.grid, episode.style)
-
-
-def load_sample(episode_file: str) -> Sample:
-    """The planning problem, demonstration and raster geometry of an episode file, kept per
-    process (keyed by path, size and modification time: workers plan on the same samples
-    every epoch)."""
-    try:
-        st = Path(episode_file).stat()
-    except OSError:
-        return _read(episode_file, -1, -1)  # reading it says what is wrong, on one line
-    return _read(episode_file, st.st_size, st.st_mtime_ns)
 
 
 def visitation_grid(xy_m: npt.ArrayLike, grid: GridSpec, style: RasterStyle) -> Float32Array:

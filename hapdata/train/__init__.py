@@ -6,7 +6,10 @@ per set of episode files (:mod:`~hapdata.train.store`), on-the-fly encodings
 ``best``/``last`` checkpoints in safetensors + JSON (:mod:`~hapdata.train.checkpoint`,
 never unpickled), exact resume. ``evaluate(run_dir, part)`` scores a run on a split part;
 ``train_medirl(config, planner)`` learns a cost map through a planner instead (deep
-maximum-entropy IRL, :mod:`~hapdata.train.medirl`, docs/medirl.md).
+maximum-entropy IRL, :mod:`~hapdata.train.medirl`, docs/medirl.md); with
+``TrainConfig(selection=SelectionConfig(by="mu"))``, ``train(config, planner=...)`` keeps the
+epoch whose predictions plan closest to the validation demonstrations
+(:mod:`~hapdata.train.selection`).
 ``load_model(run_dir)`` gives a :class:`Predictor` whose ``predict(grid_u8)`` returns a
 :class:`~hapdata.results.PredictionGrid`; ``export_onnx(run_dir, out)`` writes ONNX.
 
@@ -27,6 +30,7 @@ from hapdata.train.model import MSFCN8, build_model, parameter_count
 from hapdata.train.onnx_export import export_onnx
 from hapdata.train.predictor import Predictor, load_model, load_predictor
 from hapdata.train.pretrained import model_card, pretrained_names, resolve_model_path
+from hapdata.train.selection import PathPlanner, SelectionConfig
 from hapdata.train.store import GridStore, open_store
 from hapdata.train.trainer import EpochRecord, TrainResult, train
 
@@ -44,7 +48,9 @@ __all__ = [
     "MedirlConfig",
     "ModelConfig",
     "Parts",
+    "PathPlanner",
     "Predictor",
+    "SelectionConfig",
     "TrainConfig",
     "TrainResult",
     "TrainingDivergedError",

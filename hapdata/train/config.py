@@ -30,6 +30,7 @@ from hapdata.errors import ConfigError, ConfigFieldError, FileError
 from hapdata.files import write_json
 from hapdata.references import relative_reference, resolve_entry
 from hapdata.train.medirl.config import MedirlConfig
+from hapdata.train.selection import SelectionConfig
 
 Head = Literal["relu", "sigmoid", "cost"]
 Loss = Literal["mse", "bce", "dice"]
@@ -119,7 +120,8 @@ class TrainConfig:
     lr: Positive = 1e-3
     """Adam learning rate (paper 1e-3; Adam's other parameters at their defaults)."""
     patience: NonNegativeInt = 0
-    """Stop after this many epochs without a better validation loss (0: never stop early)."""
+    """Stop after this many epochs without a better selection score (validation loss, or μ
+    with ``selection.by = 'mu'``; 0: never stop early)."""
     threshold: Annotated[float, in_range(0, 1, low_open=True)] = 0.5
     """Prediction value at or above which a cell counts as path, for precision/recall."""
     seed: int = 0
@@ -150,6 +152,9 @@ class TrainConfig:
     the ``cost`` head)."""
     medirl: MedirlConfig = dataclasses.field(default_factory=MedirlConfig)
     """The planner in the loop of the ``medirl`` objective (unused by ``fcn``)."""
+    selection: SelectionConfig = dataclasses.field(default_factory=SelectionConfig)
+    """Which epoch's weights are ``best``: the lowest validation loss (default, the paper) or
+    the lowest validation μ through the planner (:mod:`hapdata.train.selection`)."""
     init_from: str = ""
     """A run folder whose best weights start this run (fine-tuning, e.g. a model trained on
     synthetic episodes refined on real ones; '' : fresh weights). Its network must be the
@@ -174,6 +179,10 @@ class TrainConfig:
             raise ConfigFieldError("objective", f"{self.objective!r} with model.head = "
                                    f"{self.model.head!r}: the medirl objective learns a cost "
                                    f"map with the cost head, and only it", "TrainConfig")
+        if self.selection.by == "mu" and self.objective != "fcn":
+            raise ConfigFieldError("selection", "by 'mu' selects a path predictor's "
+                                   "checkpoint; the medirl objective always validates by μ",
+                                   "TrainConfig")
         if self.loss in ("bce", "dice") and self.model.head != "sigmoid":
             raise ConfigFieldError("loss", f"{self.loss!r} needs the sigmoid head "
                                    f"(model.head = 'sigmoid'), got model.head = "

@@ -2,8 +2,9 @@
 
 A run directory ends up holding ``config.json`` (the :class:`TrainConfig`),
 ``metrics.csv`` (:mod:`hapdata.train.history`), ``loss.png``, the checkpoints ``best`` and
-``last`` (:mod:`hapdata.train.checkpoint`; best = lowest validation loss, ties keep the
-earlier epoch) and, when the split has a test part, ``eval-<split>-test.json``.
+``last`` (:mod:`hapdata.train.checkpoint`; best = lowest validation loss, or lowest
+validation μ through the planner with ``selection.by = 'mu'`` (:mod:`hapdata.train.selection`),
+ties keep the earlier epoch) and, when the split has a test part, ``eval-<split>-test.json``.
 
 Determinism: the weights are initialised after ``torch.manual_seed(seed)``, and every epoch
 starts by seeding torch (dropout) and numpy (the shuffle) from ``(seed, epoch)``, so an
@@ -66,10 +67,12 @@ from hapdata.train.evaluation import EvalResult, score_dataset, write_eval
 from hapdata.train.history import METRICS_FILE, Row, read_history, write_history
 from hapdata.train.losses import loss_function
 from hapdata.train.model import MSFCN8, build_model, set_memory_format
+from hapdata.train.planned_validation import validation_mu
 from hapdata.train.plot import PLOT_FILE, plot_history
 from hapdata.train.runtime import Runtime, resolve_runtime, set_threads
 from hapdata.train.sampling import Step, global_steps, rank_seed, shard_steps
 from hapdata.train.scores import Scores
+from hapdata.train.selection import PathPlanner
 from hapdata.train.store import GridRecords, GridStore, ShardedStore, open_store
 
 RESUMABLE_FIELDS = ("epochs", "patience", "device", "precision", "threads", "rerun",
@@ -86,7 +89,7 @@ class EpochRecord:
     epochs: int
     """Total epochs of the run."""
     best: bool
-    """Whether this epoch is the new best (lowest validation loss)."""
+    """Whether this epoch is the new best (lowest selection score)."""
 
 
 @dataclass(frozen=True)
@@ -99,6 +102,8 @@ class TrainResult:
     best_epoch: int
     """Epoch (1-based) of the best checkpoint."""
     best_val_loss: float
+    """The best epoch's selection score: its validation loss, or its validation μ (metres)
+    with ``selection.by = 'mu'``."""
     stopped_early: bool
     history: tuple[Row, ...]
     parts: Parts
@@ -289,8 +294,13 @@ def _check_world(config: TrainConfig, size: int, runtime: Runtime) -> None:
 
 
 def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode = "auto",
-          on_epoch: Callable[[EpochRecord], None] | None = None) -> TrainResult:
+          on_epoch: Callable[[EpochRecord], None] | None = None,
+          planner: PathPlanner | None = None) -> TrainResult:
     """Train (or, with ``resume``, continue) the run ``config`` describes.
+
+    With ``config.selection.by = 'mu'``, ``planner`` plans the validation episodes on every
+    epoch's predictions (:mod:`hapdata.train.selection`; ``hapdata.eval.validation.fit``
+    passes one in); it runs in one process only.
 
     ``config.nproc`` > 1 runs it data-parallel on that many local ranks
     (:mod:`hapdata.train.launch`); under ``torchrun`` (its environment is set), this
@@ -316,6 +326,13 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
                           f"takes {config.model.in_channels}")
     _check_world(config, env_world.size if env_world is not None and torchrun
                  else config.nproc, runtime)
+    if config.selection.by == "mu":
+        if planner is None:
+            raise ConfigError("selection by mu plans the validation episodes: pass a planner "
+                              "(hapdata.eval.validation.fit does)")
+        if torchrun or config.nproc > 1:
+            raise ConfigError("selection by mu runs in one process (its validation plans "
+                              "use the machine's cores); train with --nproc 1")
     if config.threads and config.nproc == 1 and not torchrun:
         set_threads(config.threads)
     configure_process(runtime.device)
@@ -342,7 +359,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
         config = prepare_run_dir(config, resume)
         if config.nproc == 1:
             return _train(config, parts, files, runtime, initial=initial, resume=resume,
-                          progress=progress, on_epoch=on_epoch)
+                          progress=progress, on_epoch=on_epoch, planner=planner)
         from hapdata.train.launch import run_ranks
 
         _build_store(config, files, progress)  # once, here, before the ranks start
@@ -465,8 +482,8 @@ def _rank_ids(ids: tuple[str, ...], store: GridRecords, config: TrainConfig,
 
 def _train(config: TrainConfig, parts: Parts, files: dict[str, str], runtime: Runtime, *,
            initial: dict[str, torch.Tensor] | None, resume: bool, progress: ProgressMode,
-           on_epoch: Callable[[EpochRecord], None] | None, world: World = SINGLE
-           ) -> TrainResult:
+           on_epoch: Callable[[EpochRecord], None] | None, world: World = SINGLE,
+           planner: PathPlanner | None = None) -> TrainResult:
     """The run itself, in its locked and prepared folder (on every rank of a distributed
     run; rank 0 alone writes)."""
     run_dir = Path(config.run_dir)
@@ -527,6 +544,8 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], runtime: Ru
                                   f"more episodes")
             sample = _Sample(val_set) if rerun is not None and len(val_set) else None
             val_loss_fn = loss_function(config.loss, model)
+            # (the store reads the files relative to the dataset, the planner opens them)
+            paths = {e: str(Path(config.dataset_dir) / f) for e, f in files.items()}
             epoch = start
             while epoch < config.epochs and not state["stopped_early"]:
                 t0 = time.perf_counter()
@@ -537,14 +556,18 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], runtime: Ru
                                                  batch_size=eval_batch,
                                                  threshold=config.threshold),
                                    world, runtime.device).summary()
+                planned = {} if planner is None else validation_mu(
+                    model, val_set, paths, planner, config.selection, seed=config.seed,
+                    batch_size=eval_batch)
                 epoch += 1
                 row: Row = {"epoch": float(epoch), **{f"train_{k}": v for k, v in tr.items()},
-                            **{f"val_{k}": v for k, v in va.items()}, "lr": config.lr,
-                            "seconds": time.perf_counter() - t0}
+                            **{f"val_{k}": v for k, v in va.items()}, **planned,
+                            "lr": config.lr, "seconds": time.perf_counter() - t0}
                 history.append(row)
-                best = va["loss"] < state["best_val_loss"]
+                score = planned["val_mu_m"] if planned else va["loss"]
+                best = score < state["best_val_loss"]
                 if best:
-                    state.update(best_val_loss=va["loss"], best_epoch=epoch, bad_epochs=0)
+                    state.update(best_val_loss=score, best_epoch=epoch, bad_epochs=0)
                 else:
                     state["bad_epochs"] += 1
                 if config.patience and state["bad_epochs"] >= config.patience:

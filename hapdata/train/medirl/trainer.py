@@ -60,6 +60,7 @@ from hapdata.train.medirl.history import (
 )
 from hapdata.train.medirl.init import initial_cost_weights
 from hapdata.train.model import MSFCN8, build_model, set_memory_format
+from hapdata.train.planned_validation import predictions
 from hapdata.train.runtime import resolve_runtime, set_threads
 from hapdata.train.store import open_store
 from hapdata.train.trainer import (
@@ -309,11 +310,7 @@ def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
 
 def cost_maps(model: MSFCN8, dataset: GridDataset, indices: Sequence[int]) -> Float32Array:
     """The eval-mode cost maps ``(N, H, W)`` of dataset items ``indices``."""
-    model.eval()
-    with torch.inference_mode():
-        x, _ = dataset.batch(np.asarray(indices, np.int64))
-        out: Float32Array = model.predict_tensor(x)[:, 0].float().contiguous().numpy().copy()
-    return out
+    return predictions(model, dataset, indices)
 
 
 def _validate(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
