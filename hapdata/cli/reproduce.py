@@ -45,6 +45,11 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--patience", type=int, default=None, metavar="N",
                    help="stop training N epochs after the best validation loss (0: never, "
                         "as the paper; default: upo-real 8, synthetic-paper 0)")
+    g.add_argument("--select-by", choices=("loss", "mu"), default=None,
+                   help="which training epoch the FCN keeps: loss (the lowest validation "
+                        "loss, the paper) or mu (the lowest validation μ of RRT* plans on its "
+                        "predictions, planned as the test plans are); default: upo-real mu, "
+                        "synthetic-paper loss")
     g.add_argument("--workers", type=int, default=None,
                    help="parallel workers of ingest/synth, plan and eval (default: all CPUs)")
     g.add_argument("--medirl-epochs", type=int, default=30, metavar="N",
@@ -111,7 +116,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run_options(args: argparse.Namespace, defaults: dict[str, Any] | None = None) -> RunOptions:
     """The run options of the command line; ``defaults`` holds the dataset's own defaults
-    (``prediction_scale``, ``alpha``, ``init_from``, ``patience``, ``medirl_init_from``; none:
+    (``prediction_scale``, ``alpha``, ``init_from``, ``patience``, ``select_by``,
+    ``medirl_init_from``; none:
     the paper's)."""
     from hapdata.pipeline import RunOptions
 
@@ -121,6 +127,7 @@ def run_options(args: argparse.Namespace, defaults: dict[str, Any] | None = None
 
     given = {"prediction_scale": args.prediction_scale, "alpha": args.alpha,
              "init_from": model(args.init_from), "patience": args.patience,
+             "select_by": args.select_by,
              "medirl_init_from": model(args.medirl_init_from)}
     chosen = {**(defaults or {}), **{k: v for k, v in given.items() if v is not None}}
     flags = {"epochs": "--epochs", "batch_size": "--batch-size", "time_s": "--time",

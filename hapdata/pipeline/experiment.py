@@ -43,14 +43,33 @@ REAL_PLANNER: dict[str, Any] = {"prediction_scale": "max", "alpha": 30.0}
 prediction divided by its maximum, α = 30. Chosen on validation folds carved from set1's
 learning bags (docs/results.md); the paper's planner is ``raw``, α = 3."""
 REAL_TRAINING: dict[str, Any] = {"init_from": "pretrained:synthetic-paper-10k", "patience": 8,
+                                 "select_by": "mu",
                                  "medirl_init_from": "pretrained:synthetic-paper-10k"}
 """How the FCN trains on the real demonstrations by default (``reproduce upo-real``): from
-hapdata's shipped synthetic pretraining, stopped 8 epochs after the best validation loss.
-Chosen on the validation bags carved from set1's and set2's learning parts
-(docs/results.md); the paper trains from random weights for 80 epochs
-(``--init-from none --patience 0``). The medirl cost network starts from the same
+hapdata's shipped synthetic pretraining, keeping the epoch whose predictions plan closest to
+the validation demonstrations (``select_by = 'mu'``), stopped 8 epochs after it. Chosen on
+the validation bags carved from set1's and set2's learning parts (docs/results.md); the
+paper trains from random weights for 80 epochs and keeps the lowest validation loss
+(``--init-from none --patience 0 --select-by loss``). The medirl cost network starts from the same
 pretraining's features (validation μ set1 0.44 → 0.28 m, set2 0.31 → 0.18, docs/medirl.md;
 ``--medirl-init-from none``: random)."""
+
+
+SELECT_ITERATIONS = 30000
+"""RRT* iterations of a validation plan when the run's plans have a time budget (about what
+a 1 s plan reaches on these grids; an iteration budget keeps validation reproducible)."""
+
+
+@dataclass(frozen=True)
+class SelectionSettings:
+    """The planner-side settings of the FCN's checkpoint selection, as plain data (the
+    training step builds :class:`hapdata.train.SelectionConfig` from them, lazily: torch)."""
+
+    by: str
+    iterations: int
+    bias: float
+    prediction_scale: str
+    alpha: float
 
 
 @dataclass(frozen=True)
@@ -133,6 +152,11 @@ class RunOptions:
     patience: NonNegativeInt = 0
     """Stop training this many epochs after the best validation loss (0: never, as the
     paper)."""
+    select_by: Annotated[str, one_of(("loss", "mu"))] = "loss"
+    """Which epoch of the FCN's training is kept: ``loss`` (the lowest validation loss, the
+    paper) or ``mu`` (the lowest mean μ of RRT* plans on the validation predictions, planned
+    with this run's bias, prediction scale and α, and ``iterations`` or else 30,000
+    iterations; :mod:`hapdata.train.selection`)."""
     init_from: str = ""
     """Weights the FCN starts from: a run folder, a published ``.h5`` or shipped weights
     (``pretrained:<name>``); '' : random, as the paper."""
@@ -151,7 +175,19 @@ class RunOptions:
         the paper's runs keep the digests of their finished steps)."""
         return {k: v for k, v in asdict(self).items()
                 if k in ("epochs", "batch_size", "val_fraction", "seed", "device")
-                or (k in ("init_from", "patience") and v)}
+                or (k in ("init_from", "patience") and v)
+                or (k == "select_by" and v != "loss")} | self._selection_params()
+
+    def _selection_params(self) -> dict[str, Any]:
+        """What the validation plans of ``select_by = 'mu'`` depend on (none otherwise)."""
+        if self.select_by == "loss":
+            return {}
+        return {"select_plan": asdict(self.selection())}
+
+    def selection(self) -> SelectionSettings:
+        """The FCN's checkpoint selection (:attr:`select_by`) with this run's planner."""
+        return SelectionSettings(self.select_by, self.iterations or SELECT_ITERATIONS,
+                                 self.bias, self.prediction_scale, self.alpha)
 
     def irl_params(self) -> dict[str, Any]:
         return {k: v for k, v in asdict(self).items()
@@ -247,7 +283,8 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
 
     def work() -> dict[str, Any]:
         from hapdata.dataset import load_split
-        from hapdata.train import TrainConfig, train
+        from hapdata.eval.validation import fit
+        from hapdata.train import SelectionConfig, TrainConfig
         from hapdata.train.data import NO_PART, VAL_NAMES
 
         # A validation part shrunk to nothing (a small --n of a recipe): carve one instead.
@@ -259,16 +296,23 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                              device=options.device,  # type: ignore[arg-type]
                              threads=options.threads, val_fraction=options.val_fraction,
                              val_part=NO_PART if empty_val else "",
-                             init_from=options.init_from, patience=options.patience)
+                             init_from=options.init_from, patience=options.patience,
+                             selection=(SelectionConfig(**asdict(options.selection()))
+                                        if options.select_by == "mu"
+                                        else SelectionConfig()))
         resume = (run_dir / "config.json").is_file()
-        result = train(config, resume=resume, progress=options.progress,
-                       on_epoch=lambda e: steps.say(
-                           f"       epoch {int(e.row['epoch'])}/{e.epochs}: train loss "
-                           f"{e.row['train_loss']:.5f}, val loss {e.row['val_loss']:.5f} "
-                           f"({e.row['seconds']:.0f} s){' *best' if e.best else ''}"))
+        result = fit(config, resume=resume, progress=options.progress,
+                     workers=options.workers, on_epoch=lambda e: steps.say(
+                         f"       epoch {int(e.row['epoch'])}/{e.epochs}: train loss "
+                         f"{e.row['train_loss']:.5f}, val loss {e.row['val_loss']:.5f}"
+                         + (f", val μ {e.row['val_mu_m']:.3f} m" if "val_mu_m" in e.row
+                            else "")
+                         + f" ({e.row['seconds']:.0f} s){' *best' if e.best else ''}"))
         test = result.test.scores if result.test is not None else {}
         return {"run_dir": str(run_dir), "epochs": result.epochs_done,
-                "best_epoch": result.best_epoch, "best_val_loss": result.best_val_loss,
+                "best_epoch": result.best_epoch, "selected_by": options.select_by,
+                "best_val_loss" if options.select_by == "loss" else "best_val_mu_m":
+                    result.best_val_loss,
                 "train_episodes": len(result.parts.train),
                 "val_episodes": len(result.parts.val),
                 "test_episodes": len(result.parts.test), "test_mse": test.get("mse"),

@@ -8,6 +8,9 @@ import pytest
 
 from tests.eval.results import plan_results, write_episodes
 
+# the IRL tests' synthetic episodes with a split (test_validation.py trains on them)
+from tests.irl.conftest import compiled, dataset  # noqa: F401 (fixtures)
+
 
 @pytest.fixture(scope="session")
 def planned(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[Path], list[Path]]:

@@ -15,7 +15,7 @@ from hapdata.executor import WorkerPool
 from hapdata.mcapio import read_episode
 from hapdata.train import ModelConfig, SelectionConfig, TrainConfig, load_checkpoint, train
 from hapdata.train.history import METRICS_FILE, read_history
-from tests.irl.conftest import SPLIT, compiled, dataset  # noqa: F401 (fixtures)
+from tests.irl.conftest import SPLIT
 
 SETTINGS = SelectionConfig(by="mu", iterations=3000)
 
@@ -41,7 +41,8 @@ def test_a_prediction_on_the_demonstration_plans_close_to_it(dataset: Path) -> N
         label = read_episode(f, frames=False).label_grid.astype(np.float32) / 255
         right = plan_on_prediction(_task(f, label))
         wrong = plan_on_prediction(_task(f, label[::-1, ::-1].copy()))
-        assert right.solved and wrong.solved
+        assert right.solved
+        assert wrong.solved
         assert right.mu_m < min(0.1, wrong.mu_m), (f.name, right.mu_m, wrong.mu_m)
         assert plan_on_prediction(_task(f, label)) == right  # seeded: the same plan again
         on.append(right.mu_m)
@@ -62,7 +63,7 @@ def test_the_planner_keeps_the_order_and_names_a_bad_file(dataset: Path,
             one = plan_on_prediction(PredictionTask(str(f), labels[i].astype(np.float32),
                                                     i + 1, 3000, 0.7, "raw", 3.0, 0.2))
             assert mu[i] == one.mu_m
-        with pytest.raises(HapdataError, match="nope.mcap"):
+        with pytest.raises(HapdataError, match=r"nope\.mcap"):
             planner.plan_mu([str(tmp_path / "nope.mcap")], labels[:1].astype(np.float32),
                             [1], SETTINGS)
 
@@ -125,7 +126,8 @@ def test_the_cli_selects_by_mu(dataset: Path, tmp_path: Path,
                  "30", "--workers", "1", "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert "mu " in out.splitlines()[0]
-    assert "best epoch" in out and ": val mu " in out
+    assert "best epoch" in out
+    assert ": val mu " in out
     saved = load_config(run).selection
     assert (saved.by, saved.iterations, saved.prediction_scale, saved.alpha) == (
         "mu", 2000, "max", 30.0)

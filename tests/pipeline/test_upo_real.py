@@ -113,6 +113,16 @@ def test_reproduce_cli_quick_run(bags: Path, tmp_path: Path,
     config = json.loads((out / "models" / "set1" / "config.json").read_text(encoding="utf-8"))
     assert config["config"]["init_from"] == "pretrained:synthetic-paper-10k"
     assert config["config"]["patience"] == 8
+    # and keeps the epoch whose predictions plan closest to the validation demonstration,
+    # planned as the test plans are (the run's iterations, bias, scale and α)
+    assert config["config"]["selection"] == {"by": "mu", "iterations": 300, "bias": 0.7,
+                                             "prediction_scale": "max", "alpha": 30.0,
+                                             "robot_radius_m": 0.2}
+    from hapdata.train.history import read_history
+
+    rows = read_history(out / "models" / "set1" / "metrics.csv")
+    assert [r["val_solved"] for r in rows] == [1]
+    assert rows[0]["val_mu_m"] > 0
     # and the medirl cost network from the same pretraining's features
     medirl = json.loads((out / "models" / "set1-medirl" / "config.json").read_text(
         encoding="utf-8"))
@@ -208,3 +218,19 @@ def test_published_must_be_a_folder(bags: Path, tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="--published must be a folder"):
         reproduce_upo_real(UpoRealOptions(bags=(bags,), out=tmp_path / "o", sets=("set1",),
                                           min_learning=3, run=QUICK, published=not_a_folder))
+
+
+def test_selection_by_mu_is_part_of_the_training_steps_identity() -> None:
+    # the paper's selection leaves the training parameters as they were (the finished steps
+    # of earlier runs keep their digests); by μ, the validation plans' settings are in it
+    paper = RunOptions(epochs=3, seed=1)
+    assert not any(k.startswith("select") for k in paper.train_params())
+    by_mu = RunOptions(epochs=3, seed=1, select_by="mu", prediction_scale="max", alpha=30.0)
+    params = by_mu.train_params()
+    assert params["select_by"] == "mu"
+    assert params["select_plan"] == {"by": "mu", "iterations": 30000, "bias": 0.7,
+                                     "prediction_scale": "max", "alpha": 30.0}
+    fixed = RunOptions(epochs=3, seed=1, select_by="mu", iterations=5000, time_s=0.0)
+    assert fixed.train_params()["select_plan"]["iterations"] == 5000
+    with pytest.raises(ConfigError, match="select_by"):
+        RunOptions(select_by="mse")
