@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import rerun.blueprint as rrb
 
 from hapdata.inspect import entities as ent
-from hapdata.inspect.run import CHARTS
+from hapdata.inspect.run import CHARTS, MEDIRL_CHARTS
 
 FOV_RATIO = 1.04
 """Height of the scene seen by a top-down view, per metre of eye height (Rerun 0.41's
@@ -188,7 +188,7 @@ def _per_episode(c: Contents, prefix: str) -> rrb.Container:
 
 def _run_view(prefix: str, run: str, samples: Sequence[str],
               charts: Sequence[tuple[str, str]] = CHARTS) -> rrb.Container:
-    cost_map = tuple(charts) != CHARTS  # (a medirl run: its samples are cost maps)
+    cost_map = tuple(charts) == MEDIRL_CHARTS  # (a medirl run: its samples are cost maps)
 
     def chart(metric: str, title: str) -> rrb.Tabs:
         return rrb.Tabs(
@@ -200,7 +200,7 @@ def _run_view(prefix: str, run: str, samples: Sequence[str],
     curves = rrb.Horizontal(
         *(chart(metric, label[:1].upper() + label[1:]) for metric, label in charts),
         rrb.TextDocumentView(origin=ent.run_entity(prefix, run, "summary"), name="Run"),
-        column_shares=[1.0, 1.0, 0.8])
+        column_shares=[*(1.0 for _ in charts), 0.8])
     if not samples:
         return rrb.Vertical(curves, name=f"Run {run}")
     n = len(samples)

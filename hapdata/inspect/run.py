@@ -49,6 +49,9 @@ MEDIRL_CHARTS: tuple[tuple[str, str], ...] = (
     ("mu_m", "validation μ to the demonstration (m)"), ("mse", "visitation MSE"))
 """A medirl run's charts (its validation loss is μ, its training loss a surrogate whose level
 means nothing; its MSE compares the plans' visitation with the demonstration's)."""
+MU_CHART = ("mu_m", "validation μ to the demonstration (m)")
+"""The extra chart of a run that selects its checkpoint by μ (``hapdata train --select-by
+mu``): its validation plans' μ per epoch."""
 MEDIRL_COLUMNS = {"train_loss": "train_surrogate", "val_loss": "val_mu_m"}
 """A medirl ``history.csv``'s columns under the names that say what they hold."""
 CHART_SIZE = (560, 300)
@@ -79,7 +82,9 @@ class RunCurves:
 
     @property
     def charts(self) -> tuple[tuple[str, str], ...]:
-        return MEDIRL_CHARTS if self.medirl else CHARTS
+        if self.medirl:
+            return MEDIRL_CHARTS
+        return (*CHARTS, MU_CHART) if "val_mu_m" in self.columns else CHARTS
 
 
 def read_curves(run_dir: Path) -> RunCurves:
@@ -168,9 +173,11 @@ def _summary(run_dir: Path, curves: RunCurves, samples: list[str], note: str) ->
         rows.append(("best epoch", str(best["epoch"])))
     if curves.medirl:
         rows.append(("objective", "medirl (the samples show cost maps)"))
-        mu_val = curves.columns.get("val_mu_m")
-        if mu_val is not None and np.isfinite(mu_val).any():
-            rows.append(("best val μ", f"{np.nanmin(mu_val):.3f} m"))
+    elif "val_mu_m" in curves.columns:
+        rows.append(("best epoch by", "validation μ of plans on the predictions"))
+    mu_val = curves.columns.get("val_mu_m")
+    if mu_val is not None and np.isfinite(mu_val).any():
+        rows.append(("best val μ", f"{np.nanmin(mu_val):.3f} m"))
     val = curves.columns.get("val_mse")
     if val is not None and np.isfinite(val).any() and not curves.medirl:
         rows.append(("best val MSE", f"{np.nanmin(val):.5f}"))

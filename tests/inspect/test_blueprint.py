@@ -111,6 +111,18 @@ def test_cost_map_views(tmp_path: Path) -> None:
     assert "Loss per epoch" not in views
 
 
+def test_a_run_selected_by_mu_has_three_charts_and_predictions(tmp_path: Path) -> None:
+    from hapdata.inspect.run import CHARTS, MU_CHART
+
+    rec = _written(tmp_path, Contents(episodes=True, runs=(("r", ("ep7 (MSE 0.0100)",)),),
+                                      run_charts=(("r", (*CHARTS, MU_CHART)),)))
+    views = rec.views
+    assert views["Loss per epoch"]["origin"] == "/runs/r/charts/loss"
+    assert views["Validation μ to the demonstration (m) per epoch"]["origin"] == \
+        "/runs/r/charts/mu_m"
+    assert "Prediction: ep7 (MSE 0.0100)" in views  # a path predictor's, not a cost map
+
+
 @pytest.mark.parametrize("aspect", [0.4, 0.8, 1.0, 2.0])
 def test_eye_height_fits_the_window(aspect: float) -> None:
     """A narrower view gets a higher eye: the 10 m window is never cropped sideways."""
