@@ -40,17 +40,13 @@ from hapdata.results import PredictionGrid
 if TYPE_CHECKING:
     from hapdata.train import EpochRecord, SelectionConfig, TrainConfig, TrainResult
 
-Float32Array = npt.NDArray[np.float32]
-FloatArray = npt.NDArray[np.float64]
-
-
 @dataclass(frozen=True)
 class Sample:
     """One demonstration as a learner plans on it: its planning problem, its path (None if
     it has none) and its grid."""
 
     problem: PlanningProblem
-    demo_xy_m: FloatArray | None
+    demo_xy_m: npt.NDArray[np.float64] | None
     grid: GridSpec
     style: RasterStyle
 
@@ -81,7 +77,7 @@ class PredictionTask:
     """Plan once on one episode's prediction (plain data, picklable)."""
 
     episode_file: str
-    prediction: Float32Array
+    prediction: npt.NDArray[np.float32]
     """The network's prediction on the episode's grid, ``(H, W)``."""
     seed: int
     iterations: int
@@ -123,8 +119,9 @@ class PredictionPlanner:
     def __init__(self, pool: WorkerPool) -> None:
         self.pool = pool
 
-    def plan_mu(self, files: Sequence[str], predictions: Float32Array, seeds: Sequence[int],
-                settings: SelectionConfig) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    def plan_mu(self, files: Sequence[str], predictions: npt.NDArray[np.float32],
+                seeds: Sequence[int], settings: SelectionConfig
+                ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
         tasks = [PredictionTask(f, np.ascontiguousarray(p, np.float32), int(s),
                                 settings.iterations, settings.bias, settings.prediction_scale,
                                 settings.alpha, settings.robot_radius_m)
