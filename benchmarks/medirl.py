@@ -42,9 +42,11 @@ def check(args: argparse.Namespace, root: Path) -> None:
     from hapdata.irl.medirl_recovery import MedirlCheckOptions, medirl_check
 
     options = MedirlCheckOptions(learning=args.learning, test=args.test, seed=args.seed,
+                                 head=args.head,
                                  train={"epochs": args.epochs, "batch_size": args.batch_size,
-                                        "lr": args.lr, "init_from": args.init_from},
-                                 medirl={"iterations": args.iterations})
+                                        "lr": args.lr, "init_from": args.init_from,
+                                        "augment": args.augment},
+                                 medirl={"iterations": args.iterations, "mass": args.mass})
     t0 = time.perf_counter()
     r = medirl_check(root / "check", options, workers=args.workers, progress="never",
                      resume=args.resume)
@@ -52,7 +54,8 @@ def check(args: argparse.Namespace, root: Path) -> None:
           "μ on the learned map, m | ratio (≤ 1.15) | μ on length, m | Spearman (≥ 0.5) | "
           "fit: learned / length on learning demos, m | learning wall, s | pass |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    print(f"| {args.learning} / {args.test} | {args.init_from or 'random'} | {r.epochs} "
+    print(f"| {args.learning} / {args.test} | {args.init_from or 'random'}, {args.head}, "
+          f"{args.mass} mass, augment {args.augment} | {r.epochs} "
           f"({r.best_epoch}) | {r.mu_true_m:.3f} | {r.mu_learned_m:.3f} | {r.mu_ratio:.3f} | "
           f"{r.mu_uniform_m:.3f} | {r.spearman:.3f} | {r.mu_learned_fit_m:.3f} / "
           f"{r.mu_uniform_fit_m:.3f} | {r.learn_seconds:.0f} | "
@@ -187,6 +190,10 @@ def main() -> None:
     c.add_argument("--lr", type=float, default=1e-3)
     c.add_argument("--iterations", type=int, default=5000)
     c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--head", default="cost", choices=("cost", "logcost"))
+    c.add_argument("--mass", default="unit", choices=("unit", "raw"))
+    c.add_argument("--augment", default="none", choices=("none", "rot90", "dihedral"),
+                   help="training symmetries (the expert's cost is symmetric under all eight)")
     c.add_argument("--resume", action="store_true", help="continue the run in --root, or "
                    "measure it again when it is complete")
     c.add_argument("--init-from", default="", help="start from a run's weights (a path "

@@ -25,7 +25,7 @@ TRAIN_FIELDS = ("epochs", "batch_size", "lr", "loss", "encoding", "device", "pre
                 "objective", "nproc", "shards", "sampling")
 # Options of the medirl objective (argparse dest -> MedirlConfig field).
 MEDIRL_FIELDS = {"plans": "repetitions", "plan_iterations": "iterations",
-                 "val_iterations": "val_iterations"}
+                 "val_iterations": "val_iterations", "mass": "mass"}
 # Options of the checkpoint selection (argparse dest -> SelectionConfig field).
 SELECT_FIELDS = {"select_by": "by", "select_iterations": "iterations", "select_bias": "bias",
                  "select_scale": "prediction_scale", "select_alpha": "alpha"}
@@ -102,14 +102,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="medirl: RRT* iterations per learning plan (default 5000)")
     o.add_argument("--val-iterations", type=int, default=None,
                    help="medirl: RRT* iterations per validation plan (default 10000)")
+    o.add_argument("--mass", choices=("unit", "raw"), default=None,
+                   help="medirl: visitations scaled to unit mass (default) or raw, the "
+                        "maximum-entropy gradient cell for cell (docs/medirl.md)")
     o.add_argument("--workers", type=int, default=None,
                    help="medirl and --select-by mu: planning processes (default: every CPU)")
     o.add_argument("--executor", choices=("local", "ray"), default="local",
                    help="medirl and --select-by mu: where the plans run (default local)")
     m = parser.add_argument_group("model variants")
-    m.add_argument("--head", choices=("relu", "sigmoid", "cost"), default=None,
+    m.add_argument("--head", choices=("relu", "sigmoid", "cost", "logcost"), default=None,
                    help="output activation (default relu; sigmoid with --loss bce/dice; "
-                        "cost with --objective medirl)")
+                        "cost with --objective medirl, or logcost: bounded in log space)")
     m.add_argument("--coarse-width", type=int, default=None, help="coarse filters (16)")
     m.add_argument("--fine-width", type=int, default=None, help="fine filters (32)")
     m.add_argument("--dropout", type=float, default=None, help="dropout (0.1)")

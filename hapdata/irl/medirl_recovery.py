@@ -26,7 +26,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -40,6 +40,9 @@ from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demo
 from hapdata.plan import blocked_cells
 from hapdata.progress import ProgressMode
 from hapdata.social import SocialWeights
+
+if TYPE_CHECKING:
+    from hapdata.train.config import Head
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -62,6 +65,8 @@ class MedirlCheckOptions:
     test_repetitions: int = 2
     """Plans per held-out demonstration and cost."""
     robot_radius_m: float = 0.20
+    head: Head = "cost"
+    """The network's cost head (``cost`` or ``logcost``, :class:`~hapdata.train.ModelConfig`)."""
     train: dict[str, Any] = field(default_factory=dict)
     """Overrides of :class:`~hapdata.train.TrainConfig` fields (epochs, batch_size, lr, ...)."""
     medirl: dict[str, Any] = field(default_factory=dict)
@@ -156,7 +161,8 @@ def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOpti
                         robot_radius_m=options.robot_radius_m),
         workers=workers, progress=progress)
     config = TrainConfig(dataset_dir=str(dataset), split=SPLIT, run_dir=str(root / "run"),
-                         objective="medirl", model=ModelConfig(head="cost"),
+                         objective="medirl",
+                         model=ModelConfig(head=options.head),
                          device="cpu", precision="fp32", seed=options.seed,
                          **{"epochs": 20, "batch_size": 6, **options.train},
                          medirl=MedirlConfig(robot_radius_m=options.robot_radius_m,

@@ -32,7 +32,9 @@ from hapdata.references import relative_reference, resolve_entry
 from hapdata.train.medirl.config import MedirlConfig
 from hapdata.train.selection import SelectionConfig
 
-Head = Literal["relu", "sigmoid", "cost"]
+Head = Literal["relu", "sigmoid", "cost", "logcost"]
+COST_HEADS = ("cost", "logcost")
+"""The heads whose output is a cost map (the medirl objective's, and only its)."""
 Loss = Literal["mse", "bce", "dice"]
 DeviceChoice = Literal["auto", "cpu", "cuda"]
 Precision = Literal["auto", "fp32", "bf16", "fp16"]
@@ -67,7 +69,9 @@ class ModelConfig:
     """Activation of the last 1x1 conv: ``relu`` (paper, with MSE), ``sigmoid`` (BCE/Dice;
     the network outputs logits and the sigmoid is applied at prediction time) or ``cost``
     (a cost map, ``objective='medirl'``: logits ``z``, and ``1 + 10 sigmoid(z − mean z)``
-    per metre at prediction time, :mod:`hapdata.train.medirl`)."""
+    per metre at prediction time, :mod:`hapdata.train.medirl`) or ``logcost`` (a cost map
+    bounded in log space, ``exp(3 tanh((z − mean z) / 3))`` per metre: the mean cell 1, every
+    cell in (e^-3, e^3), docs/medirl.md)."""
     pool_origin: Annotated[int, one_of(POOL_ORIGINS)] = 0
     """Where the 2x2/stride-2 max-pool windows start: 0 (PyTorch/TensorFlow: window i covers
     cells 2i, 2i+1) or -1 (Keras-Theano 'same' pooling: cells 2i-1, 2i; use it to run weights
@@ -175,10 +179,11 @@ class TrainConfig:
         from hapdata.train.augment import group_size
 
         group_size(self.augment)  # refuses an unknown name
-        if (self.objective == "medirl") != (self.model.head == "cost"):
+        if (self.objective == "medirl") != (self.model.head in COST_HEADS):
             raise ConfigFieldError("objective", f"{self.objective!r} with model.head = "
                                    f"{self.model.head!r}: the medirl objective learns a cost "
-                                   f"map with the cost head, and only it", "TrainConfig")
+                                   f"map with a cost head ({' or '.join(COST_HEADS)}), and "
+                                   f"only it", "TrainConfig")
         if self.selection.by == "mu" and self.objective != "fcn":
             raise ConfigFieldError("selection", "by 'mu' selects a path predictor's "
                                    "checkpoint; the medirl objective always validates by μ",

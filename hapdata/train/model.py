@@ -31,7 +31,7 @@ from torch import nn
 from hapdata.train import cpu
 from hapdata.train.architecture import AppendInput, Conv, Layer, Pool, Upsample, msfcn8_layers
 from hapdata.train.config import ModelConfig
-from hapdata.train.medirl.config import COST_RANGE
+from hapdata.train.medirl.config import COST_RANGE, LOG_COST_RANGE
 
 
 def max_pool(x: torch.Tensor, origin: int) -> torch.Tensor:
@@ -128,12 +128,16 @@ class MSFCN8(nn.Module):
         """The prediction from :meth:`forward`'s output (identity for the relu head; for the
         cost head the cost map ``1 + COST_RANGE · sigmoid(z − mean z)``, per metre, the mean
         over the grid: bounded, so that the cost never loses its scale, and centred, so that
-        the whole map cannot drift into the sigmoid's flat ends, docs/medirl.md)."""
+        the whole map cannot drift into the sigmoid's flat ends, docs/medirl.md; for the
+        logcost head ``exp(LOG_COST_RANGE · tanh((z − mean z) / LOG_COST_RANGE))``)."""
         if self.config.head == "relu":
             return out
         if self.config.head == "cost":
             centred = out - out.mean(dim=(-2, -1), keepdim=True)
             return 1.0 + COST_RANGE * torch.sigmoid(centred)
+        if self.config.head == "logcost":
+            centred = out - out.mean(dim=(-2, -1), keepdim=True)
+            return torch.exp(LOG_COST_RANGE * torch.tanh(centred / LOG_COST_RANGE))
         return torch.sigmoid(out)
 
     def predict_tensor(self, x: torch.Tensor) -> torch.Tensor:

@@ -4,9 +4,11 @@ folder, exact resume, and ``plan --model`` on the learned cost map."""
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 import torch
 
@@ -22,8 +24,9 @@ from tests.irl.conftest import SPLIT
 def medirl_config(dataset: Path, run_dir: Path, **fields: object) -> TrainConfig:
     base: dict[str, object] = {"epochs": 2, "batch_size": 4, "seed": 3, "device": "cpu",
                                "precision": "fp32"}
+    base["model"] = ModelConfig(head="cost")
     return TrainConfig(dataset_dir=str(dataset), split=SPLIT, run_dir=str(run_dir),
-                       objective="medirl", model=ModelConfig(head="cost"),
+                       objective="medirl",
                        medirl=MedirlConfig(repetitions=2, iterations=2000,
                                            val_iterations=2000),
                        **{**base, **fields})  # type: ignore[arg-type]
@@ -171,7 +174,11 @@ def test_bad_medirl_options_are_one_line(dataset: Path, tmp_path: Path,
     assert main([*base, "--head", "relu"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["hapdata train: error: --objective: 'medirl' with model.head = 'relu': the "
-                   "medirl objective learns a cost map with the cost head, and only it"]
+                   "medirl objective learns a cost map with a cost head (cost or logcost), and "
+                   "only it"]
+    with pytest.raises(SystemExit):  # (argparse's own refusal of a choice)
+        main([*base, "--mass", "half"])
+    assert "--mass: invalid choice: 'half'" in capsys.readouterr().err
     assert main([*base, "--plans", "0"]) == 1
     assert capsys.readouterr().err.strip() == ("hapdata train: error: --plans: expected an "
                                                "integer ≥ 1, got 0")
@@ -200,3 +207,54 @@ def test_train_cli_starts_from_a_path_predictor(dataset: Path, tmp_path: Path,
     assert torch.count_nonzero(learned["out.weight"]) > 0
     w, w0 = learned["coarse.0.weight"], source["coarse.0.weight"]
     assert float((w - w0).abs().max()) < 0.1 * float(w0.abs().max())
+
+
+class _DemonstrationPlanner:
+    """Plans that are the demonstration itself (each episode's label raster, in the episode's
+    frame), recording the cost maps it is given: the maximum-entropy gradient is then zero in
+    whatever frame the network saw the scene."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, npt.NDArray[np.float32]]] = []
+
+    def visitations(self, files: Sequence[str], costs: npt.NDArray[np.float32],
+                    seeds: Sequence[Sequence[int]], iterations: int, *, measure: bool,
+                    bias: float = 0.0) -> tuple[npt.NDArray[np.float32],
+                                                npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+        from hapdata.raster.encoding import encode_label
+
+        labels: npt.NDArray[np.float32] = np.stack(
+            [encode_label(read_episode(f, frames=False).label_grid)[0] for f in files])
+        self.calls.extend(zip(files, costs.copy(), strict=True))
+        n = len(files)
+        return labels, np.ones(n, np.int64), np.zeros(n)
+
+
+def test_augmented_medirl_turns_the_map_back_for_the_planner_and_the_plans_forward(
+        dataset: Path, tmp_path: Path) -> None:
+    from hapdata.train import augment, build_model
+    from hapdata.train.encoding import GridEncoder
+    from hapdata.train.medirl.trainer import train_medirl
+
+    config = medirl_config(dataset, tmp_path / "aug", epochs=1, augment="dihedral",
+                           model=ModelConfig(head="cost", dropout=0.0))
+    planner = _DemonstrationPlanner()
+    train_medirl(config, planner, progress="never")
+    torch.manual_seed(config.seed)
+    start = build_model(config.model).eval()
+    # the plans were the demonstration in every frame: a zero gradient, the weights unmoved
+    end = load_checkpoint(tmp_path / "aug", "last").model_state
+    assert all(torch.equal(v, end[k]) for k, v in start.state_dict().items())
+    # every map the planner got is the network's map of a turned scene, turned back
+    encoder = GridEncoder("five")
+    turned = 0
+    for f, cost in planner.calls:
+        grid = read_episode(f, frames=False).input_grid
+        with torch.inference_mode():
+            maps = [augment.inverse(start.predict_tensor(encoder.inputs(torch.from_numpy(
+                augment.transform(grid, k).copy())[None]))[0, 0].numpy(), k)
+                for k in range(8)]
+        matches = [k for k, m in enumerate(maps) if np.allclose(m, cost, atol=1e-5)]
+        assert matches, f
+        turned += 0 not in matches
+    assert turned > 0  # (validation plans and identity draws match code 0)

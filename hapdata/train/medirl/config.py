@@ -8,7 +8,7 @@ setting does, and why the defaults are what they are: docs/medirl.md.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 from hapdata.config import (
     Fraction,
@@ -28,6 +28,17 @@ cheap cells the shorter wins), and the bound keeps the maximum-entropy gradient 
 the contrast without limit where the planner cannot follow the demonstration (measured with
 an unbounded, mean-normalised softplus head on set1: validation μ 0.40 m after 6 epochs,
 1.1 m after 16, docs/medirl.md)."""
+
+LOG_COST_RANGE = 3.0
+"""The ``logcost`` head's map is ``exp(R tanh((z − mean z) / R))`` per metre with ``R =
+LOG_COST_RANGE``: the mean cell costs 1, every cell lies in (e^-R, e^R) ≈ (0.05, 20). Bounded
+as the ``cost`` head is, but symmetric in log space: a cell may be as many times dearer than
+the map's typical cell as another is cheaper. Measured on the check's true cost
+(docs/medirl.md): its free cells span a factor of 30-50 and most of them lie near its cheap
+end, which ``1 + 10 sigmoid(·)`` with its mean cell at 6 reaches only by saturating."""
+
+Mass = Literal["unit", "raw"]
+"""How the visitations are scaled in the gradient (:attr:`MedirlConfig.mass`)."""
 
 
 @dataclass(frozen=True)
@@ -50,6 +61,11 @@ class MedirlConfig:
     corridor, and a gradient from plans that cannot follow the map is noise."""
     robot_radius_m: NonNegative = 0.20
     """Robot radius of the collision check, metres (``hapdata plan``'s default)."""
+    mass: Mass = "unit"
+    """How the demonstration's and the plans' visitations enter the gradient: ``unit`` (each
+    scaled to unit mass, so a path shorter than the demonstration does not lower the whole
+    map) or ``raw`` (as rasterised: the maximum-entropy gradient itself, cell for cell;
+    :func:`hapdata.train.medirl.trainer.surrogate_loss` says what each does)."""
 
     def __post_init__(self) -> None:
         check_fields(self)

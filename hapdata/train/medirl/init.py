@@ -1,10 +1,11 @@
 """Where a medirl run's weights start from: ``hapdata train --objective medirl --init-from``.
 
-From another medirl run (the ``cost`` head): its weights as they are (fine-tuning a cost map,
-e.g. one learned on synthetic scenes, on other demonstrations). From a path-prediction run
-(the FCN, ``relu`` or ``sigmoid`` head, e.g. ``pretrained:synthetic-paper``): every layer
-but the last, which starts at zero, so the cost map starts flat (``1 + COST_RANGE / 2`` per
-metre everywhere, the plans length's) on the predictor's features: what the network learned
+From another medirl run with the same head: its weights as they are (fine-tuning a cost map,
+e.g. one learned on synthetic scenes, on other demonstrations). From a run with another head
+(the FCN, ``relu`` or ``sigmoid``, e.g. ``pretrained:synthetic-paper``, or a cost map of the
+other cost head): every layer but the last, which starts at zero, so the cost map starts
+flat (``1 + COST_RANGE / 2`` per metre everywhere for ``cost``, 1 for ``logcost``: the
+plans length's) on the predictor's features: what the network learned
 about obstacles, people and the goal transfers, the cost is learned from the demonstrations.
 (Negating the predictor's last layer instead, a cost cheap where it predicts the path, was
 measured on set1's validation bags: μ 0.43-0.76 m depending on its scale, against 0.39 for the
@@ -42,7 +43,7 @@ def initial_cost_weights(init_from: str, model: ModelConfig) -> dict[str, torch.
                           f"{dataclasses.asdict(theirs)} is not this run's "
                           f"{dataclasses.asdict(model)} (only the head may differ)")
     state = dict(ckpt.model_state)
-    if theirs.head != "cost":
+    if theirs.head != model.head:
         out = last_conv(model)
         for name in (f"{out}.weight", f"{out}.bias"):
             state[name] = torch.zeros_like(state[name])

@@ -45,11 +45,13 @@ import torch
 
 from hapdata.errors import ConfigError, TrainingDivergedError
 from hapdata.progress import Progress, ProgressMode
+from hapdata.train import augment
 from hapdata.train.checkpoint import load_resume_point, save_checkpoint
 from hapdata.train.config import TrainConfig, config_record, load_config
 from hapdata.train.cpu import configure_process
 from hapdata.train.data import GridDataset, Parts, batch_order, episode_files, resolve_parts
 from hapdata.train.encoding import GridEncoder, encoding_channels
+from hapdata.train.medirl.config import Mass
 from hapdata.train.medirl.history import (
     HISTORY_FILE,
     PLOT_FILE,
@@ -108,7 +110,7 @@ def _seed(*parts: object) -> int:
 
 
 def surrogate_loss(cost: torch.Tensor, demo: torch.Tensor, visits: torch.Tensor,
-                   solved: torch.Tensor) -> torch.Tensor:
+                   solved: torch.Tensor, mass: Mass = "unit") -> torch.Tensor:
     """The maximum-entropy surrogate (module docstring) of cost maps ``(B, H, W)``, label
     visitations ``(B, H, W)`` and planned ones, for the samples with ``solved > 0``: the mean
     cost per visited cell of the demonstration minus that of the plans. Its gradient in
@@ -116,8 +118,20 @@ def surrogate_loss(cost: torch.Tensor, demo: torch.Tensor, visits: torch.Tensor,
     visitation has unit mass, so a path longer or shorter than the demonstration does not
     push the whole map's level up or down (measured: with unnormalised visitations the
     shorter plans drove every cell to the floor within an epoch on set1, the plans then
-    those on length)."""
+    those on length).
+
+    With ``mass = "raw"`` the visitations enter as rasterised: the gradient is ``(v_demo −
+    v_plan) / B``, the maximum-entropy one cell for cell. Unit masses give the cells every
+    path crosses (the start, at the window's centre) a push up whenever the plans are
+    shorter than the demonstration (each of their cells then carries a larger share of the
+    mass): measured on the check, the learned maps grew a dear blob around the start. Raw
+    visitations cancel there; their excess mass (the demonstration is longer) falls on the
+    cells only the demonstration visits, and a head centred per map (``cost``, ``logcost``)
+    does not let it lower the whole map's level."""
     used = (solved > 0).to(cost.dtype)
+    if mass == "raw":
+        grad = (demo - visits) * used[:, None, None]
+        return (cost * grad).sum(dim=(1, 2)).mean()
     demo_unit = demo / demo.sum(dim=(1, 2), keepdim=True).clamp(min=1.0)
     plan_unit = visits / visits.sum(dim=(1, 2), keepdim=True).clamp(min=1e-6)
     grad = (demo_unit - plan_unit) * used[:, None, None]
@@ -230,6 +244,7 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], paths: dict
     with open_store(Path(config.dataset_dir), files, cache_dir=config.cache_dir or None,
                     progress=progress) as store:
         encoder = GridEncoder(config.encoding)
+        augment.check_shape(config.augment, store.rows, store.cols)
         train_set = GridDataset(store, parts.train, encoder)
         val_set = GridDataset(store, parts.val, encoder)
         epoch = start
@@ -275,15 +290,25 @@ def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
     sums = _Sums()
     plan_s = net_s = 0.0
     n_batches = -(-len(dataset) // config.batch_size)
+    # The symmetries of the epoch (``--augment``), one per item, from a stream of their own
+    # so the shuffle and dropout stay those of a run without augmentation.
+    codes = augment.draw(config.augment, len(dataset),
+                         np.random.default_rng([order_seed, 1]))
     with Progress(n_batches, desc=f"epoch {epoch + 1}/{config.epochs}", mode=progress,
                   unit="batch") as bar:
         for idx in batch_order(len(dataset), config.batch_size, order_seed):
             ids = [dataset.episode_ids[i] for i in idx]
             t0 = time.perf_counter()
-            x, y = dataset.batch(idx)
+            symmetries = codes[idx] if config.augment != "none" else None
+            # (with a symmetry the network sees the turned scene and the turned label; its
+            # map is turned back for the planner, which plans the episode's own problem, and
+            # the plans' visitation turned like the label: the gradient is the turned one)
+            x, y = dataset.batch(idx, symmetries)
             optimizer.zero_grad(set_to_none=True)
             cost = model.activate(model(x))[:, 0]
             costs = cost.detach().float().contiguous().numpy()
+            if symmetries is not None:
+                costs = _turned(costs, symmetries, augment.inverse)
             t1 = time.perf_counter()
             seeds = [[plan_seed(config.seed, epoch, e, k) for k in range(settings.repetitions)]
                      for e in ids]
@@ -291,9 +316,11 @@ def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
                                                     settings.iterations, measure=False,
                                                     bias=settings.bias)
             t2 = time.perf_counter()
+            if symmetries is not None:
+                visits = _turned(visits, symmetries, augment.transform)
             demo = y[:, 0].float()
             loss = surrogate_loss(cost, demo, torch.from_numpy(visits),
-                                  torch.from_numpy(solved))
+                                  torch.from_numpy(solved), settings.mass)
             if not torch.isfinite(loss):
                 raise TrainingDivergedError(f"the loss became {float(loss)} in epoch "
                                             f"{epoch + 1}; try a lower --lr")
@@ -306,6 +333,17 @@ def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
             bar.update()
     return {"train_loss": sums.loss / max(sums.samples, 1), "train_mse": sums.mse(),
             "train_solved": sums.solved_share(), "plan_s": plan_s, "net_s": net_s}
+
+
+def _turned(maps: Float32Array, codes: npt.NDArray[np.int64],
+            how: Callable[[npt.NDArray[np.generic], int], npt.NDArray[np.generic]],
+            ) -> Float32Array:
+    """Each map ``maps[i]`` (``(N, H, W)``) through ``how`` (a symmetry or its inverse) with
+    ``codes[i]``; a new contiguous array."""
+    out = np.empty_like(maps)
+    for i, code in enumerate(codes.tolist()):
+        out[i] = how(maps[i], code)
+    return out
 
 
 def cost_maps(model: MSFCN8, dataset: GridDataset, indices: Sequence[int]) -> Float32Array:

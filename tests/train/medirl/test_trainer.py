@@ -3,11 +3,14 @@ the cost head's map is bounded, the config refuses a head that is not a cost."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 import torch
 
 from hapdata.errors import ConfigError
 from hapdata.train import COST_RANGE, ModelConfig, TrainConfig, build_model
+from hapdata.train.medirl.config import LOG_COST_RANGE, Mass
 from hapdata.train.medirl.trainer import plan_seed, surrogate_loss, validation_seed
 
 
@@ -39,6 +42,29 @@ def test_surrogate_is_zero_when_the_plans_follow_the_demonstration() -> None:
     assert abs(float(flat.grad.sum())) < 1e-6
 
 
+def test_raw_mass_gradient_cancels_on_the_cells_every_path_crosses() -> None:
+    demo = torch.zeros(1, 6, 6)
+    demo[0, 0, :] = 1.0  # the start row, then a long way round
+    demo[0, 1:, 5] = 1.0
+    short = torch.zeros(1, 6, 6)
+    short[0, 0, :] = 1.0  # the same start row, then straight down at once
+    short[0, 1:3, 0] = 1.0
+    cases: tuple[tuple[Mass, bool], ...] = (("unit", True), ("raw", False))
+    for mass, start_push in cases:
+        cost = torch.full((1, 6, 6), 2.0, requires_grad=True)
+        loss = surrogate_loss(cost, demo, short, torch.tensor([1]), mass)
+        loss.backward()  # type: ignore[no-untyped-call]
+        assert cost.grad is not None
+        start = cost.grad[0, 0, 1:5]
+        # unit masses: the shorter plan's cells weigh more, so the shared start is pushed
+        # up (a negative gradient); raw visitations: no push where both paths go
+        assert bool((start < 0).all()) is start_push
+        assert bool((start == 0).all()) is not start_push
+        if mass == "raw":  # where only the demonstration went: cheaper, one unit a cell
+            torch.testing.assert_close(cost.grad[0, 1:, 5], torch.ones(5))
+        assert bool((cost.grad[0, 1:3, 0] < 0).all())  # where only the plan went: dearer
+
+
 def test_cost_head_is_bounded_and_positive() -> None:
     torch.manual_seed(0)
     model = build_model(ModelConfig(head="cost"))
@@ -51,14 +77,34 @@ def test_cost_head_is_bounded_and_positive() -> None:
     assert float(c.max()) > float(c.min())  # (not saturated at the start)
 
 
+def test_logcost_head_is_bounded_in_log_space_and_centred() -> None:
+    torch.manual_seed(0)
+    model = build_model(ModelConfig(head="logcost"))
+    big = torch.linspace(-40.0, 40.0, 64).reshape(1, 1, 8, 8)
+    c = model.activate(big)
+    # (the bound, e^±3, holds however far the logits go; a map's typical cell costs 1)
+    assert float(c.min()) > math.exp(-LOG_COST_RANGE) * 0.999
+    assert float(c.max()) < math.exp(LOG_COST_RANGE) * 1.001
+    assert float(c.max()) / float(c.min()) > 300
+    torch.testing.assert_close(model.activate(torch.full((1, 1, 4, 4), 7.0)),
+                               torch.ones(1, 1, 4, 4))
+    # symmetric in log space: a logit as far above the map's mean as another is below gives
+    # a cost as many times dearer as the other is cheaper
+    pair = model.activate(torch.tensor([[[[2.0, -2.0]]]]))
+    torch.testing.assert_close(pair[0, 0, 0, 0] * pair[0, 0, 0, 1], torch.tensor(1.0))
+
+
 def test_objective_and_head_go_together(tmp_path: object) -> None:
     with pytest.raises(ConfigError, match="objective"):
         TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl")
     with pytest.raises(ConfigError, match="objective"):
         TrainConfig(dataset_dir="d", split="s", run_dir="r", model=ModelConfig(head="cost"))
-    config = TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
-                         model=ModelConfig(head="cost"))
-    assert TrainConfig.from_dict(config.to_dict()) == config
+    with pytest.raises(ConfigError, match="objective"):
+        TrainConfig(dataset_dir="d", split="s", run_dir="r", model=ModelConfig(head="logcost"))
+    for head in ("cost", "logcost"):
+        config = TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
+                             model=ModelConfig(head=head))
+        assert TrainConfig.from_dict(config.to_dict()) == config
 
 
 def test_plan_seeds_differ_by_epoch_episode_and_repetition() -> None:
