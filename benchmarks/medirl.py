@@ -18,12 +18,22 @@ at full size, and the time of an epoch against an FCN epoch on the same data.
   whether the planner in the loop and the gradient can bring the plans onto a demonstration
   at all (they can: a network that fails the check fails to generalise, not to follow).
 
+- ``heads``: the true cost in the forms a cost head can give (squeezed into ``cost``'s
+  (1, 11), scaled to it, in ``logcost``'s form), planned on the check's held-out
+  demonstrations: whether a learned map that ranked every cell right could pass (it could:
+  the head's form is not what fails).
+
+- ``checkmaps``: a finished check's learned maps beside the true cost on held-out scenes
+  (``--check ROOT/check -o OUT.png``).
+
 - ``figure``: a learned cost map next to its input grid and the demonstration, with the plan
   RRT* makes on it (``--run RUN --episode FILE -o docs/img/medirl_costmap.png``).
 
     python -P benchmarks/medirl.py check [--learning 120] [--test 30] [--epochs 30] \\
         [--init-from pretrained:synthetic-paper]
     python -P benchmarks/medirl.py freemap [--learning 60] [--test 20] [--steps 25]
+    python -P benchmarks/medirl.py heads [--learning 240] [--test 20]
+    python -P benchmarks/medirl.py checkmaps --check ROOT/check -o OUT.png
     python -P benchmarks/medirl.py figure --run runs/medirl-set1 --episode E.mcap -o OUT.png
     python -P benchmarks/medirl.py speed --dataset episodes/upo --split set1 \\
         [--iterations 2000,5000,10000] [--workers 2]
@@ -45,7 +55,7 @@ def check(args: argparse.Namespace, root: Path) -> None:
                                  head=args.head,
                                  train={"epochs": args.epochs, "batch_size": args.batch_size,
                                         "lr": args.lr, "init_from": args.init_from,
-                                        "augment": args.augment},
+                                        "augment": args.augment, "encoding": args.encoding},
                                  medirl={"iterations": args.iterations, "mass": args.mass})
     t0 = time.perf_counter()
     r = medirl_check(root / "check", options, workers=args.workers, progress="never",
@@ -55,7 +65,7 @@ def check(args: argparse.Namespace, root: Path) -> None:
           "fit: learned / length on learning demos, m | learning wall, s | pass |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     print(f"| {args.learning} / {args.test} | {args.init_from or 'random'}, {args.head}, "
-          f"{args.mass} mass, augment {args.augment} | {r.epochs} "
+          f"{args.mass} mass, augment {args.augment}, {args.encoding} | {r.epochs} "
           f"({r.best_epoch}) | {r.mu_true_m:.3f} | {r.mu_learned_m:.3f} | {r.mu_ratio:.3f} | "
           f"{r.mu_uniform_m:.3f} | {r.spearman:.3f} | {r.mu_learned_fit_m:.3f} / "
           f"{r.mu_uniform_fit_m:.3f} | {r.learn_seconds:.0f} | "
@@ -112,6 +122,99 @@ def freemap(args: argparse.Namespace, root: Path) -> None:
     print(f"| {args.test} | {args.steps} | {m['flat']:.3f} | {m['true']:.3f} | "
           f"{m['free']:.3f} |")
     print(f"({time.perf_counter() - t0:.0f} s)")
+
+
+def heads(args: argparse.Namespace, root: Path) -> None:
+    """The true cost in the forms a cost head can give, planned on the check's held-out
+    demonstrations: what a learned map could reach if it ranked every cell right."""
+    import numpy as np
+
+    from hapdata.dataset import load_index, load_split
+    from hapdata.executor import WorkerPool
+    from hapdata.irl.demos import load_demonstration
+    from hapdata.irl.medirl_recovery import MedirlCheckOptions, _test_plans
+    from hapdata.irl.plans import PlanSettings, cost_grid
+    from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
+    from hapdata.train.medirl.config import COST_RANGE, LOG_COST_RANGE
+
+    dataset = make_demonstrations(root / "episodes", RecoveryOptions(
+        learning=args.learning, test=args.test, seed=args.seed, expert_iterations=10000,
+        robot_radius_m=0.2), workers=args.workers, progress="never")
+    index = load_index(dataset)
+    by_id = dict(zip(index["episode_id"].astype(str), index["file"].astype(str), strict=True))
+    files = [dataset / by_id[e] for e in sorted(load_split(dataset, SPLIT)["test"])]
+    settings = PlanSettings(iterations=10000, robot_radius_m=0.2)
+    true = [cost_grid(load_demonstration(f), TRUE_WEIGHTS, settings) for f in files]
+    spread = [float(np.percentile(c, 90) / c.min()) for c in true]
+
+    def log_form(c: np.ndarray) -> np.ndarray:
+        z = np.log(c) - np.log(c).mean()
+        out: np.ndarray = np.exp(LOG_COST_RANGE * np.tanh(z / LOG_COST_RANGE))
+        return out
+
+    forms = {
+        "the true cost": true,
+        "min-max onto the cost head's (1, 11)": [
+            1 + COST_RANGE * (c - c.min()) / (c.max() - c.min()) for c in true],
+        "scaled so its cheapest cell is 1, clipped at 11 (the cost head's range)": [
+            np.clip(c / c.min(), 1, 1 + COST_RANGE) for c in true],
+        "the logcost head's form, exp(3 tanh((log c − mean) / 3))": [log_form(c) for c in true],
+    }
+    opts = MedirlCheckOptions(seed=args.seed)
+    print(f"(the true cost's 90th percentile / its minimum over the window: median "
+          f"{np.median(spread):.0f}x over {len(files)} held-out scenes)")
+    print("| the true cost, as | μ, uniform samples, m | μ, half from the map, m |")
+    print("|---|---|---|")
+    with WorkerPool(args.workers) as pool:
+        for name, maps in forms.items():
+            a = _test_plans(files, maps, opts, pool, "never")
+            b = _test_plans(files, maps, opts, pool, "never", bias=0.5)
+            print(f"| {name} | {a:.3f} | {b:.3f} |", flush=True)
+
+
+def checkmaps(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no files)
+    """A check's learned maps beside the true cost on its first held-out scenes (``--check
+    ROOT/check``, a finished ``check --root ROOT``): input and demonstration, log true cost,
+    log learned map."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from hapdata.dataset import load_index, load_split
+    from hapdata.irl.demos import load_demonstration
+    from hapdata.irl.plans import PlanSettings, cost_grid
+    from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS
+    from hapdata.mcapio import read_episode
+    from hapdata.train import load_model
+
+    dataset = args.check / "episodes"
+    index = load_index(dataset)
+    by_id = dict(zip(index["episode_id"].astype(str), index["file"].astype(str), strict=True))
+    ids = sorted(load_split(dataset, SPLIT)["test"])[:args.scenes]
+    model = load_model(args.check / "run")
+    settings = PlanSettings(iterations=10000, robot_radius_m=0.2)
+    fig, axes = plt.subplots(len(ids), 3, figsize=(9, 3.1 * len(ids)), squeeze=False)
+    for row, e in zip(axes, ids, strict=True):
+        f = dataset / by_id[e]
+        episode = read_episode(f, frames=False)
+        true = cost_grid(load_demonstration(f), TRUE_WEIGHTS, settings)
+        learned = model.predict(episode.input_grid).values
+        row[0].imshow(episode.input_grid, cmap="gray")
+        row[0].imshow(np.ma.masked_equal(episode.label_grid, 0), cmap="autumn", alpha=0.8)
+        row[0].set_title("input and demonstration", fontsize=9)
+        for ax, grid, title in ((row[1], true, "true cost (log)"),
+                                (row[2], learned, f"learned map (log), {args.title}")):
+            im = ax.imshow(np.log(grid), cmap="viridis")
+            ax.set_title(title, fontsize=9)
+            fig.colorbar(im, ax=ax, fraction=0.046, pad=0.02)
+    for ax in axes.ravel():
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(args.out, dpi=80)
+    print(f"wrote {args.out}")
 
 
 def speed(args: argparse.Namespace, root: Path) -> None:
@@ -192,6 +295,7 @@ def main() -> None:
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--head", default="cost", choices=("cost", "logcost"))
     c.add_argument("--mass", default="unit", choices=("unit", "raw"))
+    c.add_argument("--encoding", default="five", help="input encoding (five, six, multi, ...)")
     c.add_argument("--augment", default="none", choices=("none", "rot90", "dihedral"),
                    help="training symmetries (the expert's cost is symmetric under all eight)")
     c.add_argument("--resume", action="store_true", help="continue the run in --root, or "
@@ -210,19 +314,29 @@ def main() -> None:
     m.add_argument("--test", type=int, default=20)
     m.add_argument("--steps", type=int, default=25)
     m.add_argument("--seed", type=int, default=0)
+    h = sub.add_parser("heads")
+    h.add_argument("--learning", type=int, default=240)
+    h.add_argument("--test", type=int, default=20)
+    h.add_argument("--seed", type=int, default=0)
+    k = sub.add_parser("checkmaps")
+    k.add_argument("--check", type=Path, required=True, help="ROOT/check of a finished check")
+    k.add_argument("--scenes", type=int, default=3)
+    k.add_argument("--title", default="")
+    k.add_argument("-o", "--out", type=Path, required=True)
     f = sub.add_parser("figure")
     f.add_argument("--run", type=Path, required=True)
     f.add_argument("--episode", type=Path, required=True)
     f.add_argument("--bias", type=float, default=0.5)
     f.add_argument("-o", "--out", type=Path, required=True)
-    for p in (c, s, m, f):
+    for p in (c, s, m, h, k, f):
         p.add_argument("--workers", type=int, default=2)
         p.add_argument("--root", type=Path, default=None)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         root = args.root or Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
-        jobs = {"check": check, "speed": speed, "freemap": freemap, "figure": figure}
+        jobs = {"check": check, "speed": speed, "freemap": freemap, "heads": heads,
+                "checkmaps": checkmaps, "figure": figure}
         jobs[args.what](args, root)
 
 

@@ -149,6 +149,7 @@ def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOpti
     is complete, only measured again."""
     from hapdata.mcapio import read_episode
     from hapdata.train import MedirlConfig, ModelConfig, TrainConfig, load_model
+    from hapdata.train.encoding import encoding_channels
 
     root = Path(root)
     if options.learning < 3 or options.test < 1:
@@ -162,7 +163,8 @@ def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOpti
         workers=workers, progress=progress)
     config = TrainConfig(dataset_dir=str(dataset), split=SPLIT, run_dir=str(root / "run"),
                          objective="medirl",
-                         model=ModelConfig(head=options.head),
+                         model=ModelConfig(head=options.head, in_channels=encoding_channels(
+                             str(options.train.get("encoding", "five")))),
                          device="cpu", precision="fp32", seed=options.seed,
                          **{"epochs": 20, "batch_size": 6, **options.train},
                          medirl=MedirlConfig(robot_radius_m=options.robot_radius_m,
