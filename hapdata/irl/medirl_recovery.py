@@ -42,7 +42,7 @@ from hapdata.progress import ProgressMode
 from hapdata.social import SocialWeights
 
 if TYPE_CHECKING:
-    from hapdata.train.config import Head
+    from hapdata.train import Head
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -148,8 +148,13 @@ def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOpti
     ``resume``, a run already in ``root/run`` is continued (an interrupted check) or, when it
     is complete, only measured again."""
     from hapdata.mcapio import read_episode
-    from hapdata.train import MedirlConfig, ModelConfig, TrainConfig, load_model
-    from hapdata.train.encoding import encoding_channels
+    from hapdata.train import (
+        MedirlConfig,
+        ModelConfig,
+        TrainConfig,
+        encoding_channels,
+        load_model,
+    )
 
     root = Path(root)
     if options.learning < 3 or options.test < 1:

@@ -19,12 +19,19 @@ torch lives in this package only (the planner imports it lazily through ``load_m
 from hapdata.errors import TrainingDivergedError
 from hapdata.train.architecture import conv_macs
 from hapdata.train.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
-from hapdata.train.config import ModelConfig, TrainConfig, load_config, save_config
+from hapdata.train.config import (
+    COST_HEADS,
+    Head,
+    ModelConfig,
+    TrainConfig,
+    load_config,
+    save_config,
+)
 from hapdata.train.data import GridDataset, Parts, carve_validation, resolve_parts
 from hapdata.train.encoding import ENCODING_NAMES, GridEncoder, encoding_channels
 from hapdata.train.ensemble import Ensemble, write_ensemble
 from hapdata.train.evaluation import EvalResult, evaluate
-from hapdata.train.medirl import COST_RANGE, MedirlConfig
+from hapdata.train.medirl import COST_RANGE, LOG_COST_RANGE, MedirlConfig
 from hapdata.train.medirl.trainer import VisitationPlanner, cost_maps, train_medirl
 from hapdata.train.model import MSFCN8, build_model, parameter_count
 from hapdata.train.onnx_export import export_onnx
@@ -35,8 +42,10 @@ from hapdata.train.store import GridStore, open_store
 from hapdata.train.trainer import EpochRecord, TrainResult, train
 
 __all__ = [
+    "COST_HEADS",
     "COST_RANGE",
     "ENCODING_NAMES",
+    "LOG_COST_RANGE",
     "MSFCN8",
     "Checkpoint",
     "Ensemble",
@@ -45,6 +54,7 @@ __all__ = [
     "GridDataset",
     "GridEncoder",
     "GridStore",
+    "Head",
     "MedirlConfig",
     "ModelConfig",
     "Parts",
