@@ -26,7 +26,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -40,9 +40,6 @@ from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demo
 from hapdata.plan import blocked_cells
 from hapdata.progress import ProgressMode
 from hapdata.social import SocialWeights
-
-if TYPE_CHECKING:
-    from hapdata.train import Head
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -65,7 +62,7 @@ class MedirlCheckOptions:
     test_repetitions: int = 2
     """Plans per held-out demonstration and cost."""
     robot_radius_m: float = 0.20
-    head: Head = "cost"
+    head: Literal["cost", "logcost"] = "cost"
     """The network's cost head (``cost`` or ``logcost``, :class:`~hapdata.train.ModelConfig`)."""
     train: dict[str, Any] = field(default_factory=dict)
     """Overrides of :class:`~hapdata.train.TrainConfig` fields (epochs, batch_size, lr, ...)."""
