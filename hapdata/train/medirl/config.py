@@ -8,7 +8,7 @@ setting does, and why the defaults are what they are: docs/medirl.md.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from hapdata.config import (
     Fraction,
@@ -16,6 +16,7 @@ from hapdata.config import (
     PositiveInt,
     check_fields,
     from_mapping,
+    in_range,
     to_mapping,
 )
 
@@ -61,6 +62,10 @@ class MedirlConfig:
     corridor, and a gradient from plans that cannot follow the map is noise."""
     robot_radius_m: NonNegative = 0.20
     """Robot radius of the collision check, metres (``hapdata plan``'s default)."""
+    lr_final: Annotated[float, in_range(0, 1, low_open=True)] = 1.0
+    """The learning rate of the last epoch as a share of ``TrainConfig.lr``: each epoch's
+    rate follows a half cosine from ``lr`` down to ``lr · lr_final`` (1: constant, the
+    default). A function of the epoch alone, so a resumed run keeps its schedule."""
     mass: Mass = "unit"
     """How the demonstration's and the plans' visitations enter the gradient: ``unit`` (each
     scaled to unit mass, so a path shorter than the demonstration does not lower the whole

@@ -104,6 +104,16 @@ def validation_seed(seed: int, episode_id: str) -> int:
     return _seed(seed, "validate", episode_id)
 
 
+def epoch_lr(config: TrainConfig, epoch: int) -> float:
+    """The learning rate of epoch ``epoch`` (0-based): a half cosine from ``config.lr`` at the
+    first epoch to ``config.lr · config.medirl.lr_final`` at the last."""
+    final = config.medirl.lr_final
+    if final == 1.0 or config.epochs < 2:
+        return config.lr
+    t = epoch / (config.epochs - 1)
+    return config.lr * (final + (1.0 - final) * 0.5 * (1.0 + math.cos(math.pi * t)))
+
+
 def _seed(*parts: object) -> int:
     digest = hashlib.sha256(":".join(map(str, ("hapdata-medirl", *parts))).encode()).digest()
     return int.from_bytes(digest[:8], "little") >> 1
@@ -250,11 +260,14 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], paths: dict
         epoch = start
         while epoch < config.epochs and not state["stopped_early"]:
             t0 = time.perf_counter()
+            lr = epoch_lr(config, epoch)
+            for group in optimizer.param_groups:
+                group["lr"] = lr
             row = _epoch(model, train_set, paths, planner, optimizer, config=config,
                          epoch=epoch, progress=progress)
             row.update(_validate(model, val_set, paths, planner, config))
             epoch += 1
-            row.update(epoch=float(epoch), lr=config.lr, seconds=time.perf_counter() - t0)
+            row.update(epoch=float(epoch), lr=lr, seconds=time.perf_counter() - t0)
             history.append(row)
             best = row["val_loss"] < state["best_val_loss"]
             if best:

@@ -3,15 +3,16 @@ the cost head's map is bounded, the config refuses a head that is not a cost."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
 import torch
 
 from hapdata.errors import ConfigError
-from hapdata.train import COST_RANGE, ModelConfig, TrainConfig, build_model
+from hapdata.train import COST_RANGE, MedirlConfig, ModelConfig, TrainConfig, build_model
 from hapdata.train.medirl.config import LOG_COST_RANGE, Mass
-from hapdata.train.medirl.trainer import plan_seed, surrogate_loss, validation_seed
+from hapdata.train.medirl.trainer import epoch_lr, plan_seed, surrogate_loss, validation_seed
 
 
 def test_surrogate_gradient_is_demo_minus_planned_visitation() -> None:
@@ -105,6 +106,22 @@ def test_objective_and_head_go_together(tmp_path: object) -> None:
         config = TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
                              model=ModelConfig(head=head))
         assert TrainConfig.from_dict(config.to_dict()) == config
+
+
+def test_learning_rate_follows_a_half_cosine_to_its_final_share() -> None:
+    config = TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
+                         model=ModelConfig(head="cost"), lr=1e-3, epochs=5,
+                         medirl=MedirlConfig(lr_final=0.1))
+    rates = [epoch_lr(config, e) for e in range(5)]
+    assert rates[0] == pytest.approx(1e-3)
+    assert rates[-1] == pytest.approx(1e-4)
+    assert rates[2] == pytest.approx(5.5e-4)  # halfway down the cosine
+    assert all(a > b for a, b in itertools.pairwise(rates))
+    constant = TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
+                           model=ModelConfig(head="cost"), lr=1e-3, epochs=5)
+    assert {epoch_lr(constant, e) for e in range(5)} == {1e-3}
+    with pytest.raises(ConfigError, match="lr_final"):
+        MedirlConfig(lr_final=0.0)
 
 
 def test_plan_seeds_differ_by_epoch_episode_and_repetition() -> None:
