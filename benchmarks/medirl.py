@@ -57,7 +57,8 @@ def check(args: argparse.Namespace, root: Path) -> None:
                                         "lr": args.lr, "init_from": args.init_from,
                                         "augment": args.augment, "encoding": args.encoding},
                                  medirl={"iterations": args.iterations, "mass": args.mass,
-                                         "lr_final": args.lr_final})
+                                         "lr_final": args.lr_final,
+                                         "weight_decay": args.weight_decay})
     t0 = time.perf_counter()
     r = medirl_check(root / "check", options, workers=args.workers, progress="never",
                      resume=args.resume)
@@ -67,7 +68,7 @@ def check(args: argparse.Namespace, root: Path) -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     print(f"| {args.learning} / {args.test} | {args.init_from or 'random'}, {args.head}, "
           f"{args.mass} mass, augment {args.augment}, {args.encoding}, lr final "
-          f"{args.lr_final:g} | {r.epochs} "
+          f"{args.lr_final:g}, weight decay {args.weight_decay:g} | {r.epochs} "
           f"({r.best_epoch}) | {r.mu_true_m:.3f} | {r.mu_learned_m:.3f} | {r.mu_ratio:.3f} | "
           f"{r.mu_uniform_m:.3f} | {r.spearman:.3f} | {r.mu_learned_fit_m:.3f} / "
           f"{r.mu_uniform_fit_m:.3f} | {r.learn_seconds:.0f} | "
@@ -298,6 +299,7 @@ def main() -> None:
     c.add_argument("--head", default="cost", choices=("cost", "logcost"))
     c.add_argument("--mass", default="unit", choices=("unit", "raw"))
     c.add_argument("--lr-final", type=float, default=1.0, help="the last epoch's share of --lr")
+    c.add_argument("--weight-decay", type=float, default=0.0, help="AdamW's weight decay")
     c.add_argument("--encoding", default="five", help="input encoding (five, six, multi, ...)")
     c.add_argument("--augment", default="none", choices=("none", "rot90", "dihedral"),
                    help="training symmetries (the expert's cost is symmetric under all eight)")

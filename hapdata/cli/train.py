@@ -25,7 +25,8 @@ TRAIN_FIELDS = ("epochs", "batch_size", "lr", "loss", "encoding", "device", "pre
                 "objective", "nproc", "shards", "sampling")
 # Options of the medirl objective (argparse dest -> MedirlConfig field).
 MEDIRL_FIELDS = {"plans": "repetitions", "plan_iterations": "iterations",
-                 "val_iterations": "val_iterations", "mass": "mass", "lr_final": "lr_final"}
+                 "val_iterations": "val_iterations", "mass": "mass", "lr_final": "lr_final",
+                 "weight_decay": "weight_decay"}
 # Options of the checkpoint selection (argparse dest -> SelectionConfig field).
 SELECT_FIELDS = {"select_by": "by", "select_iterations": "iterations", "select_bias": "bias",
                  "select_scale": "prediction_scale", "select_alpha": "alpha"}
@@ -105,6 +106,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     o.add_argument("--lr-final", type=float, default=None, metavar="SHARE",
                    help="medirl: the last epoch's learning rate as a share of --lr, reached "
                         "along a half cosine (default 1: constant)")
+    o.add_argument("--weight-decay", type=float, default=None, metavar="W",
+                   help="medirl: AdamW's decoupled weight decay (default 0: Adam)")
     o.add_argument("--mass", choices=("unit", "raw"), default=None,
                    help="medirl: visitations scaled to unit mass (default) or raw, the "
                         "maximum-entropy gradient cell for cell (docs/medirl.md)")

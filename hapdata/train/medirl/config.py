@@ -66,6 +66,9 @@ class MedirlConfig:
     """The learning rate of the last epoch as a share of ``TrainConfig.lr``: each epoch's
     rate follows a half cosine from ``lr`` down to ``lr · lr_final`` (1: constant, the
     default). A function of the epoch alone, so a resumed run keeps its schedule."""
+    weight_decay: NonNegative = 0.0
+    """Decoupled weight decay of the optimiser (AdamW's; 0: Adam, the default), a brake on a
+    network that memorises its few demonstrations."""
     mass: Mass = "unit"
     """How the demonstration's and the plans' visitations enter the gradient: ``unit`` (each
     scaled to unit mass, so a path shorter than the demonstration does not lower the whole

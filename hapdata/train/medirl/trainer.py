@@ -104,6 +104,14 @@ def validation_seed(seed: int, episode_id: str) -> int:
     return _seed(seed, "validate", episode_id)
 
 
+def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.Optimizer:
+    """Adam at ``config.lr``, or AdamW with ``config.medirl.weight_decay`` when it is set."""
+    decay = config.medirl.weight_decay
+    if decay > 0:
+        return torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=decay)
+    return torch.optim.Adam(model.parameters(), lr=config.lr)
+
+
 def epoch_lr(config: TrainConfig, epoch: int) -> float:
     """The learning rate of epoch ``epoch`` (0-based): a half cosine from ``config.lr`` at the
     first epoch to ``config.lr · config.medirl.lr_final`` at the last."""
@@ -247,7 +255,7 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], paths: dict
         if (run_dir / HISTORY_FILE).exists():
             history = [r for r in read_history(run_dir / HISTORY_FILE) if r["epoch"] <= start]
     set_memory_format(model, config.channels_last)
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
+    optimizer = make_optimizer(model, config)
     if optimizer_state is not None:
         optimizer.load_state_dict(optimizer_state)
     train_dict = config_record(config)

@@ -12,7 +12,13 @@ import torch
 from hapdata.errors import ConfigError
 from hapdata.train import COST_RANGE, MedirlConfig, ModelConfig, TrainConfig, build_model
 from hapdata.train.medirl.config import LOG_COST_RANGE, Mass
-from hapdata.train.medirl.trainer import epoch_lr, plan_seed, surrogate_loss, validation_seed
+from hapdata.train.medirl.trainer import (
+    epoch_lr,
+    make_optimizer,
+    plan_seed,
+    surrogate_loss,
+    validation_seed,
+)
 
 
 def test_surrogate_gradient_is_demo_minus_planned_visitation() -> None:
@@ -122,6 +128,20 @@ def test_learning_rate_follows_a_half_cosine_to_its_final_share() -> None:
     assert {epoch_lr(constant, e) for e in range(5)} == {1e-3}
     with pytest.raises(ConfigError, match="lr_final"):
         MedirlConfig(lr_final=0.0)
+
+
+def test_weight_decay_switches_to_adamw() -> None:
+    model = build_model(ModelConfig(head="cost"))
+    base = {"dataset_dir": "d", "split": "s", "run_dir": "r", "objective": "medirl",
+            "model": ModelConfig(head="cost"), "lr": 1e-3}
+    plain = make_optimizer(model, TrainConfig(**base))  # type: ignore[arg-type]
+    assert type(plain) is torch.optim.Adam
+    decayed = make_optimizer(model, TrainConfig(
+        **base, medirl=MedirlConfig(weight_decay=1e-2)))  # type: ignore[arg-type]
+    assert type(decayed) is torch.optim.AdamW
+    assert decayed.param_groups[0]["weight_decay"] == 1e-2
+    with pytest.raises(ConfigError, match="weight_decay"):
+        MedirlConfig(weight_decay=-1.0)
 
 
 def test_plan_seeds_differ_by_epoch_episode_and_repetition() -> None:
