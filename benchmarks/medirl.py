@@ -23,6 +23,10 @@ at full size, and the time of an epoch against an FCN epoch on the same data.
   demonstrations: whether a learned map that ranked every cell right could pass (it could:
   the head's form is not what fails).
 
+- ``oracle``: the network taught the true cost itself (regression of the log true cost on the
+  check's learning scenes, no planner): its held-out rank correlation and the μ of RRT* on
+  its map; what the network and the data allow when the signal is the whole map.
+
 - ``checkmaps``: a finished check's learned maps beside the true cost on held-out scenes
   (``--check ROOT/check -o OUT.png``).
 
@@ -33,6 +37,7 @@ at full size, and the time of an epoch against an FCN epoch on the same data.
         [--init-from pretrained:synthetic-paper]
     python -P benchmarks/medirl.py freemap [--learning 60] [--test 20] [--steps 25]
     python -P benchmarks/medirl.py heads [--learning 240] [--test 20]
+    python -P benchmarks/medirl.py oracle [--learning 240] [--test 20] [--epochs 25] [--save DIR]
     python -P benchmarks/medirl.py checkmaps --check ROOT/check -o OUT.png
     python -P benchmarks/medirl.py figure --run runs/medirl-set1 --episode E.mcap -o OUT.png
     python -P benchmarks/medirl.py speed --dataset episodes/upo --split set1 \\
@@ -57,6 +62,7 @@ def check(args: argparse.Namespace, root: Path) -> None:
                                         "lr": args.lr, "init_from": args.init_from,
                                         "augment": args.augment, "encoding": args.encoding},
                                  medirl={"iterations": args.iterations, "mass": args.mass,
+                                         "bias": args.bias, "repetitions": args.plans,
                                          "lr_final": args.lr_final,
                                          "weight_decay": args.weight_decay})
     t0 = time.perf_counter()
@@ -67,7 +73,8 @@ def check(args: argparse.Namespace, root: Path) -> None:
           "fit: learned / length on learning demos, m | learning wall, s | pass |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     print(f"| {args.learning} / {args.test} | {args.init_from or 'random'}, {args.head}, "
-          f"{args.mass} mass, augment {args.augment}, {args.encoding}, lr final "
+          f"{args.mass} mass, {args.plans} x {args.iterations} bias {args.bias:g}, "
+          f"augment {args.augment}, {args.encoding}, lr final "
           f"{args.lr_final:g}, weight decay {args.weight_decay:g} | {r.epochs} "
           f"({r.best_epoch}) | {r.mu_true_m:.3f} | {r.mu_learned_m:.3f} | {r.mu_ratio:.3f} | "
           f"{r.mu_uniform_m:.3f} | {r.spearman:.3f} | {r.mu_learned_fit_m:.3f} / "
@@ -173,6 +180,113 @@ def heads(args: argparse.Namespace, root: Path) -> None:
             a = _test_plans(files, maps, opts, pool, "never")
             b = _test_plans(files, maps, opts, pool, "never", bias=0.5)
             print(f"| {name} | {a:.3f} | {b:.3f} |", flush=True)
+
+
+def oracle(args: argparse.Namespace, root: Path) -> None:
+    """The network taught the true cost directly (no planner): MSFCN8's logits regressed on
+    the centred log true cost over the free cells of the check's learning scenes, the epoch
+    chosen by the rank correlation on the last tenth of them; its held-out Spearman and the
+    μ of RRT* on its map (in the ``logcost`` head's form). What the network and the data can
+    give when the signal is the whole cost map, not two paths: the bound a medirl run on the
+    same demonstrations could reach. ``--save DIR`` writes its weights as a ``best``
+    checkpoint (``logcost`` head), for ``check --head logcost --init-from DIR``."""
+    import numpy as np
+    import torch
+
+    from hapdata.dataset import load_index, load_split
+    from hapdata.executor import WorkerPool
+    from hapdata.irl.demos import load_demonstration
+    from hapdata.irl.medirl_recovery import MedirlCheckOptions, _test_plans, spearman
+    from hapdata.irl.plans import PlanSettings, cost_grid
+    from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
+    from hapdata.mcapio import read_episode
+    from hapdata.plan import blocked_cells
+    from hapdata.train import ModelConfig, build_model
+    from hapdata.train.checkpoint import save_checkpoint
+    from hapdata.train.encoding import GridEncoder
+    from hapdata.train.medirl.config import LOG_COST_RANGE
+
+    dataset = make_demonstrations(root / "episodes", RecoveryOptions(
+        learning=args.learning, test=args.test, seed=args.seed, expert_iterations=10000,
+        robot_radius_m=0.2), workers=args.workers, progress="never")
+    index = load_index(dataset)
+    by_id = dict(zip(index["episode_id"].astype(str), index["file"].astype(str), strict=True))
+    split = load_split(dataset, SPLIT)
+    settings = PlanSettings(iterations=10000, robot_radius_m=0.2)
+
+    def load(ids: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[Path]]:
+        grids, targets, masks, files = [], [], [], []
+        for e in ids:
+            f = dataset / by_id[e]
+            demo = load_demonstration(f)
+            log_c = np.log(cost_grid(demo, TRUE_WEIGHTS, settings))
+            free = ~blocked_cells(demo.problem, 0.2, True)
+            grids.append(read_episode(f, frames=False).input_grid)
+            targets.append(log_c - log_c[free].mean())
+            masks.append(free)
+            files.append(f)
+        return (np.stack(grids), np.stack(targets).astype(np.float32), np.stack(masks),
+                files)
+
+    learning = sorted(split["train"])
+    cut = len(learning) - max(1, len(learning) // 10)
+    x_tr, y_tr, m_tr, _ = load(learning[:cut])
+    x_va, y_va, m_va, _ = load(learning[cut:])
+    x_te, y_te, m_te, f_te = load(sorted(split["test"]))
+    encoder = GridEncoder("five")
+    torch.manual_seed(args.seed)
+    model = build_model(ModelConfig(head="logcost"))
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
+
+    def centred(x: np.ndarray, m: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+        z = model(encoder.inputs(torch.from_numpy(x)))[:, 0]
+        w = torch.from_numpy(m).float()
+        return z - (z * w).sum((1, 2), keepdim=True) / w.sum((1, 2), keepdim=True), w
+
+    def rank(x: np.ndarray, y: np.ndarray, m: np.ndarray) -> tuple[float, np.ndarray]:
+        model.eval()
+        with torch.no_grad():
+            z = np.concatenate([centred(x[i:i + 10], m[i:i + 10])[0].numpy()
+                                for i in range(0, len(x), 10)])
+        return float(np.mean([spearman(z[i][m[i]], y[i][m[i]]) for i in range(len(x))])), z
+
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(args.seed)
+    best: tuple[float, int, dict[str, torch.Tensor]] = (-2.0, 0, {})
+    for epoch in range(1, args.epochs + 1):
+        model.train()
+        order = rng.permutation(cut)
+        for i in range(0, cut, 10):
+            b = order[i:i + 10]
+            pred, w = centred(x_tr[b], m_tr[b])
+            loss = (((pred - torch.from_numpy(y_tr[b])) ** 2) * w).sum() / w.sum()
+            optimizer.zero_grad()
+            loss.backward()  # type: ignore[no-untyped-call]
+            optimizer.step()
+        rho_va, _ = rank(x_va, y_va, m_va)
+        print(f"epoch {epoch}: validation Spearman {rho_va:.3f}", flush=True)
+        if rho_va > best[0]:
+            best = (rho_va, epoch, {k: v.clone() for k, v in model.state_dict().items()})
+    learn_s = time.perf_counter() - t0
+    model.load_state_dict(best[2])
+    rho, z = rank(x_te, y_te, m_te)
+    if args.save is not None:
+        args.save.mkdir(parents=True, exist_ok=True)
+        save_checkpoint(args.save, "best", model=model, model_config=model.config,
+                        epoch=best[1], train_config={"oracle": True})
+    maps = [np.exp(LOG_COST_RANGE * np.tanh(zi / LOG_COST_RANGE)) for zi in z]
+    opts = MedirlCheckOptions(seed=args.seed)
+    with WorkerPool(args.workers) as pool:
+        mu = {bias: _test_plans(f_te, maps, opts, pool, "never", bias=bias)
+              for bias in (0.0, 0.5)}
+        mu_true = _test_plans(f_te, [np.exp(y) for y in y_te], opts, pool, "never")
+        mu_flat = _test_plans(f_te, [np.ones_like(y) for y in y_te], opts, pool, "never")
+    print("| learning / held out | epochs (best) | Spearman, held out | μ regressed map, "
+          "uniform / half from the map, m | μ true cost, m | μ length, m | learning, s |")
+    print("|---|---|---|---|---|---|---|")
+    print(f"| {cut} + {len(learning) - cut} / {len(f_te)} | {args.epochs} ({best[1]}) | "
+          f"{rho:.3f} | {mu[0.0]:.3f} / {mu[0.5]:.3f} | {mu_true:.3f} | {mu_flat:.3f} | "
+          f"{learn_s:.0f} |")
 
 
 def checkmaps(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no files)
@@ -295,6 +409,9 @@ def main() -> None:
     c.add_argument("--batch-size", type=int, default=6)
     c.add_argument("--lr", type=float, default=1e-3)
     c.add_argument("--iterations", type=int, default=5000)
+    c.add_argument("--bias", type=float, default=0.5,
+                   help="share of the learning plans' samples drawn from the map")
+    c.add_argument("--plans", type=int, default=2, help="learning plans per demonstration (K)")
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--head", default="cost", choices=("cost", "logcost"))
     c.add_argument("--mass", default="unit", choices=("unit", "raw"))
@@ -319,6 +436,13 @@ def main() -> None:
     m.add_argument("--test", type=int, default=20)
     m.add_argument("--steps", type=int, default=25)
     m.add_argument("--seed", type=int, default=0)
+    o = sub.add_parser("oracle")
+    o.add_argument("--learning", type=int, default=240)
+    o.add_argument("--test", type=int, default=20)
+    o.add_argument("--epochs", type=int, default=25)
+    o.add_argument("--seed", type=int, default=0)
+    o.add_argument("--save", type=Path, default=None,
+                   help="write the regressed network as DIR/best (a logcost checkpoint)")
     h = sub.add_parser("heads")
     h.add_argument("--learning", type=int, default=240)
     h.add_argument("--test", type=int, default=20)
@@ -333,7 +457,7 @@ def main() -> None:
     f.add_argument("--episode", type=Path, required=True)
     f.add_argument("--bias", type=float, default=0.5)
     f.add_argument("-o", "--out", type=Path, required=True)
-    for p in (c, s, m, h, k, f):
+    for p in (c, s, m, o, h, k, f):
         p.add_argument("--workers", type=int, default=2)
         p.add_argument("--root", type=Path, default=None)
     args = parser.parse_args()
@@ -341,7 +465,7 @@ def main() -> None:
         root = args.root or Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
         jobs = {"check": check, "speed": speed, "freemap": freemap, "heads": heads,
-                "checkmaps": checkmaps, "figure": figure}
+                "oracle": oracle, "checkmaps": checkmaps, "figure": figure}
         jobs[args.what](args, root)
 
 

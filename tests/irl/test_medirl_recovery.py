@@ -4,8 +4,9 @@ free cells like it. The benchmark (benchmarks/medirl.py check) runs a larger siz
 
 It fails today (marked xfail, not strict, so that it reports XPASS the day it holds): at this
 size the learned map's μ happens to pass (0.243 m vs the true cost's 0.321) but it ranks the
-cells unlike the true cost (Spearman −0.06); at the benchmark's sizes it plans no closer
-than length. The numbers and what was tried are in docs/medirl.md and BENCHMARKS.md."""
+cells unlike the true cost (Spearman −0.06); at the benchmark's sizes (240 / 20) it plans at
+1.7-2.6x the true cost's μ with a rank correlation of 0.3-0.46. The numbers and what was tried
+are in docs/medirl.md and BENCHMARKS.md."""
 
 from __future__ import annotations
 
@@ -48,9 +49,9 @@ def small_check(tmp_path_factory: pytest.TempPathFactory) -> MedirlCheckResult:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="not met yet: the learned map ranks cells unlike the true cost "
-                          "(Spearman -0.06 here) and, at the benchmark's sizes, plans no closer "
-                          "than length (60/20: 0.496 vs 0.475 m, true cost 0.099), "
+@pytest.mark.xfail(reason="not met: the learned map ranks cells unlike the true cost "
+                          "(Spearman -0.06 here) and, at the benchmark's 240/20, plans at "
+                          "1.7x the true cost's mu or more (0.423 vs 0.245 m, Spearman 0.31), "
                           "docs/medirl.md", strict=False,
                    raises=AssertionError)  # a crash still fails
 def test_learned_cost_map_plans_like_the_true_cost(small_check: MedirlCheckResult) -> None:
