@@ -275,7 +275,12 @@ def _interrupt(_signum: int, _frame: FrameType | None) -> None:
 def serve_forever(announce: str = "", poll_s: float = 3600.0) -> None:
     """Print ``announce`` and block until Ctrl-C or SIGTERM (the servers live as long as this
     process). The line is printed inside the interruptible block: a Ctrl-C sent as soon as
-    it is read stops the server cleanly instead of escaping as an interrupt."""
+    it is read stops the server cleanly instead of escaping as an interrupt.
+
+    Ctrl-C (SIGINT) stops it whatever this process inherited: a shell starts a background job
+    (``hapdata inspect --web ... &`` in a script) with SIGINT ignored, Python then installs no
+    handler of its own, and ``kill -INT`` would leave the server up for good."""
+    previous_int = signal.signal(signal.SIGINT, _interrupt)
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         if announce:
@@ -286,3 +291,4 @@ def serve_forever(announce: str = "", poll_s: float = 3600.0) -> None:
         return
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)

@@ -130,9 +130,16 @@ LOOPBACK_HEX = "0100007F"  # 127.0.0.1 in /proc/net/tcp's byte order
 ANY_HEX = "00000000"
 
 
-def _serve(res: Path, *extra: str) -> tuple[subprocess.Popen[str], int, int, list[str]]:
+# (a shell's `trap '' INT` before `exec` starts the command with SIGINT ignored, as a shell
+# starts a background job)
+IGNORING_SIGINT = ("sh", "-c", "trap '' INT; exec \"$@\"", "sh")
+
+
+def _serve(res: Path, *extra: str, ignoring_sigint: bool = False,
+           ) -> tuple[subprocess.Popen[str], int, int, list[str]]:
     grpc, web = _free_port(), _free_port()
-    proc = subprocess.Popen([*_hapdata(), "inspect", str(res), "--web", "-q",
+    prefix = IGNORING_SIGINT if ignoring_sigint else ()
+    proc = subprocess.Popen([*prefix, *_hapdata(), "inspect", str(res), "--web", "-q",
                              "--grpc-port", str(grpc), "--web-port", str(web), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines: list[str] = []
@@ -169,6 +176,23 @@ def test_web_binds_the_loopback_unless_told(tmp_path: Path, extra: tuple[str, ..
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=30) == 0
     # The web server stopped with the command.
+    assert not _listening(grpc)
+    assert not _listening(web)
+
+
+def test_web_stops_on_sigint_though_started_ignoring_it(tmp_path: Path) -> None:
+    """A shell starts a background job with SIGINT ignored (and Python then installs no
+    handler): ``kill -INT`` must still stop the command and its servers."""
+    _, res = write_pair(tmp_path, "ep-a")
+    proc, grpc, web, lines = _serve(res, ignoring_sigint=True)
+    try:
+        assert any(line.startswith("web viewer: ") for line in lines), "".join(lines)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     assert not _listening(grpc)
     assert not _listening(web)
 
