@@ -70,6 +70,17 @@ def _hapdata() -> list[str]:
     return [sys.executable, "-c", "from hapdata.cli.main import entrypoint; entrypoint()"]
 
 
+def _ctrl_c(proc: subprocess.Popen[str]) -> int | None:
+    """SIGINT, then the exit code within 30 s; None (the process killed) when it hangs."""
+    proc.send_signal(signal.SIGINT)
+    try:
+        return proc.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+        return None
+
+
 def test_web_serves_until_interrupted(tmp_path: Path) -> None:
     _, res = write_pair(tmp_path, "ep-a")
     grpc, web = _free_port(), _free_port()
@@ -92,12 +103,9 @@ def test_web_serves_until_interrupted(tmp_path: Path) -> None:
             assert page.status == 200
             assert b"<html" in page.read().lower()
         assert proc.poll() is None  # still serving
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        code = _ctrl_c(proc)
+    assert code == 0
 
 
 def test_spawn_without_a_display(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
@@ -173,8 +181,8 @@ def test_web_binds_the_loopback_unless_told(tmp_path: Path, extra: tuple[str, ..
         assert _listening(web) == {address}
         assert any("warning: serving on 0.0.0.0" in line for line in lines) == warned
     finally:
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) == 0
+        code = _ctrl_c(proc)
+    assert code == 0
     # The web server stopped with the command.
     assert not _listening(grpc)
     assert not _listening(web)
@@ -187,12 +195,9 @@ def test_web_stops_on_sigint_though_started_ignoring_it(tmp_path: Path) -> None:
     proc, grpc, web, lines = _serve(res, ignoring_sigint=True)
     try:
         assert any(line.startswith("web viewer: ") for line in lines), "".join(lines)
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        code = _ctrl_c(proc)
+    assert code == 0
     assert not _listening(grpc)
     assert not _listening(web)
 
