@@ -248,8 +248,7 @@ def train_steps(runtime: Any, batch: int, seconds: float) -> dict[str, float]:
     import torch
     import torch.nn.functional as nnf
 
-    from hapdata.train import build_model
-    from hapdata.train.model import set_memory_format
+    from hapdata.model.network import build_model, set_memory_format
 
     torch.manual_seed(0)
     model = build_model().to(runtime.device)
@@ -282,8 +281,8 @@ def inference(run_dir: Path | None, runtime: Any) -> dict[str, float]:
     import numpy as np
     import torch
 
-    from hapdata.train import build_model, load_model
-    from hapdata.train.model import set_memory_format
+    from hapdata.model.network import build_model, set_memory_format
+    from hapdata.model.predictor import load_model
 
     out: dict[str, float] = {}
     grid = np.zeros((SIDE, SIDE), np.uint8)
@@ -352,8 +351,8 @@ def read_metrics(run: Path) -> list[dict[str, str]]:
 def check(args: argparse.Namespace, budget: Budget) -> dict[str, Any]:
     import torch
 
-    from hapdata.train import build_model
-    from hapdata.train.runtime import resolve_runtime
+    from hapdata.model.network import build_model
+    from hapdata.model.runtime import resolve_runtime
 
     toy = args.cpu_dry_run
     gpu = "none (--cpu-dry-run)" if toy else torch.cuda.get_device_name(0)

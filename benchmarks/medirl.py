@@ -145,7 +145,7 @@ def heads(args: argparse.Namespace, root: Path) -> None:
     from hapdata.irl.medirl_recovery import MedirlCheckOptions, _test_plans
     from hapdata.irl.plans import PlanSettings, cost_grid
     from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
-    from hapdata.train.medirl.config import COST_RANGE, LOG_COST_RANGE
+    from hapdata.model.config import COST_RANGE, LOG_COST_RANGE
 
     dataset = make_demonstrations(root / "episodes", RecoveryOptions(
         learning=args.learning, test=args.test, seed=args.seed, expert_iterations=10000,
@@ -200,11 +200,11 @@ def oracle(args: argparse.Namespace, root: Path) -> None:
     from hapdata.irl.plans import PlanSettings, cost_grid
     from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
     from hapdata.mcapio import read_episode
+    from hapdata.model.checkpoint import save_checkpoint
+    from hapdata.model.config import LOG_COST_RANGE, ModelConfig
+    from hapdata.model.encoding import GridEncoder
+    from hapdata.model.network import build_model
     from hapdata.plan import blocked_cells
-    from hapdata.train import ModelConfig, build_model
-    from hapdata.train.checkpoint import save_checkpoint
-    from hapdata.train.encoding import GridEncoder
-    from hapdata.train.medirl.config import LOG_COST_RANGE
 
     dataset = make_demonstrations(root / "episodes", RecoveryOptions(
         learning=args.learning, test=args.test, seed=args.seed, expert_iterations=10000,
@@ -304,7 +304,7 @@ def checkmaps(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no
     from hapdata.irl.plans import PlanSettings, cost_grid
     from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS
     from hapdata.mcapio import read_episode
-    from hapdata.train import load_model
+    from hapdata.model.predictor import load_model
 
     dataset = args.check / "episodes"
     index = load_index(dataset)
@@ -336,7 +336,8 @@ def checkmaps(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no
 
 def speed(args: argparse.Namespace, root: Path) -> None:
     from hapdata.irl.medirl import fit_medirl
-    from hapdata.train import MedirlConfig, ModelConfig, TrainConfig, train
+    from hapdata.model.config import ModelConfig
+    from hapdata.train import MedirlConfig, TrainConfig, train
 
     base: dict[str, Any] = {"dataset_dir": str(args.dataset), "split": args.split, "epochs": 1,
             "device": "cpu", "precision": "fp32", "threads": args.threads,
@@ -370,7 +371,7 @@ def figure(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no fi
 
     from hapdata.irl.medirl import VisitTask, plan_visits
     from hapdata.mcapio import read_episode
-    from hapdata.train import load_model
+    from hapdata.model.predictor import load_model
 
     episode = read_episode(args.episode, frames=False)
     cost = load_model(args.run).predict(episode.input_grid).values

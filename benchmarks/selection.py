@@ -35,7 +35,8 @@ def main() -> None:
     args = parser.parse_args()
 
     from hapdata.eval.validation import fit
-    from hapdata.train import SelectionConfig, TrainConfig, load_checkpoint
+    from hapdata.model.checkpoint import load_checkpoint
+    from hapdata.train import SelectionConfig, TrainConfig
 
     print(f"load average before: {os.getloadavg()[0]:.2f}")
     walls = {}

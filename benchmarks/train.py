@@ -15,9 +15,9 @@ What is measured (200 x 200 grids, fp32 unless named):
   weight gradient): what a training step would cost if nothing but its convs took time.
 * Training samples/s at batch 10 (Adam, MSE, dropout on; median of timed steps after warm-up)
   for: plain PyTorch NCHW, plain PyTorch channels-last (both with hapdata's CPU speed code
-  switched off, :func:`hapdata.train.cpu.disabled`), the modules with hapdata's fused
+  switched off, :func:`hapdata.model.cpu.disabled`), the modules with hapdata's fused
   ReLU+dropout and allocator setting, and hapdata's default (that plus the CPU training path,
-  :mod:`hapdata.train.cpu.fastpath`), plus bf16 autocast (AMX) as an option; each variant in
+  :mod:`hapdata.model.cpu.fastpath`), plus bf16 autocast (AMX) as an option; each variant in
   a fresh process (the allocator setting is process-wide) with its peak RSS. The fraction of
   the roofline is training FLOP/s over roofline FLOP/s.
 * Inference ms per grid at batch 1: eager NCHW, eager channels-last, TorchScript
@@ -26,7 +26,7 @@ What is measured (200 x 200 grids, fp32 unless named):
 * The data path: building the grid store from episode MCAPs, and one epoch of batches
   fetched and encoded from it (ms per batch), with the RSS growth over that epoch.
 * Which kernels ran: the CPU's bf16 units and the instruction set torch dispatches to
-  (:func:`hapdata.train.runtime.detect_cpu`), the precision ``--precision auto`` picks here,
+  (:func:`hapdata.model.runtime.detect_cpu`), the precision ``--precision auto`` picks here,
   and for one training step in fp32 and in bf16 autocast the dtype of every convolution's
   output (seen at the dispatcher, so what autocast really ran) and oneDNN's implementation of
   each convolution (its verbose log: ``avx512_core_amx`` / ``avx512_core_bf16`` are bf16
@@ -66,9 +66,10 @@ import numpy as np
 import torch
 import torch.nn.functional as nnf
 
-from hapdata.train import ModelConfig, build_model, conv_macs, cpu
-from hapdata.train.architecture import Conv, Pool, Upsample, msfcn8_layers
-from hapdata.train.model import set_memory_format
+from hapdata.model import cpu
+from hapdata.model.architecture import Conv, Pool, Upsample, conv_macs, msfcn8_layers
+from hapdata.model.config import ModelConfig
+from hapdata.model.network import build_model, set_memory_format
 
 BATCH = 10
 SIDE = 200
@@ -232,7 +233,7 @@ def dense_training(repeats: int) -> dict[str, Any]:
 def inference_variants(repeats: int) -> dict[str, Any]:
     import warnings
 
-    from hapdata.train import Predictor
+    from hapdata.model.predictor import Predictor
 
     torch.manual_seed(0)
     model = build_model().eval()
@@ -265,7 +266,8 @@ def data_path(n: int) -> dict[str, Any]:
     from hapdata.dataset import index_dataset, load_index
     from hapdata.episode import Episode, EpisodeMetadata
     from hapdata.mcapio import write_episode
-    from hapdata.train import GridDataset, GridEncoder, open_store
+    from hapdata.model.encoding import GridEncoder
+    from hapdata.train import GridDataset, open_store
     from hapdata.train.data import batch_order
 
     rng = np.random.default_rng(0)
@@ -309,7 +311,7 @@ def kernels() -> dict[str, Any]:
     mode that records each convolution's output dtype."""
     from torch.utils._python_dispatch import TorchDispatchMode
 
-    from hapdata.train.runtime import detect_cpu, resolve_runtime
+    from hapdata.model.runtime import detect_cpu, resolve_runtime
 
     class ConvDtypes(TorchDispatchMode):  # type: ignore[no-untyped-call]
         def __init__(self) -> None:

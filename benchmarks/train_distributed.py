@@ -110,8 +110,8 @@ def epoch_data_s(store: Any, positions: list[int], seed: int) -> tuple[float, fl
     import numpy as np
     import torch
 
+    from hapdata.model.encoding import GridEncoder
     from hapdata.train.data import batch_order
-    from hapdata.train.encoding import GridEncoder
 
     torch.set_num_threads(1)
     encoder = GridEncoder("five")

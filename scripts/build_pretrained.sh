@@ -2,7 +2,7 @@
 # Rebuild the shipped weights from nothing (deterministic on CPU for a seed, on the same CPU,
 # torch and thread count; docs/training.md):
 #
-#   scripts/build_pretrained.sh WORK_DIR       # pretrained:synthetic-paper (hapdata/train/weights/
+#   scripts/build_pretrained.sh WORK_DIR       # pretrained:synthetic-paper (hapdata/model/weights/
 #                                              #   synthetic-paper): the first 5,000 scenes of the
 #                                              #   paper's synthetic recipe, 2 epochs of the paper's
 #                                              #   training (fp32, seed 0); ~2 min synth + ~2 x 8-20
@@ -11,22 +11,22 @@
 #                                              #   6 epochs more from the first, the best kept; ~9 min
 #                                              #   synth + 6 x 7-12 min training on 2 cores
 #
-# Each packaged with its model card (python -m hapdata.train.ship).
+# Each packaged with its model card (python -m hapdata.model.ship).
 set -euo pipefail
 work="${1:?usage: scripts/build_pretrained.sh WORK_DIR [10k]}"
 stage="${2:-}"
 repo="$(cd "$(dirname "$0")/.." && pwd)"
-weights="$repo/hapdata/train/weights"
+weights="$repo/hapdata/model/weights"
 if [ ! -f "$work/run/best.json" ]; then
   hapdata synth --recipe "$repo/datasets/synthetic_paper.toml" -n 5000 -o "$work/episodes"
   hapdata train "$work/episodes" --split paper -o "$work/run" --epochs 2 --precision fp32
-  python -m hapdata.train.ship "$work/run" "$weights/synthetic-paper" \
+  python -m hapdata.model.ship "$work/run" "$weights/synthetic-paper" \
       "$weights/synthetic-paper/MODEL_CARD.md"
 fi
 if [ "$stage" = "10k" ]; then
   hapdata synth --recipe "$repo/datasets/synthetic_paper.toml" -n 10000 -o "$work/episodes-10k"
   hapdata train "$work/episodes-10k" --split paper -o "$work/run-10k" --epochs 6 \
       --precision fp32 --init-from pretrained:synthetic-paper
-  python -m hapdata.train.ship "$work/run-10k" "$weights/synthetic-paper-10k" \
+  python -m hapdata.model.ship "$work/run-10k" "$weights/synthetic-paper-10k" \
       "$weights/synthetic-paper-10k/MODEL_CARD.md"
 fi

@@ -6,6 +6,9 @@ from pathlib import Path
 
 import pytest
 
+pytest_plugins = ["tests.runs"]
+"""The tiny dataset and trained run of the model, train and fault tests (``tests/runs.py``)."""
+
 SHARED_DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 SLOW_TIMEOUT_FACTOR = 3
 """Tests marked ``slow`` may take this many times pyproject's ``timeout``."""

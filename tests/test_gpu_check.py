@@ -14,7 +14,9 @@ from types import ModuleType
 import pytest
 import torch
 
-from hapdata.train import ModelConfig, build_model, conv_macs
+from hapdata.model.architecture import conv_macs
+from hapdata.model.config import ModelConfig
+from hapdata.model.network import build_model
 
 SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "gpu_check.py"
 

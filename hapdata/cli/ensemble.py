@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hapdata.train import write_ensemble
+    from hapdata.model.ensemble import write_ensemble
 
     target = write_ensemble(args.members, args.out)
     emit(args, [f"ensemble of {len(args.members)} models -> {target}"],

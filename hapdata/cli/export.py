@@ -105,7 +105,7 @@ def run_images(args: argparse.Namespace) -> int:
 
 
 def run_onnx(args: argparse.Namespace) -> int:
-    from hapdata.train import export_onnx  # torch is imported only when the command runs
+    from hapdata.model.onnx_export import export_onnx
 
     path = export_onnx(args.run_dir, args.out, checkpoint=args.checkpoint,
                        overwrite=args.overwrite)

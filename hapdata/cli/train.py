@@ -173,15 +173,10 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
     import dataclasses
 
     from hapdata.errors import ConfigError
-    from hapdata.train import (
-        MedirlConfig,
-        ModelConfig,
-        SelectionConfig,
-        TrainConfig,
-        encoding_channels,
-        load_config,
-    )
-    from hapdata.train.checkpoint import load_checkpoint
+    from hapdata.model.checkpoint import load_checkpoint
+    from hapdata.model.config import ModelConfig
+    from hapdata.model.encoding import encoding_channels
+    from hapdata.train import MedirlConfig, SelectionConfig, TrainConfig, load_config
 
     given: dict[str, Any] = {f: getattr(args, f) for f in TRAIN_FIELDS
                              if getattr(args, f) is not None}

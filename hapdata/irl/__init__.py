@@ -5,7 +5,7 @@ fit``: RTIRL (maximum-entropy IRL with RRT* in place of the MDP, Pérez-Higueras
 ICSR 2016) or RLT (maximum-margin planning with RRT*, Shiarlis et al., ICRA 2017) on the
 five social features of :mod:`hapdata.social`, as the authors ran them
 (:mod:`~hapdata.irl.learn`). The run folder ends with ``social_cost.json``, which
-``hapdata plan --model RUN_DIR`` plans on (:mod:`hapdata.social_model`). The plans of each
+``hapdata plan --model RUN_DIR`` plans on (:mod:`hapdata.model.social`). The plans of each
 update go through the executor (local processes or Ray, the same weights either way).
 See docs/irl.md.
 """

@@ -20,7 +20,7 @@ The run folder (``RUN_DIR``): ``config.json`` (:class:`~hapdata.irl.config.IRLCo
 ``demos.csv`` (every demonstration, its part and ``F_demo``), ``history.csv``
 (:mod:`hapdata.irl.history`), ``history.png``, ``state.json`` (the weights after the last
 finished update: the resume point, written after the history, atomically) and, once the
-last epoch is done, ``social_cost.json`` (:mod:`hapdata.social_model`): the learned weights,
+last epoch is done, ``social_cost.json`` (:mod:`hapdata.model.social`): the learned weights,
 which ``hapdata plan --model RUN_DIR`` plans with.
 
 Determinism: the initial weights come from the seed; every plan's seed from the seed, the
@@ -61,14 +61,14 @@ from hapdata.irl.history import (
 )
 from hapdata.irl.plans import PlanCounts, PlanSettings, PlanTask, plan_demonstration
 from hapdata.irl.plot import PLOT_FILE, plot_history
-from hapdata.progress import ProgressMode
-from hapdata.social import DEFAULT_SHAPE, DEFAULT_WEIGHTS, N_FEATURES, SocialWeights
-from hapdata.social_model import (
+from hapdata.model.social import (
     SocialModel,
     is_social_model,
     social_model_path,
     write_social_model,
 )
+from hapdata.progress import ProgressMode
+from hapdata.social import DEFAULT_SHAPE, DEFAULT_WEIGHTS, N_FEATURES, SocialWeights
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -145,13 +145,10 @@ def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOpti
     ``resume``, a run already in ``root/run`` is continued (an interrupted check) or, when it
     is complete, only measured again."""
     from hapdata.mcapio import read_episode
-    from hapdata.train import (
-        MedirlConfig,
-        ModelConfig,
-        TrainConfig,
-        encoding_channels,
-        load_model,
-    )
+    from hapdata.model.config import ModelConfig
+    from hapdata.model.encoding import encoding_channels
+    from hapdata.model.predictor import load_model
+    from hapdata.train import MedirlConfig, TrainConfig
 
     root = Path(root)
     if options.learning < 3 or options.test < 1:

@@ -264,7 +264,7 @@ def _weights_digest(run_dir: Path) -> str:
 def init_digest(spec: str) -> str:
     """The identity of the weights a training starts from (a file's SHA-256, or a run's
     weights hash)."""
-    from hapdata.train import resolve_model_path
+    from hapdata.model.pretrained import resolve_model_path
 
     path = resolve_model_path(spec)
     if path.is_file():

@@ -29,7 +29,8 @@ def medirl_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
     def work() -> dict[str, Any]:
         from hapdata.dataset import load_split
         from hapdata.irl.medirl import fit_medirl
-        from hapdata.train import MedirlConfig, ModelConfig, TrainConfig
+        from hapdata.model.config import ModelConfig
+        from hapdata.train import MedirlConfig, TrainConfig
         from hapdata.train.data import NO_PART, VAL_NAMES
 
         # A validation part shrunk to nothing (a small --n of a recipe): carve one instead,

@@ -11,7 +11,7 @@ cost that cannot be built is a per-file failure of the batch.
 
 A model is a run folder: a trained FCN (``hapdata train``: its prediction is the cost and
 the sampling bias), or a learned social cost (``hapdata irl fit``: a folder with
-``social_cost.json``, :mod:`hapdata.social_model`; its weights make the ``social`` cost and
+``social_cost.json``, :mod:`hapdata.model.social`; its weights make the ``social`` cost and
 the samples stay uniform, as in the authors' planner), or a learned cost map
 (``hapdata train --objective medirl``, :func:`is_cost_model`: the network's output is the
 cost per metre, in the ``social`` slot of an externally computed cost grid; with ``bias``
@@ -41,6 +41,7 @@ from hapdata.executor import BatchReport, ExecutorKind, run_batch
 from hapdata.files import find_mcap_files, make_folder, write_json
 from hapdata.grid import GridSpec
 from hapdata.mcapio import read_episode, write_result
+from hapdata.model.social import SocialModel, is_social_model, load_social_model
 from hapdata.plan.config import RRTStarConfig
 from hapdata.plan.cost import MIN_CELL_COST
 from hapdata.plan.planner import plan
@@ -49,7 +50,6 @@ from hapdata.progress import ProgressMode
 from hapdata.references import relative_reference, sha256_file
 from hapdata.results import PredictionGrid
 from hapdata.social import DEFAULT_SHAPE, DEFAULT_WEIGHTS, social_cost_grid
-from hapdata.social_model import SocialModel, is_social_model, load_social_model
 
 log = logging.getLogger(__name__)
 
@@ -185,7 +185,7 @@ def cost_model_bias(model: str | os.PathLike[str]) -> float:
 @functools.lru_cache(maxsize=2)
 def predictor(run_dir: str, device: str) -> Predictor:
     """The model of a run directory, loaded once per process (workers plan many episodes)."""
-    from hapdata.train import load_predictor  # torch is imported only when a model is used
+    from hapdata.model.predictor import load_predictor
 
     model: Predictor = load_predictor(run_dir, device=device)
     return model

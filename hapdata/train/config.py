@@ -23,70 +23,26 @@ from hapdata.config import (
     check_fields,
     from_mapping,
     in_range,
-    one_of,
     to_mapping,
 )
 from hapdata.errors import ConfigError, ConfigFieldError, FileError
 from hapdata.files import write_json
+from hapdata.model.config import COST_HEADS, ModelConfig
 from hapdata.references import relative_reference, resolve_entry
 from hapdata.train.medirl.config import MedirlConfig
 from hapdata.train.selection import SelectionConfig
 
-Head = Literal["relu", "sigmoid", "cost", "logcost"]
-COST_HEADS = ("cost", "logcost")
-"""The heads whose output is a cost map (the medirl objective's, and only its)."""
 Loss = Literal["mse", "bce", "dice"]
 DeviceChoice = Literal["auto", "cpu", "cuda"]
 Precision = Literal["auto", "fp32", "bf16", "fp16"]
 Objective = Literal["fcn", "medirl"]
 Sampling = Literal["global", "shard"]
 
-HEADS: tuple[str, ...] = get_args(Head)
 LOSSES: tuple[str, ...] = get_args(Loss)
 DEVICES: tuple[str, ...] = get_args(DeviceChoice)
 PRECISIONS: tuple[str, ...] = get_args(Precision)
 OBJECTIVES: tuple[str, ...] = get_args(Objective)
 SAMPLINGS: tuple[str, ...] = get_args(Sampling)
-POOL_ORIGINS = (0, -1)
-
-MODEL_DOWNSAMPLE = 8
-"""Three 2x2 poolings: grid sides must be multiples of 8 (the paper's 200 is)."""
-
-
-@dataclass(frozen=True)
-class ModelConfig:
-    """The network. Defaults are the authors' MSFCN8 (108,161 parameters)."""
-
-    in_channels: PositiveInt = 1
-    """Input channels: 1 for the five/six-category encodings, more for multi-channel."""
-    coarse_width: PositiveInt = 16
-    """Filters of every coarse-branch conv (paper 16; a wider variant uses more)."""
-    fine_width: PositiveInt = 32
-    """Filters of the two fine-branch 3x3 convs (paper 32)."""
-    dropout: Annotated[float, in_range(0, 1, high_open=True)] = 0.1
-    """Dropout after every conv but the last (paper 0.1); identity in eval mode."""
-    head: Head = "relu"
-    """Activation of the last 1x1 conv: ``relu`` (paper, with MSE), ``sigmoid`` (BCE/Dice;
-    the network outputs logits and the sigmoid is applied at prediction time) or ``cost``
-    (a cost map, ``objective='medirl'``: logits ``z``, and ``1 + 10 sigmoid(z − mean z)``
-    per metre at prediction time, :mod:`hapdata.train.medirl`) or ``logcost`` (a cost map
-    bounded in log space, ``exp(3 tanh((z − mean z) / 3))`` per metre: the mean cell 1, every
-    cell in (e^-3, e^3), docs/medirl.md)."""
-    pool_origin: Annotated[int, one_of(POOL_ORIGINS)] = 0
-    """Where the 2x2/stride-2 max-pool windows start: 0 (PyTorch/TensorFlow: window i covers
-    cells 2i, 2i+1) or -1 (Keras-Theano 'same' pooling: cells 2i-1, 2i; use it to run weights
-    trained with Keras on Theano, such as the authors' published models)."""
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-
-    def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = to_mapping(self)
-        return out
-
-    @classmethod
-    def from_dict(cls, data: object) -> ModelConfig:
-        return from_mapping(cls, data)
 
 
 @dataclass(frozen=True)
@@ -136,7 +92,7 @@ class TrainConfig:
     """``auto`` (on CPU: bf16 autocast where the CPU has bf16 units, AMX-BF16 or
     AVX512-BF16, else fp32; on a GPU: bf16 autocast where it has it, else fp16 with a
     gradient scaler), or one of ``fp32``, ``bf16``, ``fp16`` explicitly
-    (:mod:`hapdata.train.runtime`)."""
+    (:mod:`hapdata.model.runtime`)."""
     channels_last: bool = True
     """Keep activations in NHWC memory format (faster convolutions on CPU and GPU)."""
     threads: NonNegativeInt = 0

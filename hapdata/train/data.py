@@ -30,8 +30,8 @@ from hapdata.dataset.parts import (
     resolve_parts,
 )
 from hapdata.errors import ConfigError
+from hapdata.model.encoding import GridEncoder
 from hapdata.train import augment
-from hapdata.train.encoding import GridEncoder
 from hapdata.train.store import GridRecords
 
 __all__ = [  # the part names and resolution moved to hapdata.dataset.parts; still here too

@@ -20,15 +20,15 @@ import torch
 
 from hapdata.errors import ConfigError
 from hapdata.files import write_json
+from hapdata.model.checkpoint import Checkpoint, load_checkpoint
+from hapdata.model.encoding import GridEncoder
+from hapdata.model.network import MSFCN8, build_model, set_memory_format
+from hapdata.model.pretrained import resolve_model_path
+from hapdata.model.runtime import Runtime, resolve_runtime
 from hapdata.progress import Progress, ProgressMode
-from hapdata.train.checkpoint import Checkpoint, load_checkpoint
 from hapdata.train.config import CONFIG_FILE, TrainConfig, load_config
 from hapdata.train.data import GridDataset, batch_order, episode_files
-from hapdata.train.encoding import GridEncoder
 from hapdata.train.losses import LossFn, loss_function
-from hapdata.train.model import MSFCN8, build_model, set_memory_format
-from hapdata.train.pretrained import resolve_model_path
-from hapdata.train.runtime import Runtime, resolve_runtime
 from hapdata.train.scores import Scores
 from hapdata.train.store import open_store
 
@@ -112,7 +112,7 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
     precision).
 
     ``model_path`` scores another model instead — a run folder or one of the authors' published
-    ``.h5`` files (:mod:`hapdata.train.published`) — and writes its scores into ``run_dir``
+    ``.h5`` files (:mod:`hapdata.model.published`) — and writes its scores into ``run_dir``
     (created if needed); a published model is scored with the paper's batch size and
     threshold, so ``dataset_dir`` and ``split`` must be given.
     """

@@ -14,7 +14,7 @@ import torch
 import torch.nn.functional as nnf
 
 from hapdata.errors import ConfigError
-from hapdata.train.model import MSFCN8
+from hapdata.model.network import MSFCN8
 
 LossFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 

@@ -8,8 +8,8 @@ import numpy as np
 import numpy.typing as npt
 import torch
 
+from hapdata.model.network import MSFCN8
 from hapdata.train.data import GridDataset
-from hapdata.train.model import MSFCN8
 from hapdata.train.selection import PathPlanner, SelectionConfig, selection_seed
 
 Float32Array = npt.NDArray[np.float32]

@@ -4,7 +4,7 @@ Reading an episode MCAP costs milliseconds; an epoch over 10,000 of them would s
 time decoding than training. :func:`open_store` therefore reads each episode once
 (``read_episode(frames=False)``) into ``CACHE/<key>.grids`` and memory-maps that file in
 every later epoch and run. The raw uint8 grids are stored, not an encoding, so one store
-serves every encoding (they are applied per batch, :mod:`hapdata.train.encoding`).
+serves every encoding (they are applied per batch, :mod:`hapdata.model.encoding`).
 
 Layout: ``count`` records of ``record_bytes`` each, record ``i`` holding episode
 ``episode_ids[i]``'s input grid then its label grid (``rows * cols`` bytes each, row-major),

@@ -2,7 +2,7 @@
 
 A run directory ends up holding ``config.json`` (the :class:`TrainConfig`),
 ``metrics.csv`` (:mod:`hapdata.train.history`), ``loss.png``, the checkpoints ``best`` and
-``last`` (:mod:`hapdata.train.checkpoint`; best = lowest validation loss, or lowest
+``last`` (:mod:`hapdata.model.checkpoint`; best = lowest validation loss, or lowest
 validation μ through the planner with ``selection.by = 'mu'`` (:mod:`hapdata.train.selection`),
 ties keep the earlier epoch) and, when the split has a test part, ``eval-<split>-test.json``.
 
@@ -35,14 +35,18 @@ from torch import nn
 from hapdata.errors import ConfigError, TrainingDivergedError
 from hapdata.executor import default_workers
 from hapdata.files import folder_lock, make_folder
-from hapdata.progress import Progress, ProgressMode
-from hapdata.train import augment
-from hapdata.train.checkpoint import (
+from hapdata.model.checkpoint import (
     checkpoint_paths,
     load_checkpoint,
     load_resume_point,
     save_checkpoint,
 )
+from hapdata.model.cpu import configure_process
+from hapdata.model.encoding import GridEncoder, encoding_channels
+from hapdata.model.network import MSFCN8, build_model, set_memory_format
+from hapdata.model.runtime import Runtime, resolve_runtime, set_threads
+from hapdata.progress import Progress, ProgressMode
+from hapdata.train import augment
 from hapdata.train.config import (
     PATH_FIELDS,
     TrainConfig,
@@ -50,7 +54,6 @@ from hapdata.train.config import (
     load_config,
     save_config,
 )
-from hapdata.train.cpu import configure_process
 from hapdata.train.data import GridDataset, Parts, episode_files, resolve_parts
 from hapdata.train.distributed import (
     SINGLE,
@@ -62,14 +65,11 @@ from hapdata.train.distributed import (
     reduce_scores,
     world_from_env,
 )
-from hapdata.train.encoding import GridEncoder, encoding_channels
 from hapdata.train.evaluation import EvalResult, score_dataset, write_eval
 from hapdata.train.history import METRICS_FILE, Row, read_history, write_history
 from hapdata.train.losses import loss_function
-from hapdata.train.model import MSFCN8, build_model, set_memory_format
 from hapdata.train.planned_validation import validation_mu
 from hapdata.train.plot import PLOT_FILE, plot_history
-from hapdata.train.runtime import Runtime, resolve_runtime, set_threads
 from hapdata.train.sampling import Step, global_steps, rank_seed, shard_steps
 from hapdata.train.scores import Scores
 from hapdata.train.selection import PathPlanner

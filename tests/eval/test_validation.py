@@ -13,7 +13,9 @@ from hapdata.errors import ConfigError, HapdataError
 from hapdata.eval.validation import PredictionPlanner, PredictionTask, fit, plan_on_prediction
 from hapdata.executor import WorkerPool
 from hapdata.mcapio import read_episode
-from hapdata.train import ModelConfig, SelectionConfig, TrainConfig, load_checkpoint, train
+from hapdata.model.checkpoint import load_checkpoint
+from hapdata.model.config import ModelConfig
+from hapdata.train import SelectionConfig, TrainConfig, train
 from hapdata.train.history import METRICS_FILE, read_history
 from tests.irl.conftest import SPLIT
 

@@ -7,9 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from tests.train.conftest import _one_thread, tiny_dataset, trained_run
 
-__all__ = ["_one_thread", "tiny_dataset", "trained_run"]
+@pytest.fixture(autouse=True)
+def _one_thread(one_thread: None) -> None:
+    """Every fault test runs torch and numba on one thread (``tests.runs.one_thread``)."""
 
 
 @pytest.fixture

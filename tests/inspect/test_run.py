@@ -112,8 +112,9 @@ def medirl_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from hapdata.dataset import index_dataset, write_split
     from hapdata.dataset.split import Split
     from hapdata.irl.medirl import fit_medirl
+    from hapdata.model.config import ModelConfig
     from hapdata.synth import SynthConfig, generate_dataset
-    from hapdata.train import MedirlConfig, ModelConfig, TrainConfig
+    from hapdata.train import MedirlConfig, TrainConfig
 
     data = tmp_path_factory.mktemp("medirl-data")
     assert generate_dataset(data, 6, seed=5, config=SynthConfig(

@@ -19,9 +19,9 @@ from hapdata.errors import ConfigError, FileError, HapdataError
 from hapdata.irl import IRLResult, UpdateRecord, fit
 from hapdata.irl.history import COLUMNS, read_history
 from hapdata.mcapio import read_result, write_episode
+from hapdata.model.social import load_social_model
 from hapdata.plan.batch import make_options, plan_episodes
 from hapdata.references import resolve_from
-from hapdata.social_model import load_social_model
 from tests.episodes import make_episode
 from tests.irl.conftest import N_LEARN, small_config
 

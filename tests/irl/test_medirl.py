@@ -15,8 +15,11 @@ import torch
 from hapdata.executor import WorkerPool
 from hapdata.irl.medirl import RRTStarVisitations, VisitTask, fit_medirl, plan_visits
 from hapdata.mcapio import read_episode, read_result
+from hapdata.model.checkpoint import load_checkpoint
+from hapdata.model.config import ModelConfig
+from hapdata.model.predictor import load_model
 from hapdata.raster import clip_path_to_window, rasterize_path
-from hapdata.train import MedirlConfig, ModelConfig, TrainConfig, load_checkpoint, load_model
+from hapdata.train import MedirlConfig, TrainConfig
 from hapdata.train.medirl.history import HISTORY_FILE, read_history
 from tests.irl.conftest import SPLIT
 
@@ -232,8 +235,9 @@ class _DemonstrationPlanner:
 
 def test_augmented_medirl_turns_the_map_back_for_the_planner_and_the_plans_forward(
         dataset: Path, tmp_path: Path) -> None:
-    from hapdata.train import augment, build_model
-    from hapdata.train.encoding import GridEncoder
+    from hapdata.model.encoding import GridEncoder
+    from hapdata.model.network import build_model
+    from hapdata.train import augment
     from hapdata.train.medirl.trainer import train_medirl
 
     config = medirl_config(dataset, tmp_path / "aug", epochs=1, augment="dihedral",

@@ -185,9 +185,9 @@ def test_the_published_model_is_an_approach_and_the_baseline(bags: Path,
     pytest.importorskip("h5py")
     import torch
 
-    from hapdata.train import ModelConfig
-    from hapdata.train.model import build_model
-    from tests.train.keras_h5 import write_keras_h5
+    from hapdata.model.config import ModelConfig
+    from hapdata.model.network import build_model
+    from tests.model.keras_h5 import write_keras_h5
 
     torch.manual_seed(0)
     published = tmp_path / "published"

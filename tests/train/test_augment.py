@@ -10,8 +10,8 @@ import torch
 
 from hapdata.errors import ConfigError
 from hapdata.grid import PAPER_GRID
+from hapdata.model.checkpoint import load_checkpoint
 from hapdata.train import TrainConfig, augment, train
-from hapdata.train.checkpoint import load_checkpoint
 
 
 @pytest.mark.parametrize("code", range(8))

@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 from hapdata.errors import ConfigError, FileError
-from hapdata.train import ModelConfig, TrainConfig, load_config, save_config
+from hapdata.model.config import ModelConfig
+from hapdata.train import TrainConfig, load_config, save_config
 
 
 def config(tmp_path: Path, **kw: object) -> TrainConfig:

@@ -10,8 +10,9 @@ import torch
 
 from hapdata.dataset import load_index
 from hapdata.errors import ConfigError
+from hapdata.model.encoding import GridEncoder
 from hapdata.raster import encode, encode_label
-from hapdata.train import GridDataset, GridEncoder, carve_validation, resolve_parts
+from hapdata.train import GridDataset, carve_validation, resolve_parts
 from hapdata.train.store import open_store
 
 

@@ -28,7 +28,8 @@ import safetensors.torch
 import torch
 
 from hapdata.errors import ConfigError
-from hapdata.train import ModelConfig, TrainConfig, TrainResult, evaluate, train
+from hapdata.model.config import ModelConfig
+from hapdata.train import TrainConfig, TrainResult, evaluate, train
 from hapdata.train.distributed import World, world_from_env
 from hapdata.train.trainer import EpochRecord
 from tests.train.episodes import make_dataset

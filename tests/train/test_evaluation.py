@@ -10,8 +10,9 @@ import pytest
 
 from hapdata.errors import ConfigError
 from hapdata.mcapio import read_episode
+from hapdata.model.predictor import load_model
 from hapdata.raster import encode_label
-from hapdata.train import evaluate, load_model
+from hapdata.train import evaluate
 
 
 def test_mse_by_hand(trained_run: Path, tiny_dataset: Path) -> None:

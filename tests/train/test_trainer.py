@@ -11,7 +11,9 @@ import safetensors.torch
 import torch
 
 from hapdata.errors import ConfigError, HapdataError
-from hapdata.train import ModelConfig, TrainConfig, load_checkpoint, train
+from hapdata.model.checkpoint import load_checkpoint
+from hapdata.model.config import ModelConfig
+from hapdata.train import TrainConfig, train
 from hapdata.train.config import Loss
 from hapdata.train.trainer import EpochRecord
 

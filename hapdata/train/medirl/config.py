@@ -20,24 +20,6 @@ from hapdata.config import (
     to_mapping,
 )
 
-COST_RANGE = 10.0
-"""The cost head's map is ``1 + COST_RANGE · sigmoid(z − mean z)`` per metre, in (1, 11) (the
-logits centred per map: measured without, on set2 every cell drifted to 11 within 6 epochs
-and the gradient died in the sigmoid's flat end, docs/medirl.md): a floor of 1
-keeps every metre priced (RRT*'s rewiring needs positive edge costs, and of two ways along
-cheap cells the shorter wins), and the bound keeps the maximum-entropy gradient from driving
-the contrast without limit where the planner cannot follow the demonstration (measured with
-an unbounded, mean-normalised softplus head on set1: validation μ 0.40 m after 6 epochs,
-1.1 m after 16, docs/medirl.md)."""
-
-LOG_COST_RANGE = 3.0
-"""The ``logcost`` head's map is ``exp(R tanh((z − mean z) / R))`` per metre with ``R =
-LOG_COST_RANGE``: the mean cell costs 1, every cell lies in (e^-R, e^R) ≈ (0.05, 20). Bounded
-as the ``cost`` head is, but symmetric in log space: a cell may be as many times dearer than
-the map's typical cell as another is cheaper. Measured on the check's true cost
-(docs/medirl.md): its free cells span a factor of 30-50 and most of them lie near its cheap
-end, which ``1 + 10 sigmoid(·)`` with its mean cell at 6 reaches only by saturating."""
-
 Mass = Literal["unit", "raw"]
 """How the visitations are scaled in the gradient (:attr:`MedirlConfig.mass`)."""
 

@@ -20,10 +20,10 @@ import dataclasses
 import torch
 
 from hapdata.errors import ConfigError
-from hapdata.train.architecture import Conv
-from hapdata.train.checkpoint import load_checkpoint
-from hapdata.train.config import ModelConfig
-from hapdata.train.model import build_model
+from hapdata.model.architecture import Conv
+from hapdata.model.checkpoint import load_checkpoint
+from hapdata.model.config import ModelConfig
+from hapdata.model.network import build_model
 
 
 def last_conv(config: ModelConfig) -> str:

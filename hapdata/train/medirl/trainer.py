@@ -44,13 +44,15 @@ import numpy.typing as npt
 import torch
 
 from hapdata.errors import ConfigError, TrainingDivergedError
+from hapdata.model.checkpoint import load_resume_point, save_checkpoint
+from hapdata.model.cpu import configure_process
+from hapdata.model.encoding import GridEncoder, encoding_channels
+from hapdata.model.network import MSFCN8, build_model, set_memory_format
+from hapdata.model.runtime import resolve_runtime, set_threads
 from hapdata.progress import Progress, ProgressMode
 from hapdata.train import augment
-from hapdata.train.checkpoint import load_resume_point, save_checkpoint
 from hapdata.train.config import TrainConfig, config_record, load_config
-from hapdata.train.cpu import configure_process
 from hapdata.train.data import GridDataset, Parts, batch_order, episode_files, resolve_parts
-from hapdata.train.encoding import GridEncoder, encoding_channels
 from hapdata.train.medirl.config import Mass
 from hapdata.train.medirl.history import (
     HISTORY_FILE,
@@ -61,9 +63,7 @@ from hapdata.train.medirl.history import (
     write_history,
 )
 from hapdata.train.medirl.init import initial_cost_weights
-from hapdata.train.model import MSFCN8, build_model, set_memory_format
 from hapdata.train.planned_validation import predictions
-from hapdata.train.runtime import resolve_runtime, set_threads
 from hapdata.train.store import open_store
 from hapdata.train.trainer import (
     EpochRecord,

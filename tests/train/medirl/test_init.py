@@ -10,8 +10,9 @@ import pytest
 import torch
 
 from hapdata.errors import ConfigError
-from hapdata.train import COST_RANGE, ModelConfig, build_model, load_checkpoint
-from hapdata.train.checkpoint import save_checkpoint
+from hapdata.model.checkpoint import load_checkpoint, save_checkpoint
+from hapdata.model.config import COST_RANGE, ModelConfig
+from hapdata.model.network import build_model
 from hapdata.train.medirl.init import initial_cost_weights, last_conv
 
 COST = ModelConfig(head="cost")

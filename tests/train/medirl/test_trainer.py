@@ -10,8 +10,10 @@ import pytest
 import torch
 
 from hapdata.errors import ConfigError
-from hapdata.train import COST_RANGE, MedirlConfig, ModelConfig, TrainConfig, build_model
-from hapdata.train.medirl.config import LOG_COST_RANGE, Mass
+from hapdata.model.config import COST_RANGE, LOG_COST_RANGE, ModelConfig
+from hapdata.model.network import build_model
+from hapdata.train import MedirlConfig, TrainConfig
+from hapdata.train.medirl.config import Mass
 from hapdata.train.medirl.trainer import (
     epoch_lr,
     make_optimizer,

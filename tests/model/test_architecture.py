@@ -1,0 +1,67 @@
+"""The layer schedule: a consistent chain of layers, the checkpoint's keys, the MAC count."""
+
+from __future__ import annotations
+
+import pytest
+
+from hapdata.model.architecture import (
+    AppendInput,
+    Conv,
+    Pool,
+    Upsample,
+    conv_macs,
+    msfcn8_layers,
+)
+from hapdata.model.config import MODEL_DOWNSAMPLE, ModelConfig
+from hapdata.model.network import build_model
+
+CONFIGS = [ModelConfig(), ModelConfig(in_channels=5, coarse_width=24, fine_width=48)]
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_layers_chain_and_return_to_the_grid(config: ModelConfig) -> None:
+    channels, scale = config.in_channels, 1
+    layers = msfcn8_layers(config)
+    for i, layer in enumerate(layers):
+        if isinstance(layer, Conv):
+            assert layer.in_channels == channels, layer
+            assert layer.kernel % 2 == 1
+            channels = layer.out_channels
+        elif isinstance(layer, Pool):
+            scale *= 2
+        elif isinstance(layer, Upsample):
+            assert scale % layer.factor == 0
+            scale //= layer.factor
+        elif isinstance(layer, AppendInput):
+            assert scale == 1  # the input is appended at its own resolution
+            assert isinstance(layers[i + 1], Conv)
+            channels += config.in_channels
+    assert (scale, channels) == (1, 1)
+    assert 2 ** sum(isinstance(layer, Pool) for layer in layers) == MODEL_DOWNSAMPLE
+    last = layers[-1]
+    assert isinstance(last, Conv)
+    assert last.activation == "head"
+    assert all(layer.activation == "relu_dropout" for layer in layers[:-1]
+               if isinstance(layer, Conv))
+
+
+def test_paper_schedule() -> None:
+    convs = [layer for layer in msfcn8_layers(ModelConfig()) if isinstance(layer, Conv)]
+    assert [(c.kernel, c.out_channels) for c in convs] == [
+        (3, 16), (5, 16), (7, 16), (7, 16), (9, 16), (9, 16), (9, 16), (3, 32), (3, 32), (1, 1)]
+    assert convs[7].in_channels == 17  # the coarse branch and the grid
+
+
+def test_checkpoint_keys_follow_the_schedule() -> None:
+    # The checkpoint format: ``model.<key>`` of these, and Adam's state in this order.
+    names = ([f"coarse.{i}" for i in range(7)] + ["fine.0", "fine.1", "out"])
+    want = [f"{n}.{p}" for n in names for p in ("weight", "bias")]
+    model = build_model()
+    assert list(model.state_dict()) == want
+    params = dict(model.named_parameters())
+    assert [params[k] for k in want] == list(model.parameters())
+
+
+def test_paper_mac_count() -> None:
+    # 5.76 + 64 + 62.7 + 38.9 (coarse) + 195.8 + 368.6 + 1.3 (fine) million
+    assert conv_macs(ModelConfig()) == 737_120_000
