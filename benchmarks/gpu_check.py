@@ -282,7 +282,7 @@ def inference(run_dir: Path | None, runtime: Any) -> dict[str, float]:
     import torch
 
     from hapdata.model.network import build_model, set_memory_format
-    from hapdata.model.predictor import load_model
+    from hapdata.model.loading import load_model
 
     out: dict[str, float] = {}
     grid = np.zeros((SIDE, SIDE), np.uint8)

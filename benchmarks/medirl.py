@@ -304,7 +304,7 @@ def checkmaps(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no
     from hapdata.irl.plans import PlanSettings, cost_grid
     from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS
     from hapdata.mcapio import read_episode
-    from hapdata.model.predictor import load_model
+    from hapdata.model.loading import load_model
 
     dataset = args.check / "episodes"
     index = load_index(dataset)
@@ -371,7 +371,7 @@ def figure(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no fi
 
     from hapdata.irl.medirl import VisitTask, plan_visits
     from hapdata.mcapio import read_episode
-    from hapdata.model.predictor import load_model
+    from hapdata.model.loading import load_model
 
     episode = read_episode(args.episode, frames=False)
     cost = load_model(args.run).predict(episode.input_grid).values

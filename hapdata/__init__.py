@@ -38,7 +38,7 @@ from hapdata.grid import AUTHORS_STYLE, PAPER_GRID, GridSpec, RasterStyle
 from hapdata.results import PathMetrics, PlanResult, PlanStats, PredictionGrid, ResultMetadata, Tree
 from hapdata.scene import Frame, Path2D, People, Pose2D, Scene
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 """hapdata's version, written only here (``pyproject.toml`` reads it: ``dynamic``)."""
 
 __all__ = [

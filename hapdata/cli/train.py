@@ -173,9 +173,10 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
     import dataclasses
 
     from hapdata.errors import ConfigError
-    from hapdata.model.checkpoint import load_checkpoint
     from hapdata.model.config import ModelConfig
     from hapdata.model.encoding import encoding_channels
+    from hapdata.model.loading import load_weights
+    from hapdata.model.reference import resolve_model
     from hapdata.train import MedirlConfig, SelectionConfig, TrainConfig, load_config
 
     given: dict[str, Any] = {f: getattr(args, f) for f in TRAIN_FIELDS
@@ -207,7 +208,8 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
         given.setdefault("device", "cpu")
         given.setdefault("precision", "fp32")
     if args.init_from is not None:  # the network (and its input) of the model it starts from
-        init = load_checkpoint(args.init_from, "best")
+        kinds = ("path-prediction", "cost-map") if medirl else ("path-prediction",)
+        init = load_weights(resolve_model(args.init_from, kinds=kinds, what="--init-from"))
         given.setdefault("encoding", str(init.train_config.get("encoding", "five")))
         if medirl:  # (a path predictor's features under a cost head, hapdata.train.medirl.init)
             model_given.setdefault("head", "cost")

@@ -216,7 +216,7 @@ def curve_charts(curves: RunCurves, run: str) -> dict[str, bytes]:
 def _log_samples(send: Sender, prefix: str, run: str, run_dir: Path,
                  files: list[tuple[str, Path]], *, cost_map: bool = False) -> list[str]:
     from hapdata.mcapio import read_episode
-    from hapdata.model.predictor import load_model
+    from hapdata.model.loading import load_model
 
     model = load_model(run_dir)
     shown = []

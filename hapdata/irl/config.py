@@ -19,6 +19,7 @@ from typing import Any, Literal, get_args
 from hapdata import __version__
 from hapdata.errors import ConfigError, FileError
 from hapdata.files import write_json
+from hapdata.manifest import require_manifest
 
 Method = Literal["rtirl", "rlt"]
 METHODS: tuple[str, ...] = get_args(Method)
@@ -148,12 +149,17 @@ def save_config(config: IRLConfig, run_dir: str | Path) -> Path:
 
 
 def load_config(run_dir: str | Path) -> IRLConfig:
-    """The :class:`IRLConfig` of a run folder (its ``run_dir`` is where the folder is now)."""
+    """The :class:`IRLConfig` of a run folder (its ``run_dir`` is where the folder is now);
+    a folder of another kind (its manifest) is refused naming it."""
+    manifest = require_manifest(run_dir, wanted="an IRL run (hapdata irl fit)")
+    if manifest.kind != "irl-run":
+        raise FileError(Path(run_dir), f"is {manifest.words}, not an IRL run of hapdata irl "
+                                       f"fit")
     path = Path(run_dir) / CONFIG_FILE
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise FileError(path, "no run config here (not a hapdata irl run folder?)") from None
+        raise FileError(path, "no run config here: the run has not started") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise FileError(path, f"cannot read the run config: {exc}") from exc
     if not isinstance(data, dict) or data.get("format") != CONFIG_FORMAT:

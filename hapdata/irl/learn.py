@@ -48,7 +48,7 @@ import numpy.typing as npt
 from hapdata.dataset.parts import NO_PART, Parts, resolve_parts
 from hapdata.errors import ConfigError, FileError, HapdataError
 from hapdata.executor import ExecutorKind, WorkerPool, run_batch
-from hapdata.files import folder_lock, make_folder, write_json, write_text
+from hapdata.files import folder_lock, write_json, write_text
 from hapdata.irl.config import IRLConfig, check_resume, load_config, save_config
 from hapdata.irl.demos import load_demonstration
 from hapdata.irl.history import (
@@ -61,9 +61,9 @@ from hapdata.irl.history import (
 )
 from hapdata.irl.plans import PlanCounts, PlanSettings, PlanTask, plan_demonstration
 from hapdata.irl.plot import PLOT_FILE, plot_history
+from hapdata.manifest import claim_folder
 from hapdata.model.social import (
     SocialModel,
-    is_social_model,
     social_model_path,
     write_social_model,
 )
@@ -281,7 +281,8 @@ def fit(config: IRLConfig, *, resume: bool = False, workers: int | None = None,
     parts, files = resolve_demonstrations(config)
     if resume:
         load_config(config.run_dir)  # a folder that holds no run is refused before it is made
-    run_dir = make_folder(config.run_dir, what="the run folder")
+    run_dir = Path(config.run_dir)
+    claim_folder(run_dir, "irl-run", command="hapdata irl fit")
     with folder_lock(run_dir, doing="learning"):
         config = _prepare(config, resume)
         with WorkerPool(workers, executor=executor, address=address) as pool:
@@ -338,7 +339,7 @@ def _fit(config: IRLConfig, parts: Parts, files: dict[str, Path], run_dir: Path,
         if on_update is not None:
             on_update(UpdateRecord(row, total))
 
-    if done < total and is_social_model(run_dir):  # more epochs: not finished any more
+    if done < total and social_model_path(run_dir).is_file():  # more epochs: not finished any more
         social_model_path(run_dir).unlink()
     for update in range(done + 1, total + 1):
         t0 = time.perf_counter()
@@ -369,7 +370,7 @@ def _fit(config: IRLConfig, parts: Parts, files: dict[str, Path], run_dir: Path,
         _commit(run_dir, config, history, weights, done=update, finished=update == total)
         if on_update is not None:
             on_update(UpdateRecord(row, total))
-    if not is_social_model(run_dir):  # finished before, its last file lost
+    if not social_model_path(run_dir).is_file():  # finished before, its last file lost
         _commit(run_dir, config, history, weights, done=total, finished=True)
     return IRLResult(run_dir, SocialWeights(*map(float, weights)), total, tuple(history),
                      parts, time.perf_counter() - t_start)

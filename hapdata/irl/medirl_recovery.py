@@ -147,7 +147,7 @@ def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOpti
     from hapdata.mcapio import read_episode
     from hapdata.model.config import ModelConfig
     from hapdata.model.encoding import encoding_channels
-    from hapdata.model.predictor import load_model
+    from hapdata.model.loading import load_model
     from hapdata.train import MedirlConfig, TrainConfig
 
     root = Path(root)

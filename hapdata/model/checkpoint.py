@@ -48,9 +48,13 @@ from hapdata import __version__
 from hapdata.errors import CheckpointError, ConfigError
 from hapdata.files import write_atomic, write_json
 from hapdata.model.config import ModelConfig
+from hapdata.model.record import (
+    CHECKPOINT_FORMAT,
+    CHECKPOINT_VERSION,
+    checkpoint_paths,
+    read_record,
+)
 
-CHECKPOINT_FORMAT = "hapdata.checkpoint"
-CHECKPOINT_VERSION = 1
 MODEL_PREFIX = "model."
 OPTIMIZER_PREFIX = "optimizer."
 OPTIMIZER_KEYS = ("exp_avg", "exp_avg_sq", "step")
@@ -86,12 +90,6 @@ class Checkpoint:
     """The loop's own state: best validation loss and epoch, epochs without improvement."""
     metrics: dict[str, float]
     """The epoch's scores (``train_*``, ``val_*``)."""
-
-
-def checkpoint_paths(run_dir: str | os.PathLike[str], name: str) -> tuple[Path, Path]:
-    """``(NAME.json, NAME.safetensors)`` in ``run_dir``."""
-    root = Path(run_dir)
-    return root / f"{name}.json", root / f"{name}.safetensors"
 
 
 def _spec(t: torch.Tensor) -> TensorSpec:
@@ -155,35 +153,6 @@ def save_checkpoint(run_dir: str | os.PathLike[str], name: str, *, model: nn.Mod
 
 
 # --- reading -----------------------------------------------------------------------------
-
-def _read_json(path: Path) -> dict[str, Any]:
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise CheckpointError(path, "no such checkpoint file") from None
-    except OSError as exc:
-        raise CheckpointError(path, f"cannot read: {exc.strerror or exc}") from exc
-    if raw[:1] == b"\x80" or raw[:4] == b"PK\x03\x04":
-        raise CheckpointError(path, "is a pickle or torch.save archive, not a checkpoint "
-                                    "JSON; refused (hapdata never unpickles)")
-    try:
-        meta = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CheckpointError(path, f"not a checkpoint JSON (corrupt or truncated: {exc})"
-                              ) from exc
-    if not isinstance(meta, dict) or meta.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(path, f"not a hapdata checkpoint (no \"format\": "
-                                    f"\"{CHECKPOINT_FORMAT}\"); written by something else?")
-    version = meta.get("version")
-    if not isinstance(version, int) or isinstance(version, bool) or version > CHECKPOINT_VERSION:
-        raise CheckpointError(path, f"checkpoint version {version!r}; this hapdata reads "
-                                    f"versions up to {CHECKPOINT_VERSION}")
-    for key, kind in (("epoch", int), ("model", dict), ("weights", str),
-                      ("weights_sha256", str)):
-        if not isinstance(meta.get(key), kind):
-            raise CheckpointError(path, f"field {key!r} is missing or not a {kind.__name__}")
-    return meta
-
 
 def _sniff(path: Path, data: bytes) -> None:
     """Refuse pickles and zip archives (``torch.save``) by their first bytes."""
@@ -296,22 +265,12 @@ def load_checkpoint(run_dir: str | os.PathLike[str], name: str = "best", *,
     """Read and check checkpoint ``name`` of ``run_dir`` (see the module docstring).
 
     ``with_optimizer`` also reads the optimiser state (to resume); without it a checkpoint
-    may hold optimiser tensors or not. ``run_dir`` may also be shipped weights
-    (``pretrained:<name>``, :mod:`hapdata.model.pretrained`) or one of the authors'
-    published Keras models (``.h5``, :mod:`hapdata.model.published`): its weights, no
-    optimiser state.
+    may hold optimiser tensors or not. ``run_dir`` is a folder (a run, shipped weights);
+    any model a user names (``pretrained:NAME``, a published ``.h5``) is loaded through its
+    reference instead (:func:`hapdata.model.loading.load_weights`).
     """
-    from hapdata.model.pretrained import resolve_model_path
-    from hapdata.model.published import is_published_model, load_published
-
-    run_dir = resolve_model_path(run_dir)
-    if is_published_model(run_dir):
-        if with_optimizer:
-            raise CheckpointError(Path(run_dir), "a published model holds no optimizer "
-                                                 "state to resume from")
-        return load_published(run_dir)
     json_path, _ = checkpoint_paths(run_dir, name)
-    meta = _read_json(json_path)
+    meta = read_record(json_path)
     weights = str(meta["weights"])
     if Path(weights).name != weights or not weights.endswith(".safetensors"):
         raise CheckpointError(json_path, f"weights {weights!r} must be a .safetensors file "

@@ -1,18 +1,22 @@
-"""Several trained networks as one model: the mean of their predictions.
+"""Several trained networks of one kind as one model: the mean of their outputs.
 
-An ensemble is a folder holding ``ensemble.json``::
+An ensemble is a folder declared ``ensemble`` (``hapdata.json``, with the members' kind as
+``members_kind``: path predictions, or cost maps) holding ``ensemble.json``::
 
-    {"format": "hapdata.ensemble", "version": 1, "members": ["../runs/a", "pretrained:x"]}
+    {"format": "hapdata.ensemble", "version": 2,
+     "members": [{"model": "../runs/a", "kind": "path-prediction",
+                  "weights_sha256": "..."}, ...]}
 
-(members relative to the folder, or ``pretrained:<name>``, or published ``.h5`` files).
-:func:`hapdata.train.load_model` loads such a folder wherever a run is accepted (``plan
---model``, ``inspect``), so the planner sees one prediction grid. Made with
-:func:`write_ensemble`.
+(members relative to the folder, or ``pretrained:<name>``, or published ``.h5`` files). Path
+predictions average as path grids and plan as one (prediction cost, sampling bias); cost
+maps average as cost maps and plan as one (:mod:`hapdata.plan.batch`): the reference
+(:mod:`hapdata.model.reference`) gives the kind, and members of two kinds are refused when
+the ensemble is made. Each member's weights' SHA-256 is recorded: a member replaced by
+another network after the ensemble was made is refused when it is loaded.
 """
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,28 +25,34 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.errors import CheckpointError, ConfigError
-from hapdata.files import make_folder, write_json
+from hapdata import __version__
+from hapdata.errors import ConfigError
+from hapdata.files import write_json
 from hapdata.grid import PAPER_GRID, GridSpec
-from hapdata.references import relative_reference, resolve_entry
+from hapdata.manifest import claim_folder
+from hapdata.model.reference import (
+    ENSEMBLE_FILE,
+    ENSEMBLE_FORMAT,
+    ENSEMBLE_VERSION,
+    MODEL_KIND_WORDS,
+    EnsembleMember,
+    ModelKind,
+    ModelRef,
+    resolve_model,
+)
+from hapdata.references import relative_reference
 from hapdata.results import PredictionGrid
-
-ENSEMBLE_FILE = "ensemble.json"
-ENSEMBLE_FORMAT = "hapdata.ensemble"
-
-
-def is_ensemble(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is an ensemble folder."""
-    return (Path(path) / ENSEMBLE_FILE).is_file()
 
 
 class Ensemble:
-    """The members' mean prediction (each member encodes the grid its own way)."""
+    """The members' mean output (each member encodes the grid its own way)."""
 
-    def __init__(self, members: Sequence[Any], *, run_dir: Path | None = None) -> None:
+    def __init__(self, members: Sequence[Any], *, kind: ModelKind = "path-prediction",
+                 run_dir: Path | None = None) -> None:
         if not members:
             raise ConfigError("an ensemble needs at least one member")
         self.members = list(members)
+        self.kind = kind
         self.run_dir = run_dir
         self.checkpoint = "best"
         self.epoch = max(int(getattr(m, "epoch", 0)) for m in self.members)
@@ -52,7 +62,7 @@ class Ensemble:
         return "+".join(str(m.encoding) for m in self.members)
 
     def predict_batch(self, grids_u8: npt.ArrayLike) -> npt.NDArray[np.float32]:
-        """``(N, H, W)`` uint8 grids -> the members' mean ``(N, H, W)`` float32 prediction."""
+        """``(N, H, W)`` uint8 grids -> the members' mean ``(N, H, W)`` float32 output."""
         total = np.asarray(self.members[0].predict_batch(grids_u8), np.float32).copy()
         for m in self.members[1:]:
             total += m.predict_batch(grids_u8)
@@ -60,7 +70,7 @@ class Ensemble:
         return total
 
     def predict(self, grid_u8: npt.ArrayLike, grid: GridSpec | None = None) -> PredictionGrid:
-        """One uint8 grid ``(H, W)`` -> the mean predicted path grid."""
+        """One uint8 grid ``(H, W)`` -> the mean output grid."""
         arr = np.asarray(grid_u8)
         if arr.ndim != 2:
             raise ConfigError(f"predict: expected one grid (H, W), got shape {arr.shape}")
@@ -70,34 +80,47 @@ class Ensemble:
         return PredictionGrid(values, grid)
 
 
-def ensemble_members(folder: str | os.PathLike[str]) -> list[str]:
-    """The member references of an ensemble folder, resolved against it."""
-    path = Path(folder) / ENSEMBLE_FILE
+def _same_place(a: Path, b: Path) -> bool:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CheckpointError(path, f"cannot read the ensemble: {exc}") from exc
-    members = data.get("members") if isinstance(data, dict) else None
-    if (not isinstance(data, dict) or data.get("format") != ENSEMBLE_FORMAT
-            or not isinstance(members, list) or not members
-            or not all(isinstance(m, str) for m in members)):
-        raise CheckpointError(path, f"not a {ENSEMBLE_FORMAT} file with a list of members")
-    return [resolve_entry(m, Path(folder)) for m in members]
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
 
 
 def write_ensemble(members: Sequence[str | os.PathLike[str]],
                    out_dir: str | os.PathLike[str]) -> Path:
     """Write an ensemble folder of ``members`` (run folders, ``.h5`` files,
-    ``pretrained:<name>``), each checked to load; returns ``out_dir/ensemble.json``."""
-    from hapdata.model.predictor import load_model
+    ``pretrained:<name>``), all networks of one kind, each loaded once to check it; returns
+    ``out_dir/ensemble.json``. Refused: fewer than two members, members of two kinds (a path
+    prediction and a cost map cannot be averaged), social-cost weights or ensembles as
+    members, an ``out_dir`` that is one of the members or a folder of another kind."""
+    from hapdata.model.loading import load_predictor
 
     if len(members) < 2:
         raise ConfigError(f"an ensemble needs two members or more, got {len(members)}")
-    for m in members:
-        load_model(m)  # a member that does not load is refused now, not at planning time
-    out = make_folder(Path(out_dir))
-    record = {"format": ENSEMBLE_FORMAT, "version": 1,
-              "members": [relative_reference(m, out) for m in members]}
+    refs: list[ModelRef] = [resolve_model(m, kinds=("path-prediction", "cost-map"),
+                                          what="an ensemble member") for m in members]
+    out = Path(out_dir)
+    for ref in refs:
+        if ref.source == "ensemble":
+            raise ConfigError(f"{ref.spec}: an ensemble cannot be a member of another; name "
+                              f"its members")
+        if ref.source != "published" and _same_place(ref.path, out):
+            raise ConfigError(f"-o {out}: is the member {ref.spec}; an ensemble is written "
+                              f"into a folder of its own")
+    kinds = {r.kind for r in refs}
+    if len(kinds) > 1:
+        raise ConfigError("an ensemble's members are of one kind: "
+                          + "; ".join(f"{r.spec} is {MODEL_KIND_WORDS[r.kind]}" for r in refs))
+    for ref in refs:
+        load_predictor(ref)  # a member that does not load is refused now, not at planning
+    kind = refs[0].kind
+    claim_folder(out, "ensemble", fields={"members_kind": kind}, command="hapdata ensemble")
+    record = {"format": ENSEMBLE_FORMAT, "version": ENSEMBLE_VERSION,
+              "hapdata_version": __version__,
+              "members": [EnsembleMember(relative_reference(m, out), r.kind,
+                                         r.weights_sha256).to_dict()
+                          for m, r in zip(members, refs, strict=True)]}
     target = out / ENSEMBLE_FILE
     write_json(target, record, what="the ensemble")
     return target

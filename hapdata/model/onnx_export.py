@@ -23,9 +23,10 @@ from torch import nn
 from hapdata import __version__
 from hapdata.errors import MissingDependencyError
 from hapdata.files import ONNX_MODEL, check_output_file, write_atomic
-from hapdata.model.checkpoint import checkpoint_paths
+from hapdata.model.loading import load_model
 from hapdata.model.network import MSFCN8, set_memory_format
-from hapdata.model.predictor import load_model
+from hapdata.model.record import checkpoint_paths
+from hapdata.model.reference import resolve_model
 
 OPSET = 17
 
@@ -42,18 +43,23 @@ class _Prediction(nn.Module):
 def export_onnx(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], *,
                 checkpoint: str = "best", rows: int = 200, cols: int = 200,
                 overwrite: bool = False) -> Path:
-    """Write the run's model as ONNX to ``out`` (atomically); return the path.
+    """Write one network (a run, shipped weights, a published ``.h5``) as ONNX to ``out``
+    (atomically); return the path. The model is resolved first (an ensemble or social-cost
+    weights are refused: they are not one network).
 
-    ``out`` is checked first (:func:`hapdata.files.check_output_file`): never one of the
-    checkpoint's files; an existing file that is not ``.onnx`` only with ``overwrite``.
+    ``out`` is checked next (:func:`hapdata.files.check_output_file`): never one of the
+    model's files; an existing file that is not ``.onnx`` only with ``overwrite``.
     """
-    check_output_file(out, inputs=checkpoint_paths(run_dir, checkpoint), kind=ONNX_MODEL,
-                      overwrite=overwrite)
+    ref = resolve_model(run_dir, checkpoint=checkpoint, kinds=("path-prediction", "cost-map"),
+                        what="export onnx")
+    inputs = (ref.path,) if ref.source == "published" else checkpoint_paths(ref.path,
+                                                                            checkpoint)
+    check_output_file(out, inputs=inputs, kind=ONNX_MODEL, overwrite=overwrite)
     try:
         import onnx
     except ImportError as exc:
         raise MissingDependencyError("onnx", "onnx", "export onnx") from exc
-    predictor = load_model(run_dir, checkpoint=checkpoint)
+    predictor = load_model(ref)
     model = set_memory_format(predictor.model, channels_last=False).eval()
     example = torch.zeros(1, model.config.in_channels, rows, cols)
     target = Path(out)

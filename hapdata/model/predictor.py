@@ -1,15 +1,15 @@
-"""A trained run as a ready predictor: ``load_model(RUN_DIR).predict(grid_u8)``.
+"""A network ready to predict: what the planner calls (``loading.load_predictor`` makes it).
 
-What the planner calls. The predictor holds the network in eval mode, channels-last, on
-the chosen device (CPU by default), and the run's input encoding; ``predict`` encodes a
-uint8 grid in the authors' grey levels, runs the network under ``torch.inference_mode`` and
-returns a :class:`~hapdata.results.PredictionGrid` (float32, about 0 off the path and 1 on
-it). The time per grid is in BENCHMARKS.md (``benchmarks/train.py``).
+The predictor holds the network in eval mode, channels-last, on the chosen device (CPU by
+default), and its input encoding; ``predict`` encodes a uint8 grid in the authors' grey
+levels, runs the network under ``torch.inference_mode`` and returns a
+:class:`~hapdata.results.PredictionGrid`: a path prediction (float32, about 0 off the path and
+1 on it) or a cost map (per metre), as its ``kind`` says. The time per grid is in
+BENCHMARKS.md (``benchmarks/train.py``).
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -18,12 +18,10 @@ import torch
 
 from hapdata.errors import ConfigError
 from hapdata.grid import PAPER_GRID, GridSpec
-from hapdata.model.checkpoint import load_checkpoint
-from hapdata.model.config import MODEL_DOWNSAMPLE
+from hapdata.model.config import COST_HEADS, MODEL_DOWNSAMPLE
 from hapdata.model.encoding import GridEncoder
-from hapdata.model.ensemble import Ensemble, ensemble_members, is_ensemble
-from hapdata.model.network import MSFCN8, build_model, set_memory_format
-from hapdata.model.runtime import resolve_runtime, set_threads
+from hapdata.model.network import MSFCN8, set_memory_format
+from hapdata.model.reference import ModelKind
 from hapdata.results import PredictionGrid
 
 Float32Array = npt.NDArray[np.float32]
@@ -43,6 +41,9 @@ class Predictor:
         """``best`` or ``last``."""
         self.epoch = epoch
         """Epochs the weights had trained."""
+        self.kind: ModelKind = "cost-map" if model.config.head in COST_HEADS \
+            else "path-prediction"
+        """What ``predict`` returns: a path prediction, or a cost map (its head's)."""
 
     @property
     def encoding(self) -> str:
@@ -78,41 +79,3 @@ class Predictor:
         if grid is None:
             grid = PAPER_GRID if arr.shape == PAPER_GRID.shape else GridSpec(*arr.shape)
         return PredictionGrid(values, grid)
-
-
-def load_model(run_dir: str | os.PathLike[str], *, checkpoint: str = "best",
-               device: str = "cpu", threads: int | None = None) -> Predictor:
-    """The predictor of a run directory's ``best`` (or ``last``) checkpoint.
-
-    ``threads`` sets torch's CPU thread count (process-wide; default: leave it). On a
-    machine whose cores are busy with other work, 1 thread is much faster than 2 fighting
-    for a core (BENCHMARKS.md, training and inference).
-
-    Raises :class:`~hapdata.errors.CheckpointError` (naming the file) for a missing, corrupt
-    or foreign checkpoint; nothing is unpickled.
-    """
-    if threads is not None:
-        if threads < 1:
-            raise ConfigError(f"load_model: threads must be >= 1, got {threads}")
-        set_threads(threads)
-    root = Path(run_dir)
-    if is_ensemble(root):
-        raise ConfigError(f"{root}: an ensemble of several networks, not one (load it "
-                          f"with load_predictor; export its members one by one)")
-    ckpt = load_checkpoint(root, checkpoint)
-    model = build_model(ckpt.model_config)
-    model.load_state_dict(ckpt.model_state)
-    encoding = str(ckpt.train_config.get("encoding", "five"))
-    runtime = resolve_runtime(device, "fp32", True)
-    return Predictor(model, encoding, device=runtime.device, run_dir=root,
-                     checkpoint=checkpoint, epoch=ckpt.epoch)
-
-
-def load_predictor(path: str | os.PathLike[str], *, checkpoint: str = "best",
-                   device: str = "cpu") -> Predictor | Ensemble:
-    """What the planner predicts with: :func:`load_model` of a run, or of each member of an
-    ensemble folder (:mod:`hapdata.model.ensemble`) and their mean."""
-    if is_ensemble(path):
-        return Ensemble([load_model(m, checkpoint=checkpoint, device=device)
-                         for m in ensemble_members(path)], run_dir=Path(path))
-    return load_model(path, checkpoint=checkpoint, device=device)

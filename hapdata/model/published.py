@@ -22,11 +22,25 @@ What the conversion does, and why (each checked against the file, refused when i
   kernel is rotated by 180° to be used as PyTorch's cross-correlation; and its 'same' 2x2
   pooling starts its windows one cell before the grid (``pool_origin = -1``). With the
   TensorFlow backend neither applies.
-- The input encoding is not stored in the file. The authors' four files are recognised by
-  their SHA-256 (:data:`KNOWN_MODELS`): the real-data models were trained on the
-  five-category mapping, ``rrt.h5`` on the six-category one (measured on the 50 synthetic
-  test pairs in ``../shared``: MSE 0.0051 with ``six``, 0.0126 — worse than predicting no
-  path — with ``five``). Any other file is read as ``five`` unless told otherwise.
+- The input encoding is not stored in the file; it comes from the network. Its input
+  channels decide the family: several channels, the one encoding of that many channels
+  (``multi``); one channel, a grey-level encoding, ``five`` or ``six``. Those two give
+  networks of identical structure (the authors' four files have the same layers and shapes),
+  so between them the weights decide: the authors' four networks are recognised by the
+  SHA-256 of their weight arrays (:data:`KNOWN_MODELS`, :func:`weights_digest`; not of the
+  file, so a copy with an attribute added or rewritten by another HDF5 library is still
+  known): the real-data models were trained on the five-category mapping, ``rrt.h5`` on the
+  six-category one (measured on the 50 synthetic test pairs in ``../shared``: MSE 0.0051 with
+  ``six``, 0.0126 — worse than predicting no path — with ``five``). Any other one-channel
+  network is read as ``five`` (the mapping of the authors' published real-data models)
+  unless the caller names the encoding.
+- Every weight must be finite (a NaN or an infinity is refused, naming the layer), and each
+  conv's input channels must be what the graph feeds it.
+
+Reading is torch-free (h5py and numpy): :func:`read_published` gives the network's
+configuration, its encoding and its weights as arrays, which is what the model reference
+(:mod:`hapdata.model.reference`) needs to say what the file is;
+:func:`hapdata.model.loading.load_weights` turns them into tensors.
 """
 
 from __future__ import annotations
@@ -39,13 +53,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
+import numpy.typing as npt
 
 from hapdata.errors import CheckpointError, MissingDependencyError
 from hapdata.model.architecture import Conv, msfcn8_layers
-from hapdata.model.checkpoint import Checkpoint
 from hapdata.model.config import ModelConfig
-from hapdata.model.encoding import encoding_channels
+from hapdata.raster.encoding import ENCODINGS
 
 PUBLISHED_SUFFIXES = (".h5", ".hdf5")
 """File suffixes read as published Keras models."""
@@ -71,27 +84,33 @@ class KnownModel:
 
 
 KNOWN_MODELS: dict[str, KnownModel] = {
-    "15ab5e04bb5a74861219ab48ec5457df208efc132eae91ca81a8dee71d30bce7": KnownModel(
+    "72f0c92682cfbacdda50e00bb5bbbc38f86975daa4ca315182ad1f80738961b3": KnownModel(
         "real_set1.h5", "five", "the 250 learning bags of the paper's set1", 0.011264),
-    "0d6f3fc10ab9c02d1c529f7077753bfbfe29b2e114680d0a8f1ecd23530c9ff7": KnownModel(
+    "fc36e192e7b9a61e630d6a72594dd92013072aec51e41fd366273813b8fd601b": KnownModel(
         "real_set2.h5", "five", "the 250 learning bags of the paper's set2", 0.011601),
-    "3883a3a897f13442aa6a7c80d368eeabe6a3bd89b0731e7beb02cea0dc57fc5c": KnownModel(
+    "000de3a6affeefebfa48a908a8e49324035617523b19323954951ff60eafd9b9": KnownModel(
         "real_set3.h5", "five", "the 250 learning bags of the paper's set3", 0.012199),
-    "92da44ce17cb365a7b17adf96878d3ec011738a43793a40398686f12028da830": KnownModel(
+    "a10114d45616e1d7944e71988697c311fb7ceb198ab1acc305ab8da18ecf4052": KnownModel(
         "rrt.h5", "six", "the paper's synthetic RRT* dataset (10,000 pairs)", 0.0094),
 }
-"""The authors' four published models by the SHA-256 of their files."""
+"""The authors' four published networks by the SHA-256 of their weights
+(:func:`weights_digest`)."""
+
+GREY_ENCODINGS = ("five", "six")
+"""The one-channel encodings, which the structure of a network cannot tell apart."""
 
 
-def known_model(path: str | os.PathLike[str]) -> KnownModel | None:
-    """The entry of :data:`KNOWN_MODELS` for the file at ``path``, if it is one of them."""
-    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    return KNOWN_MODELS.get(digest)
-
-
-def is_published_model(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` names a published Keras model file (by its suffix)."""
-    return Path(path).suffix.lower() in PUBLISHED_SUFFIXES
+def weights_digest(arrays: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]]
+                   ) -> str:
+    """The SHA-256 of a network's weights as the file stores them: every conv's kernel then
+    bias, in graph order, as little-endian float32 with their shapes. The same weights give
+    the same digest whatever else the file holds (attributes, HDF5 layout, layer names)."""
+    h = hashlib.sha256()
+    for kernel, bias in arrays:
+        for a in (kernel, bias):
+            h.update(repr(tuple(a.shape)).encode("ascii"))
+            h.update(np.ascontiguousarray(a, dtype="<f4").tobytes())
+    return h.hexdigest()
 
 
 def _h5py() -> Any:
@@ -170,13 +189,56 @@ def _kernel(path: Path, weights: Any, name: str) -> tuple[np.ndarray, np.ndarray
     return found[0], found[1]
 
 
-def load_published(path: str | os.PathLike[str], *, encoding: str | None = None) -> Checkpoint:
-    """A published Keras MSFCN8 (``.h5``) as a checkpoint (see the module docstring).
+@dataclass(frozen=True)
+class PublishedNetwork:
+    """A published Keras MSFCN8 read back (torch-free), ready to become tensors."""
 
-    ``encoding`` is the input encoding the model was trained on (the file does not say);
-    None: the known file's (:data:`KNOWN_MODELS`), else ``five``. Raises
-    :class:`CheckpointError` naming the file for anything that is not such a model,
-    :class:`MissingDependencyError` without h5py.
+    path: Path
+    model_config: ModelConfig
+    encoding: str
+    """The input encoding it takes (module docstring: how it is decided)."""
+    known: KnownModel | None
+    """Which of the authors' files it is, if it is one (by its weights)."""
+    weights: dict[str, npt.NDArray[np.float32]]
+    """PyTorch-layout weights by state-dict name (``coarse.0.weight``...), float32."""
+    digest: str
+    """:func:`weights_digest` of its weights."""
+
+    @property
+    def loss(self) -> str:
+        """The training loss its head implies (MSE for ReLU, BCE for the sigmoid)."""
+        return "mse" if self.model_config.head == "relu" else "bce"
+
+
+def _network_encoding(path: Path, in_channels: int, known: KnownModel | None,
+                      asked: str | None) -> str:
+    """The encoding of a network with ``in_channels`` inputs (module docstring)."""
+    fits = [e.name for e in ENCODINGS.values() if e.channels == in_channels]
+    if asked is not None:
+        if asked not in ENCODINGS:
+            raise CheckpointError(path, f"unknown encoding {asked!r} (known: "
+                                        f"{', '.join(ENCODINGS)})")
+        if asked not in fits:
+            raise CheckpointError(path, f"the network takes {in_channels} input channel(s); "
+                                        f"encoding {asked!r} has {ENCODINGS[asked].channels}")
+        return asked
+    if in_channels == 1:
+        return known.encoding if known is not None else "five"
+    if len(fits) != 1:
+        raise CheckpointError(path, f"the network takes {in_channels} input channels, which "
+                                    f"no single encoding of hapdata's has "
+                                    f"({', '.join(fits) or 'none'}); name it")
+    return fits[0]
+
+
+def read_published(path: str | os.PathLike[str], *, encoding: str | None = None
+                   ) -> PublishedNetwork:
+    """A published Keras MSFCN8 (``.h5``), checked and converted (see the module docstring).
+
+    ``encoding`` names the input encoding (the file does not say); None: decided from the
+    network (module docstring). Raises :class:`CheckpointError` naming the file for anything
+    that is not such a model (not HDF5, not Keras, not MSFCN8, weights of the wrong shape or
+    not finite), :class:`MissingDependencyError` without h5py.
     """
     p = Path(path)
     try:
@@ -203,40 +265,36 @@ def load_published(path: str | os.PathLike[str], *, encoding: str | None = None)
         raise CheckpointError(p, f"unreadable HDF5 file: {exc}") from exc
     except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
         raise CheckpointError(p, f"malformed Keras model: {exc}") from exc
-    if encoding is None:
-        known = known_model(p)
-        encoding = known.encoding if known is not None else "five"
-    encoding_channels(encoding)  # refuses an unknown name
+    for c, (kernel, bias) in zip(convs, arrays, strict=True):
+        if not (np.isfinite(kernel).all() and np.isfinite(bias).all()):
+            raise CheckpointError(p, f"layer {c.get('name')!r} holds weights that are not "
+                                     f"finite (NaN or infinity)")
     theano = backend == "theano"
     head = str(convs[-1].get("activation"))
     if head not in ("relu", "sigmoid"):
         raise CheckpointError(p, f"output activation {head!r}: hapdata's heads are relu "
                                  f"and sigmoid")
-    in_channels = arrays[0][0].shape[2]
-    model_config = ModelConfig(in_channels=int(in_channels),
+    if any(k.ndim != 4 or b.ndim != 1 or k.shape[3] != b.shape[0] for k, b in arrays):
+        raise CheckpointError(p, "not an MSFCN8: a conv's kernel and bias do not fit")
+    in_channels = int(arrays[0][0].shape[2])
+    model_config = ModelConfig(in_channels=in_channels,
                                coarse_width=int(arrays[0][0].shape[3]),
                                fine_width=int(arrays[7][0].shape[3]), dropout=rate,
                                head=head,  # type: ignore[arg-type]
                                pool_origin=-1 if theano else 0)
-    names = [layer.module for layer in msfcn8_layers(model_config) if isinstance(layer, Conv)]
-    state: dict[str, torch.Tensor] = {}
-    for name, (kernel, bias) in zip(names, arrays, strict=True):
+    layers = [layer for layer in msfcn8_layers(model_config) if isinstance(layer, Conv)]
+    weights: dict[str, npt.NDArray[np.float32]] = {}
+    for layer, c, (kernel, bias) in zip(layers, convs, arrays, strict=True):
+        want = (layer.kernel, layer.kernel, layer.in_channels, layer.out_channels)
+        if tuple(kernel.shape) != want:
+            raise CheckpointError(p, f"weights do not fit MSFCN8: layer {c.get('name')!r} "
+                                     f"is {list(kernel.shape)}, expected {list(want)}")
         w = kernel.transpose(3, 2, 0, 1)  # (k, k, in, out) -> (out, in, k, k)
         if theano:
             w = w[:, :, ::-1, ::-1]  # Theano convolves: flip for a cross-correlation
-        state[f"{name}.weight"] = torch.from_numpy(w.copy())  # copy: no negative strides
-        state[f"{name}.bias"] = torch.from_numpy(np.ascontiguousarray(bias))
-    from hapdata.model.network import build_model
-
-    with torch.device("meta"):
-        skeleton = build_model(model_config)
-    expected = {k: tuple(v.shape) for k, v in skeleton.state_dict().items()}
-    got = {k: tuple(v.shape) for k, v in state.items()}
-    if got != expected:
-        bad = next(k for k in expected if got.get(k) != expected[k])
-        raise CheckpointError(p, f"weights do not fit MSFCN8: {bad} is {got.get(bad)}, "
-                                 f"expected {expected[bad]}")
-    train_config = {"encoding": encoding, "loss": "mse" if head == "relu" else "bce"}
-    return Checkpoint(path=p, epoch=0, model_config=model_config, train_config=train_config,
-                      model_state=state, optimizer_state=None, scaler_state=None,
-                      progress={}, metrics={})
+        weights[f"{layer.module}.weight"] = np.array(w, order="C")  # a copy: no negative strides
+        weights[f"{layer.module}.bias"] = np.ascontiguousarray(bias)
+    digest = weights_digest(arrays)
+    known = KNOWN_MODELS.get(digest)
+    return PublishedNetwork(p, model_config, _network_encoding(p, in_channels, known, encoding),
+                            known, weights, digest)

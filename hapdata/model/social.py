@@ -1,9 +1,11 @@
 """A social cost on disk: the weights (and feature shapes) a run folder holds.
 
 A learner of the social cost's weights (``hapdata irl fit``: RTIRL, RLT) leaves
-``RUN_DIR/social_cost.json`` in its run folder; ``hapdata plan --model RUN_DIR`` finds it
-there and plans on that social cost (uniform sampling, as the authors' planner) instead of
-running a network. The file is the contract between the two, so neither imports the other:
+``RUN_DIR/social_cost.json`` in its run folder (declared an ``irl-run`` by its manifest);
+``hapdata plan --model RUN_DIR`` resolves the folder as social-cost weights
+(:mod:`hapdata.model.reference`) and plans on that social cost (uniform sampling, as the
+authors' planner) instead of running a network. The file is the contract between the two,
+so neither imports the other:
 
 .. code-block:: text
 
@@ -51,11 +53,6 @@ class SocialModel:
 def social_model_path(run_dir: str | os.PathLike[str]) -> Path:
     """``RUN_DIR/social_cost.json``."""
     return Path(run_dir) / SOCIAL_MODEL_FILE
-
-
-def is_social_model(run_dir: str | os.PathLike[str]) -> bool:
-    """Whether ``run_dir`` is a folder holding a social cost (a learned one)."""
-    return social_model_path(run_dir).is_file()
 
 
 def write_social_model(run_dir: str | os.PathLike[str], model: SocialModel) -> Path:

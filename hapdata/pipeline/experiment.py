@@ -17,8 +17,6 @@ the parent folder's name).
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -37,6 +35,7 @@ from hapdata.pipeline.steps import StepRecord, Steps
 from hapdata.plan import DEFAULT_PREDICTION_ALPHA, PREDICTION_SCALES
 from hapdata.plan.batch import PAPER_BIAS
 from hapdata.progress import ProgressMode
+from hapdata.references import sha256_file
 
 REAL_PLANNER: dict[str, Any] = {"prediction_scale": "max", "alpha": 30.0}
 """How FCN+RRT* plans on the real demonstrations by default (``reproduce upo-real``): the
@@ -247,32 +246,12 @@ def part_files(dataset_dir: Path, split: str, part: str) -> list[Path]:
     return [dataset_dir / files[e] for e in sorted(ids)]
 
 
-def file_digest(path: Path) -> str:
-    """SHA-256 of a file (a published model: a changed file re-runs its plans)."""
-    digest = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
-def _weights_digest(run_dir: Path) -> str:
-    data = json.loads((run_dir / "best.json").read_text(encoding="utf-8"))
-    return str(data.get("weights_sha256", ""))
-
-
 def init_digest(spec: str) -> str:
-    """The identity of the weights a training starts from (a file's SHA-256, or a run's
-    weights hash)."""
-    from hapdata.model.pretrained import resolve_model_path
+    """The identity of the weights a training starts from: its weights' SHA-256, as the
+    model reference gives it (a run's checkpoint tensors, a published file)."""
+    from hapdata.model.reference import resolve_model
 
-    path = resolve_model_path(spec)
-    if path.is_file():
-        return file_digest(path)
-    if not (path / "best.json").is_file():
-        raise ConfigError(f"--init-from {spec}: no such model (a run folder with best.json, "
-                          f"a published .h5 or pretrained:<name>)")
-    return _weights_digest(path)
+    return resolve_model(spec, what="--init-from").weights_sha256
 
 
 def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
@@ -316,7 +295,7 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                 "train_episodes": len(result.parts.train),
                 "val_episodes": len(result.parts.val),
                 "test_episodes": len(result.parts.test), "test_mse": test.get("mse"),
-                "runtime": result.runtime, "weights_sha256": _weights_digest(run_dir)}
+                "runtime": result.runtime, "weights_sha256": init_digest(str(run_dir))}
 
     params: dict[str, Any] = {"split": split, "upstream": upstream, **options.train_params()}
     if options.init_from:  # new starting weights under the same name re-run the training
@@ -336,7 +315,7 @@ def plan_step(steps: Steps, layout: Layout, test_set: str, approach: Approach, *
     if approach.uses_model and approach.published:
         if published is None:
             raise ConfigError(f"{approach.name} needs the published model of {test_set}")
-        run_dir, digest = str(published), file_digest(published)
+        run_dir, digest = str(published), sha256_file(published)
     elif approach.uses_model or approach.irl:
         if model is None:
             raise ConfigError(f"{approach.name} needs a trained model")

@@ -9,22 +9,24 @@ and path relative to the result, and the model relative to the result
 finds no path in its budget is a result (``success = false``); an unreadable episode or a
 cost that cannot be built is a per-file failure of the batch.
 
-A model is a run folder: a trained FCN (``hapdata train``: its prediction is the cost and
-the sampling bias), or a learned social cost (``hapdata irl fit``: a folder with
-``social_cost.json``, :mod:`hapdata.model.social`; its weights make the ``social`` cost and
-the samples stay uniform, as in the authors' planner), or a learned cost map
-(``hapdata train --objective medirl``, :func:`is_cost_model`: the network's output is the
-cost per metre, in the ``social`` slot of an externally computed cost grid; with ``bias``
-> 0 (default: the bias the run learned with) the samples come from ``(max c − c) / (max c −
-min c)``, 1 on the cheapest cells; the result records the
-cost map as its prediction, so that inspect shows it beside the plan).
+A model is whatever :func:`hapdata.model.reference.resolve_model` resolves (a run folder,
+an ensemble, ``pretrained:NAME``, a published ``.h5``), and its kind says how it plans: a
+path prediction (an FCN: its prediction is the cost and the sampling bias), learned
+social-cost weights (``hapdata irl fit``, :mod:`hapdata.model.social`: its weights make the
+``social`` cost and the samples stay uniform, as in the authors' planner), or a learned cost
+map (``hapdata train --objective medirl``, or an ensemble of them: the network's output is
+the cost per metre, in the ``social`` slot of an externally computed cost grid; with
+``bias`` > 0 (default: the bias the run learned with) the samples come from ``(max c − c) /
+(max c − min c)``, 1 on the cheapest cells; the result records the cost map as its
+prediction, so that inspect shows it beside the plan). The model is resolved before the
+output folder is touched: a model that is not one leaves nothing behind. Loading a network
+imports the model layer only (:mod:`hapdata.model.loading`), never the trainer.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import json
 import logging
 import os
 from dataclasses import dataclass, field
@@ -38,10 +40,12 @@ from hapdata import __version__
 from hapdata.config import NonNegativeInt, check_fields
 from hapdata.errors import ConfigError, HapdataError, PlanError
 from hapdata.executor import BatchReport, ExecutorKind, run_batch
-from hapdata.files import find_mcap_files, make_folder, write_json
+from hapdata.files import find_mcap_files, write_json
 from hapdata.grid import GridSpec
+from hapdata.manifest import claim_folder
 from hapdata.mcapio import read_episode, write_result
-from hapdata.model.social import SocialModel, is_social_model, load_social_model
+from hapdata.model.reference import ModelRef, resolve_model
+from hapdata.model.social import SocialModel, load_social_model
 from hapdata.plan.config import RRTStarConfig
 from hapdata.plan.cost import MIN_CELL_COST
 from hapdata.plan.planner import plan
@@ -58,7 +62,7 @@ PAPER_BIAS = 0.7
 
 
 class Predictor(Protocol):
-    """What plan needs of a model (``hapdata.train.load_model`` returns one)."""
+    """What plan needs of a model (``hapdata.model.loading.load_predictor`` returns one)."""
 
     def predict(self, grid_u8: Any, grid: GridSpec | None = None) -> PredictionGrid: ...
 
@@ -71,9 +75,10 @@ class PlanOptions:
     """Folder of the results MCAPs."""
     config: RRTStarConfig = field(default_factory=RRTStarConfig)
     """The planner's settings, including ``cost`` and ``bias``."""
-    model: Path | None = None
-    """Run directory of the model: an FCN (its prediction is the cost and the sampling bias)
-    or, with ``social`` set, a learned social cost."""
+    model: ModelRef | None = None
+    """The model (:func:`~hapdata.model.reference.resolve_model`): a path prediction (the
+    cost and the sampling bias), a cost map, or social-cost weights (``social`` holds
+    them)."""
     seed: NonNegativeInt = 0
     """Seed of every episode's run (each run is reproducible on its own)."""
     device: str = "cpu"
@@ -82,34 +87,48 @@ class PlanOptions:
     """What the approach is, in words, for the evaluation report ('' : its settings say it;
     ``plan.json``'s ``description``)."""
     social: SocialModel | None = None
-    """The learned social cost of ``model`` when it is one (an IRL run): the ``social``
-    cost's weights and shapes (None: the authors' fixed weights)."""
-    cost_map: bool = False
-    """``model`` is a learned cost map (:func:`is_cost_model`): its output is the cost
-    (``cost='social'``), and with ``bias`` > 0 the sampling density is
-    :func:`cost_map_problem_inputs`'s."""
+    """The learned social cost of ``model`` when it is social-cost weights (an IRL run):
+    the ``social`` cost's weights and shapes (None: the authors' fixed weights)."""
+
+    @property
+    def cost_map(self) -> bool:
+        """Whether ``model`` is a learned cost map: its output is the cost
+        (``cost='social'``), and with ``bias`` > 0 the sampling density is
+        :func:`cost_map_problem_inputs`'s."""
+        return self.model is not None and self.model.kind == "cost-map"
+
+    @property
+    def network(self) -> bool:
+        """Whether planning runs a network (a path prediction or a cost map)."""
+        return self.model is not None and self.model.is_network
 
     def __post_init__(self) -> None:
         check_fields(self)
-        if self.cost_map:
-            if self.model is None or self.social is not None or self.config.cost != "social":
-                raise ConfigError(f"{self.model}: a learned cost map plans with --cost social "
-                                  f"(its own cost), not {self.config.cost}")
-            return
-        fcn = self.model is not None and self.social is None
-        if not fcn and (self.config.cost == "prediction" or self.config.bias > 0):
-            raise ConfigError("--cost prediction and --bias > 0 need a model, a network "
-                              "(--model RUN_DIR of hapdata train); without one (or with a "
-                              "learned social cost) use --cost social|length --bias 0")
-        if self.social is not None and self.config.cost != "social":
-            raise ConfigError(f"{self.model}: a learned social cost plans with --cost social, "
-                              f"not {self.config.cost}")
+        model = self.model
+        if (model is not None and model.kind == "social-cost") != (self.social is not None):
+            raise ConfigError("PlanOptions: social holds the weights of a social-cost model, "
+                              "and only of one")
+        if model is not None and model.kind != "path-prediction" and \
+                self.config.cost != "social":
+            raise ConfigError(f"{model.spec}: {model.describe()} plans with --cost social "
+                              f"(its own cost), not {self.config.cost}")
+        if self.config.cost == "prediction" and (model is None or
+                                                 model.kind != "path-prediction"):
+            raise ConfigError("--cost prediction needs a path-predicting network (--model RUN "
+                              "of hapdata train, pretrained:NAME, a published .h5); without "
+                              "one use --cost social|length")
+        if self.config.bias > 0 and not self.network:
+            raise ConfigError("--bias > 0 samples from a network's output (a path prediction "
+                              "or a cost map); without one (or with learned social-cost "
+                              "weights) use --bias 0")
 
     def to_dict(self) -> dict[str, Any]:
         """The planning record: paths relative to ``out_dir`` (the record's folder), so that
         it stays true when the folders move together (:mod:`hapdata.references`)."""
-        model = None if self.model is None else relative_reference(self.model, self.out_dir)
+        model = None if self.model is None else relative_reference(self.model.spec,
+                                                                   self.out_dir)
         out = {"out_dir": ".", "config": self.config.to_dict(), "model": model,
+               "model_ref": None if self.model is None else self.model.to_dict(),
                "seed": self.seed, "device": self.device,
                "social_cost": None if self.social is None else self.social.to_dict(),
                "cost_map": self.cost_map, "hapdata_version": __version__}
@@ -122,41 +141,27 @@ def make_options(out_dir: str | os.PathLike[str], *, model: str | os.PathLike[st
                  cost: str | None = None, bias: float | None = None,
                  iterations: int = 0, time_s: float | None = None, seed: int = 0,
                  device: str = "cpu", description: str = "", **config: Any) -> PlanOptions:
-    """Options with the CLI's defaults: with an FCN, the paper's FCN+RRT* (prediction cost,
-    bias 0.7); with a learned social cost, uniform RRT* on it; without a model, uniform RRT*
-    on ``cost`` (default ``length``)."""
-    social = load_social_model(model) if model is not None and is_social_model(model) \
+    """Options with the CLI's defaults, by the model's kind (resolved here, torch-free): with
+    a path prediction, the paper's FCN+RRT* (prediction cost, bias 0.7); with a cost map,
+    RRT* on it, sampling with the bias it learned with; with social-cost weights, uniform
+    RRT* on them; without a model, uniform RRT* on ``cost`` (default ``length``)."""
+    ref = None if model is None else resolve_model(model, what="--model")
+    kind = None if ref is None else ref.kind
+    social = load_social_model(ref.path) if ref is not None and kind == "social-cost" \
         else None
-    cost_map = model is not None and social is None and is_cost_model(model)
-    fcn = model is not None and social is None and not cost_map
     if cost is None:
-        cost = "prediction" if fcn else "social" if social is not None or cost_map \
-            else "length"
+        cost = {None: "length", "path-prediction": "prediction"}.get(kind, "social")
     if bias is None:
-        bias = PAPER_BIAS if fcn else cost_model_bias(model) if cost_map and model else 0.0
+        bias = PAPER_BIAS if kind == "path-prediction" else \
+            (ref.sampling_bias or 0.0) if ref is not None and kind == "cost-map" else 0.0
     if time_s is None:
         time_s = 0.0 if iterations > 0 else 1.0
     cfg = RRTStarConfig(cost=cost, bias=bias, max_iterations=iterations, max_time_s=time_s,
                         **config)
-    return PlanOptions(out_dir=Path(out_dir), config=cfg,
-                       model=None if model is None else Path(model), seed=seed, device=device,
-                       description=description or ("learned cost map (medirl)" if cost_map
-                                                   else ""),
-                       social=social, cost_map=cost_map)
-
-
-def is_cost_model(model: str | os.PathLike[str]) -> bool:
-    """Whether ``model`` is a run folder of ``hapdata train --objective medirl`` (its
-    ``config.json`` says so; read as JSON, without torch)."""
-    path = Path(model) / "config.json"
-    if not path.is_file():
-        return False
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return False  # (not a run hapdata can read: loading it says why)
-    config = data.get("config") if isinstance(data, dict) else None
-    return isinstance(config, dict) and config.get("objective") == "medirl"
+    if not description and kind == "cost-map":
+        description = "learned cost map (medirl)"
+    return PlanOptions(out_dir=Path(out_dir), config=cfg, model=ref, seed=seed, device=device,
+                       description=description, social=social)
 
 
 def cost_map_problem_inputs(cost: PredictionGrid, bias: float
@@ -173,22 +178,14 @@ def cost_map_problem_inputs(cost: PredictionGrid, bias: float
     return density, c
 
 
-def cost_model_bias(model: str | os.PathLike[str]) -> float:
-    """The sampling bias a medirl run learned with (its ``medirl.bias``; 0 when unknown)."""
-    try:
-        data = json.loads((Path(model) / "config.json").read_text(encoding="utf-8"))
-        return float(data["config"]["medirl"]["bias"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return 0.0
-
-
 @functools.lru_cache(maxsize=2)
-def predictor(run_dir: str, device: str) -> Predictor:
-    """The model of a run directory, loaded once per process (workers plan many episodes)."""
-    from hapdata.model.predictor import load_predictor
+def predictor(model: ModelRef, device: str) -> Predictor:
+    """The network of a model, loaded once per process (workers plan many episodes); the
+    model layer only (torch is imported here, the trainer never)."""
+    from hapdata.model.loading import load_predictor
 
-    model: Predictor = load_predictor(run_dir, device=device)
-    return model
+    loaded: Predictor = load_predictor(model, device=device)
+    return loaded
 
 
 def result_path(episode_file: Path, out_dir: Path) -> Path:
@@ -212,8 +209,8 @@ def plan_episode(episode_file: str | os.PathLike[str], options: PlanOptions) -> 
     path = Path(episode_file)
     episode = read_episode(path, frames=False)
     prediction: PredictionGrid | None = None
-    if options.model is not None and options.social is None:
-        prediction = predictor(str(options.model), options.device).predict(
+    if options.model is not None and options.network:
+        prediction = predictor(options.model, options.device).predict(
             episode.input_grid, episode.grid)
     social: npt.NDArray[np.floating[Any]] | None = None
     density = prediction
@@ -241,7 +238,7 @@ def plan_episode(episode_file: str | os.PathLike[str], options: PlanOptions) -> 
     result = outcome.to_result(
         episode_id=episode.episode_id, episode_file=relative_reference(path, target.parent),
         episode_sha256=digest, stamp_ns=episode.first_stamp_ns,
-        model="" if options.model is None else relative_reference(options.model,
+        model="" if options.model is None else relative_reference(options.model.spec,
                                                                  target.parent),
         prediction=prediction,
     )
@@ -282,17 +279,17 @@ def plan_episodes(paths: list[str | os.PathLike[str]], options: PlanOptions, *,
     :func:`hapdata.files.find_mcap_files`); one episode's failure never stops the others."""
     files = find_mcap_files(paths)
     check_outputs(files, paths, options.out_dir)
-    make_folder(options.out_dir)
-    write_json(options.out_dir / "plan.json", options.to_dict(), what="the planning record")
-    if options.model is not None and options.social is None:
-        try:  # fail once, before the batch, on a bad model rather than once per episode
-            predictor(str(options.model), options.device)
+    if options.model is not None and options.network:
+        try:  # fail once, before the batch (and the output folder), on a bad model
+            predictor(options.model, options.device)
         except HapdataError:
             predictor.cache_clear()
             raise
+    claim_folder(options.out_dir, "plan", command="hapdata plan")
+    write_json(options.out_dir / "plan.json", options.to_dict(), what="the planning record")
     log.debug("planning %d episode file(s) into %s: %s cost, bias %s, %s", len(files),
               options.out_dir, options.config.cost, options.config.bias,
-              f"model {options.model}" if options.model is not None else "no model")
+              options.model.describe() if options.model is not None else "no model")
     fn = functools.partial(plan_episode, options=options)
     return run_batch(fn, files, workers=workers, executor=executor, address=address,
                      desc="plan", progress=progress, shared_dir=options.out_dir)

@@ -27,6 +27,7 @@ from hapdata.config import (
 )
 from hapdata.errors import ConfigError, ConfigFieldError, FileError
 from hapdata.files import write_json
+from hapdata.manifest import require_manifest
 from hapdata.model.config import COST_HEADS, ModelConfig
 from hapdata.references import relative_reference, resolve_entry
 from hapdata.train.medirl.config import MedirlConfig
@@ -160,6 +161,8 @@ class TrainConfig:
         return from_mapping(cls, data, name=name)
 
 
+RUN_KINDS = ("fcn-run", "medirl-run")
+"""The folder kinds of a training run (:mod:`hapdata.manifest`)."""
 CONFIG_FILE = "config.json"
 """The run's :class:`TrainConfig`, next to its weights."""
 CONFIG_FORMAT = "hapdata.train-config"
@@ -200,11 +203,15 @@ def load_config(run_dir: str | Path) -> TrainConfig:
     path fields are where the record says, relative to ``run_dir`` (version 2), or as
     written (version 1: absolute, or relative to the working folder).
     """
+    manifest = require_manifest(run_dir, wanted="a training run (hapdata train)")
+    if manifest.kind not in RUN_KINDS:
+        raise FileError(Path(run_dir), f"is {manifest.words}, not a training run of hapdata "
+                                       f"train")
     path = Path(run_dir) / CONFIG_FILE
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise FileError(path, "no run config here (not a hapdata run directory?)") from None
+        raise FileError(path, "no run config here: the run has not started") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise FileError(path, f"cannot read the run config: {exc}") from exc
     if not isinstance(data, dict) or data.get("format") != CONFIG_FORMAT:

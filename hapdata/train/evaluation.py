@@ -22,11 +22,12 @@ from hapdata.errors import ConfigError
 from hapdata.files import write_json
 from hapdata.model.checkpoint import Checkpoint, load_checkpoint
 from hapdata.model.encoding import GridEncoder
+from hapdata.model.loading import load_weights
 from hapdata.model.network import MSFCN8, build_model, set_memory_format
-from hapdata.model.pretrained import resolve_model_path
+from hapdata.model.reference import ModelRef, resolve_model
 from hapdata.model.runtime import Runtime, resolve_runtime
 from hapdata.progress import Progress, ProgressMode
-from hapdata.train.config import CONFIG_FILE, TrainConfig, load_config
+from hapdata.train.config import TrainConfig, load_config
 from hapdata.train.data import GridDataset, batch_order, episode_files
 from hapdata.train.losses import LossFn, loss_function
 from hapdata.train.scores import Scores
@@ -85,14 +86,16 @@ def write_eval(result: EvalResult, path: Path) -> Path:
     return write_json(path, result.to_dict(), what="the evaluation")
 
 
-def _model_config(model: Path, ckpt: Checkpoint, dataset_dir: str | os.PathLike[str] | None,
-                  split: str | None, out_dir: Path) -> TrainConfig:
+def _model_config(model: ModelRef, ckpt: Checkpoint,
+                  dataset_dir: str | os.PathLike[str] | None, split: str | None,
+                  out_dir: Path) -> TrainConfig:
     """The scoring settings for a model that is not ``out_dir``'s own run: its run's
-    config, or (a published model) the paper's defaults with the model's encoding."""
-    if (model / CONFIG_FILE).is_file():
-        return load_config(model)
+    config (a run folder), or (shipped weights, a published model) the paper's defaults with
+    the model's encoding."""
+    if model.source == "run":
+        return load_config(model.path)
     if dataset_dir is None or split is None:
-        raise ConfigError(f"{model}: scoring a model that is not a run needs the dataset "
+        raise ConfigError(f"{model.spec}: scoring a model that is not a run needs the dataset "
                           f"and --split")
     encoding = str(ckpt.train_config.get("encoding", "five"))
     loss = str(ckpt.train_config.get("loss", "mse"))
@@ -123,8 +126,10 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
         config = load_config(root)
         ckpt = load_checkpoint(root, checkpoint)
     else:
-        ckpt = load_checkpoint(model_path, checkpoint)
-        config = _model_config(resolve_model_path(model_path), ckpt, dataset_dir, split, root)
+        ref = resolve_model(model_path, checkpoint=checkpoint, kinds=("path-prediction",),
+                            what="the model to score")
+        ckpt = load_weights(ref)
+        config = _model_config(ref, ckpt, dataset_dir, split, root)
     data_dir = Path(dataset_dir) if dataset_dir is not None else Path(config.dataset_dir)
     split_name = split if split is not None else config.split
     parts = load_split(data_dir, split_name)

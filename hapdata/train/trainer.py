@@ -34,16 +34,15 @@ from torch import nn
 
 from hapdata.errors import ConfigError, TrainingDivergedError
 from hapdata.executor import default_workers
-from hapdata.files import folder_lock, make_folder
-from hapdata.model.checkpoint import (
-    checkpoint_paths,
-    load_checkpoint,
-    load_resume_point,
-    save_checkpoint,
-)
+from hapdata.files import folder_lock
+from hapdata.manifest import FolderKind, claim_folder
+from hapdata.model.checkpoint import load_checkpoint, load_resume_point, save_checkpoint
 from hapdata.model.cpu import configure_process
 from hapdata.model.encoding import GridEncoder, encoding_channels
+from hapdata.model.loading import load_weights
 from hapdata.model.network import MSFCN8, build_model, set_memory_format
+from hapdata.model.record import checkpoint_paths
+from hapdata.model.reference import resolve_model
 from hapdata.model.runtime import Runtime, resolve_runtime, set_threads
 from hapdata.progress import Progress, ProgressMode
 from hapdata.train import augment
@@ -155,8 +154,9 @@ def _same_place(a: str, b: str) -> bool:
 
 
 def _initial_weights(config: TrainConfig) -> dict[str, torch.Tensor]:
-    """The best weights of ``config.init_from`` (a run with the same network)."""
-    ckpt = load_checkpoint(config.init_from, "best")
+    """The best weights of ``config.init_from`` (a path-predicting network, the same one)."""
+    ckpt = load_weights(resolve_model(config.init_from, kinds=("path-prediction",),
+                                      what="--init-from"))
     if ckpt.model_config != config.model:
         raise ConfigError(f"--init-from {config.init_from}: its network "
                           f"{dataclasses.asdict(ckpt.model_config)} is not this run's "
@@ -184,12 +184,21 @@ def prepare_run_dir(config: TrainConfig, resume: bool) -> TrainConfig:
     return config
 
 
+def run_kind(config: TrainConfig) -> FolderKind:
+    """The folder kind of ``config``'s run: ``medirl-run`` or ``fcn-run``."""
+    return "medirl-run" if config.objective == "medirl" else "fcn-run"
+
+
 @contextlib.contextmanager
-def run_folder_lock(run_dir: str | os.PathLike[str]) -> Iterator[Path]:
-    """Create the run folder if needed and hold its lock while the block runs: a second
-    process that trains, resumes or evaluates into the same folder is refused at once
+def run_folder_lock(run_dir: str | os.PathLike[str], kind: FolderKind = "fcn-run"
+                    ) -> Iterator[Path]:
+    """Create the run folder if needed, declared ``kind`` (:func:`hapdata.manifest.
+    claim_folder`: a folder of another kind, or of files hapdata did not write, is refused
+    before anything is written), and hold its lock while the block runs: a second process
+    that trains, resumes or evaluates into the same folder is refused at once
     (:func:`hapdata.files.folder_lock`), rather than mixing its files with this one's."""
-    folder = make_folder(run_dir, what="the run folder")
+    folder = Path(run_dir)
+    claim_folder(folder, kind, command="hapdata train")
     with folder_lock(folder, doing="training"):
         yield folder
 
@@ -355,7 +364,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
     job = _RankJob(config, parts, files, resume, progress, initial is not None)
     if env_world is not None and torchrun:
         return _torchrun_rank(job, env_world, on_epoch)
-    with run_folder_lock(config.run_dir):
+    with run_folder_lock(config.run_dir, run_kind(config)):
         config = prepare_run_dir(config, resume)
         if config.nproc == 1:
             return _train(config, parts, files, runtime, initial=initial, resume=resume,
@@ -425,7 +434,7 @@ def _torchrun_rank(job: _RankJob, world: World,
             return _train(job.config, job.parts, job.files, runtime, world=world,
                           initial=initial, resume=job.resume, progress="never",
                           on_epoch=None)
-        with run_folder_lock(job.config.run_dir):
+        with run_folder_lock(job.config.run_dir, run_kind(job.config)):
             config = prepare_run_dir(job.config, job.resume)
             _build_store(config, job.files, job.progress)
             barrier(world)

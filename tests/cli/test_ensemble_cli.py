@@ -14,7 +14,7 @@ def test_ensemble_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     load is one line naming its file, and nothing is written."""
     import json
 
-    from hapdata.model.predictor import load_predictor
+    from hapdata.model.loading import load_predictor
 
     assert main(["ensemble", "pretrained:synthetic-paper", "pretrained:synthetic-paper",
                  "-o", str(tmp_path / "ens"), "--json"]) == 0

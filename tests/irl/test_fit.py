@@ -147,7 +147,7 @@ def test_plan_with_an_irl_run_plans_on_its_learned_cost(dataset: Path, serial: I
     model = resolve_from(result.metadata.model or "", tmp_path / "out")
     assert model.resolve() == Path(serial.run_dir).resolve()
     assert result.prediction is None
-    with pytest.raises(ConfigError, match="need a model, a network"):
+    with pytest.raises(ConfigError, match="plans with --cost social"):
         make_options(tmp_path / "o2", model=serial.run_dir, cost="prediction")
     # the CLI takes the same run
     assert main(["plan", str(test[0]), "-o", str(tmp_path / "cli"), "--model",

@@ -17,7 +17,7 @@ from hapdata.irl.medirl import RRTStarVisitations, VisitTask, fit_medirl, plan_v
 from hapdata.mcapio import read_episode, read_result
 from hapdata.model.checkpoint import load_checkpoint
 from hapdata.model.config import ModelConfig
-from hapdata.model.predictor import load_model
+from hapdata.model.loading import load_model
 from hapdata.raster import clip_path_to_window, rasterize_path
 from hapdata.train import MedirlConfig, TrainConfig
 from hapdata.train.medirl.history import HISTORY_FILE, read_history

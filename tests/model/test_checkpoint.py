@@ -12,11 +12,12 @@ import pytest
 import safetensors.torch
 import torch
 
-from hapdata.errors import CheckpointError
+from hapdata.errors import CheckpointError, FileError
+from hapdata.manifest import claim_folder
 from hapdata.model.checkpoint import load_checkpoint, save_checkpoint
 from hapdata.model.config import ModelConfig
+from hapdata.model.loading import load_model
 from hapdata.model.network import build_model
-from hapdata.model.predictor import load_model
 
 
 def saved_run(folder: Path) -> Path:
@@ -27,7 +28,7 @@ def saved_run(folder: Path) -> Path:
     opt = torch.optim.Adam(model.parameters(), lr=1e-3)
     model(torch.rand(1, 1, 16, 16)).sum().backward()
     opt.step()
-    folder.mkdir(parents=True, exist_ok=True)
+    claim_folder(folder, "fcn-run")
     save_checkpoint(folder, "best", model=model, model_config=cfg, epoch=1,
                     train_config={"encoding": "five"}, optimizer=opt,
                     progress={"best_val_loss": 0.5}, metrics={"val_loss": 0.5})
@@ -107,7 +108,11 @@ def test_foreign_or_corrupt_json(tmp_path: Path, text: str) -> None:
 
 def test_missing_checkpoint_is_named(tmp_path: Path) -> None:
     with pytest.raises(CheckpointError, match=r"best\.json: no such checkpoint file"):
-        load_model(tmp_path)
+        load_checkpoint(tmp_path)
+    claim_folder(tmp_path / "run", "fcn-run")
+    with pytest.raises(FileError, match=r"run: is an FCN training run \(hapdata train\) that "
+                                        r"has not finished an epoch yet: no best\.json"):
+        load_model(tmp_path / "run")
 
 
 class Payload:

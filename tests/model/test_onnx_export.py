@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hapdata.model.loading import load_model
 from hapdata.model.onnx_export import export_onnx
-from hapdata.model.predictor import load_model
 from hapdata.raster import encode
 from tests.train.episodes import synthetic_grids
 

@@ -11,7 +11,7 @@ import torch
 from hapdata.errors import ConfigError
 from hapdata.grid import PAPER_GRID
 from hapdata.model.checkpoint import load_checkpoint
-from hapdata.model.predictor import load_model
+from hapdata.model.loading import load_model
 from hapdata.raster import encode
 from hapdata.results import PredictionGrid
 from tests.train.episodes import synthetic_grids

@@ -8,26 +8,31 @@ import pytest
 
 from hapdata.errors import CheckpointError, ConfigError
 from hapdata.model.checkpoint import load_checkpoint
-from hapdata.model.pretrained import is_pretrained, pretrained_names, resolve_model_path
+from hapdata.model.pretrained import is_pretrained, pretrained_names, resolve_pretrained
+from hapdata.model.reference import resolve_model
 
 
 def test_an_unknown_name_lists_the_shipped_ones() -> None:
     with pytest.raises(ConfigError, match=r"pretrained:nope: no such pretrained model "
                                           r"\(shipped: "):
-        resolve_model_path("pretrained:nope")
+        resolve_pretrained("pretrained:nope")
     with pytest.raises(ConfigError, match="no such pretrained model"):
-        load_checkpoint("pretrained:nope")
+        resolve_model("pretrained:nope")
 
 
-def test_paths_pass_through(tmp_path: Path) -> None:
-    assert resolve_model_path(tmp_path) == tmp_path
+def test_only_pretrained_names_are_pretrained(tmp_path: Path) -> None:
     assert not is_pretrained(tmp_path)
     assert is_pretrained("pretrained:x")
+    with pytest.raises(ConfigError, match="not a pretrained:NAME"):
+        resolve_pretrained(tmp_path)
 
 
-def test_names_are_folders_with_a_checkpoint() -> None:
+def test_names_are_declared_fcn_folders_with_a_checkpoint() -> None:
+    assert pretrained_names()
     for name in pretrained_names():
-        assert (resolve_model_path(f"pretrained:{name}") / "best.json").is_file()
+        ref = resolve_model(f"pretrained:{name}")
+        assert (ref.path / "best.json").is_file()
+        assert (ref.kind, ref.source, ref.encoding) == ("path-prediction", "pretrained", "five")
 
 
 def test_a_packaged_run_predicts_as_the_run(trained_run: Path, tmp_path: Path) -> None:
@@ -37,7 +42,7 @@ def test_a_packaged_run_predicts_as_the_run(trained_run: Path, tmp_path: Path) -
 
     import numpy as np
 
-    from hapdata.model.predictor import load_model
+    from hapdata.model.loading import load_model
     from hapdata.model.pretrained import MODEL_CARD
     from hapdata.model.ship import main
 
@@ -46,6 +51,7 @@ def test_a_packaged_run_predicts_as_the_run(trained_run: Path, tmp_path: Path) -
     card.write_text("# a card\n", encoding="utf-8")
     assert main([str(trained_run), str(out), str(card)]) == 0
     assert (out / MODEL_CARD).read_text(encoding="utf-8") == "# a card\n"
+    assert resolve_model(out).kind == "path-prediction"  # declared by its manifest
     meta = json.loads((out / "best.json").read_text(encoding="utf-8"))
     assert "optimizer" not in meta or not meta["optimizer"]
     assert str(tmp_path.parent) not in json.dumps(meta)  # no dataset or run paths
@@ -80,7 +86,7 @@ def test_the_shipped_synthetic_model_loads_and_predicts_paths(unseen_synthetic: 
     import numpy as np
 
     from hapdata.mcapio import read_episode
-    from hapdata.model.predictor import load_model
+    from hapdata.model.loading import load_model
     from hapdata.model.pretrained import model_card
     from hapdata.raster.encoding import encode_label
 

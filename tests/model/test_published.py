@@ -11,14 +11,20 @@ import torch
 
 from hapdata.cli.main import main
 from hapdata.errors import CheckpointError
-from hapdata.model.checkpoint import load_checkpoint
+from hapdata.model.checkpoint import Checkpoint, load_checkpoint
 from hapdata.model.config import ModelConfig
+from hapdata.model.loading import load_model, load_weights
 from hapdata.model.network import build_model
-from hapdata.model.predictor import load_model
-from hapdata.model.published import KNOWN_MODELS, load_published
+from hapdata.model.published import KNOWN_MODELS, read_published
+from hapdata.model.reference import resolve_model
 from tests.model.keras_h5 import model_config, write_keras_h5
 
 pytest.importorskip("h5py")
+
+
+def load_published(path: Path, encoding: str | None = None) -> Checkpoint:
+    """A published file's weights, through its model reference as every command loads it."""
+    return load_weights(resolve_model(path, encoding=encoding))
 
 
 def _outputs(state: dict[str, torch.Tensor], config: ModelConfig, x: torch.Tensor
@@ -55,11 +61,11 @@ def test_widths_head_and_dropout_are_read_off_the_file(tmp_path: Path) -> None:
                                                                    "loss": "bce"}
 
 
-def test_load_checkpoint_and_load_model_take_the_file(tmp_path: Path) -> None:
+def test_the_reference_and_load_model_take_the_file(tmp_path: Path) -> None:
     path = write_keras_h5(tmp_path / "m.h5", build_model(ModelConfig(pool_origin=-1)))
-    assert load_checkpoint(path).path == path
-    with pytest.raises(CheckpointError, match="no optimizer state"):
-        load_checkpoint(path, with_optimizer=True)
+    ref = resolve_model(path)
+    assert (ref.kind, ref.source, ref.encoding) == ("path-prediction", "published", "five")
+    assert load_weights(ref).path == path
     pred = load_model(path)
     grid = np.zeros((48, 48), np.uint8)
     grid[10:14, 10:14] = 102
@@ -108,6 +114,57 @@ def test_a_missing_file_is_named(tmp_path: Path) -> None:
         load_published(tmp_path / "none.h5")
 
 
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_weights_that_are_not_finite_are_refused(tmp_path: Path, bad: float) -> None:
+    import h5py
+
+    path = write_keras_h5(tmp_path / "m.h5", build_model(ModelConfig(pool_origin=-1)))
+    with h5py.File(path, "r+") as f:
+        kernel = f["model_weights/conv2d_5/conv2d_5/kernel"]
+        data = kernel[...]
+        data[0, 0, 0, 0] = bad
+        kernel[...] = data
+    with pytest.raises(CheckpointError, match=r"layer 'conv2d_5' holds weights that are "
+                                              r"not finite") as info:
+        resolve_model(path)
+    assert "\n" not in str(info.value)
+
+
+def test_layers_that_do_not_chain_are_refused(tmp_path: Path) -> None:
+    """A file whose graph says MSFCN8 but whose fine branch reads 33 channels (the coarse
+    branch gives 16, the input 1) does not fit the architecture."""
+    import h5py
+
+    path = write_keras_h5(tmp_path / "m.h5", build_model(ModelConfig(pool_origin=-1)))
+    with h5py.File(path, "r+") as f:
+        del f["model_weights/conv2d_8/conv2d_8/kernel"]
+        f["model_weights/conv2d_8/conv2d_8/kernel"] = np.zeros((3, 3, 33, 32), np.float32)
+    with pytest.raises(CheckpointError, match=r"weights do not fit MSFCN8: layer 'conv2d_8' "
+                                              r"is \[3, 3, 33, 32\], expected \[3, 3, 17, 32\]"):
+        resolve_model(path)
+
+
+def test_the_encoding_comes_from_the_weights_not_the_file(tmp_path: Path) -> None:
+    """Two files holding the same weights are the same network: the digest of the weights
+    identifies it whatever attributes the file carries; a multi-channel network takes the
+    multi-channel encoding."""
+    import h5py
+
+    torch.manual_seed(5)
+    net = build_model(ModelConfig(pool_origin=-1))
+    a = write_keras_h5(tmp_path / "a.h5", net)
+    b = write_keras_h5(tmp_path / "b.h5", net)
+    with h5py.File(b, "r+") as f:
+        f.attrs["note"] = "copied"
+    assert a.read_bytes() != b.read_bytes()
+    assert read_published(a).digest == read_published(b).digest
+    multi = build_model(ModelConfig(in_channels=4, pool_origin=-1))
+    path = write_keras_h5(tmp_path / "multi.h5", multi)
+    assert resolve_model(path).encoding == "multi"
+    with pytest.raises(CheckpointError, match="takes 4 input channel"):
+        resolve_model(path, encoding="five")
+
+
 def test_evaluate_only_scores_a_published_model_into_the_folder(
         tiny_dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     torch.manual_seed(0)
@@ -138,6 +195,22 @@ def test_the_four_files_are_the_known_ones(shared_data: Path) -> None:
     assert load_published(models / "rrt.h5").train_config["encoding"] == "six"
     assert load_published(models / "real_set1.h5").model_config == \
         dataclasses.replace(ModelConfig(), pool_origin=-1)
+
+
+@pytest.mark.shared_data
+def test_a_copy_of_rrt_h5_with_an_attribute_added_keeps_its_encoding(
+        shared_data: Path, tmp_path: Path) -> None:
+    """The issue's reproduction: a copy of rrt.h5 with one HDF5 attribute added loaded as
+    ``five`` when the file's SHA-256 chose the encoding; the weights choose it now."""
+    import shutil
+
+    import h5py
+
+    copy = Path(shutil.copy(shared_data / "published_models" / "rrt.h5", tmp_path / "r.h5"))
+    with h5py.File(copy, "r+") as f:
+        f.attrs["added"] = "by a user"
+    assert resolve_model(copy).encoding == "six"
+    assert load_model(copy).encoding == "six"
 
 
 @pytest.mark.shared_data

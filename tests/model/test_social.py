@@ -9,7 +9,6 @@ import pytest
 from hapdata.errors import FileError
 from hapdata.model.social import (
     SocialModel,
-    is_social_model,
     load_social_model,
     social_model_path,
     write_social_model,
@@ -20,9 +19,8 @@ from hapdata.social import SocialShape, SocialWeights
 def test_a_social_model_round_trips(tmp_path: Path) -> None:
     model = SocialModel(SocialWeights(0.4, 0.1, 0.2, 0.2, 0.1), SocialShape(sides="both"),
                         {"method": "rtirl"})
-    assert not is_social_model(tmp_path)
+    assert not social_model_path(tmp_path).exists()
     write_social_model(tmp_path, model)
-    assert is_social_model(tmp_path)
     assert load_social_model(tmp_path) == model
 
 

@@ -85,9 +85,9 @@ def test_same_seed_same_result(episodes: list[Path], tmp_path: Path) -> None:
 
 
 def test_bias_without_a_model_is_refused(tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match="need a model"):
+    with pytest.raises(ConfigError, match="samples from a network.s output"):
         make_options(tmp_path, bias=0.7)
-    with pytest.raises(ConfigError, match="need a model"):
+    with pytest.raises(ConfigError, match="needs a path-predicting network"):
         make_options(tmp_path, cost="prediction")
 
 

@@ -10,7 +10,7 @@ import pytest
 
 from hapdata.errors import ConfigError
 from hapdata.mcapio import read_episode
-from hapdata.model.predictor import load_model
+from hapdata.model.loading import load_model
 from hapdata.raster import encode_label
 from hapdata.train import evaluate
 

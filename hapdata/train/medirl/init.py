@@ -21,9 +21,10 @@ import torch
 
 from hapdata.errors import ConfigError
 from hapdata.model.architecture import Conv
-from hapdata.model.checkpoint import load_checkpoint
 from hapdata.model.config import ModelConfig
+from hapdata.model.loading import load_weights
 from hapdata.model.network import build_model
+from hapdata.model.reference import resolve_model
 
 
 def last_conv(config: ModelConfig) -> str:
@@ -36,7 +37,8 @@ def initial_cost_weights(init_from: str, model: ModelConfig) -> dict[str, torch.
     """The starting weights of a medirl network ``model`` (the ``cost`` head) from the best
     checkpoint of ``init_from`` (module docstring); ``ConfigError`` when its network differs
     in more than the head and the dropout rate."""
-    ckpt = load_checkpoint(init_from, "best")
+    ckpt = load_weights(resolve_model(init_from, kinds=("path-prediction", "cost-map"),
+                                      what="--init-from"))
     theirs = ckpt.model_config
     if dataclasses.replace(theirs, head=model.head, dropout=model.dropout) != model:
         raise ConfigError(f"--init-from {init_from}: its network "

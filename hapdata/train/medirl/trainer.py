@@ -73,6 +73,7 @@ from hapdata.train.trainer import (
     epoch_seed,
     prepare_run_dir,
     run_folder_lock,
+    run_kind,
 )
 
 Float32Array = npt.NDArray[np.float32]
@@ -220,7 +221,7 @@ def train_medirl(config: TrainConfig, planner: VisitationPlanner, *, resume: boo
                if config.init_from and fresh else None)
     if resume:
         load_config(config.run_dir)
-    with run_folder_lock(config.run_dir):
+    with run_folder_lock(config.run_dir, run_kind(config)):
         config = prepare_run_dir(config, resume)
         # (the store reads the files relative to the dataset, the planners open them by path)
         return _train(config, parts, files, {e: str(dataset_dir / f) for e, f in files.items()},

@@ -10,6 +10,7 @@ import pytest
 import torch
 
 from hapdata.errors import ConfigError
+from hapdata.manifest import claim_folder
 from hapdata.model.checkpoint import load_checkpoint, save_checkpoint
 from hapdata.model.config import COST_RANGE, ModelConfig
 from hapdata.model.network import build_model
@@ -46,6 +47,7 @@ def test_a_path_predictor_gives_its_features_and_a_flat_cost_map() -> None:
 def test_a_cost_map_run_continues_as_it_is(tmp_path: Path) -> None:
     torch.manual_seed(4)
     model = build_model(COST)
+    claim_folder(tmp_path, "medirl-run")
     save_checkpoint(tmp_path, "best", model=model, model_config=COST, epoch=3,
                     train_config={"objective": "medirl"}, optimizer=None, scaler_state=None,
                     progress={}, metrics={})
