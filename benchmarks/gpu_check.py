@@ -281,8 +281,8 @@ def inference(run_dir: Path | None, runtime: Any) -> dict[str, float]:
     import numpy as np
     import torch
 
-    from hapdata.model.network import build_model, set_memory_format
     from hapdata.model.loading import load_model
+    from hapdata.model.network import build_model, set_memory_format
 
     out: dict[str, float] = {}
     grid = np.zeros((SIDE, SIDE), np.uint8)

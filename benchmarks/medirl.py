@@ -88,7 +88,7 @@ def freemap(args: argparse.Namespace, root: Path) -> None:
     import torch
 
     from hapdata.dataset import load_index, load_split
-    from hapdata.eval.validation import load_sample
+    from hapdata.eval.demonstrations import load_problem
     from hapdata.irl.demos import load_demonstration
     from hapdata.irl.medirl import VisitTask, plan_visits, visitation_grid
     from hapdata.irl.plans import PlanSettings, cost_grid
@@ -105,7 +105,7 @@ def freemap(args: argparse.Namespace, root: Path) -> None:
     mus: dict[str, list[float]] = {"flat": [], "true": [], "free": []}
     for i, e in enumerate(sorted(load_split(dataset, SPLIT)["test"])):
         f = str(dataset / by_id[e])
-        sample = load_sample(f)
+        sample = load_problem(f)
         assert sample.demo_xy_m is not None
         demo = torch.from_numpy(visitation_grid(sample.demo_xy_m, sample.grid, sample.style))
         true_c = cost_grid(load_demonstration(f), TRUE_WEIGHTS,
@@ -335,7 +335,7 @@ def checkmaps(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no
 
 
 def speed(args: argparse.Namespace, root: Path) -> None:
-    from hapdata.irl.medirl import fit_medirl
+    from hapdata.irl.planned_training import fit_medirl
     from hapdata.model.config import ModelConfig
     from hapdata.train import MedirlConfig, TrainConfig, train
 

@@ -16,7 +16,6 @@ Run it on a quiet machine, under ``flock /tmp/hapdata-cpu.lock`` where others sh
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import tempfile
 import time
@@ -34,7 +33,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
 
-    from hapdata.eval.validation import fit
+    from hapdata.irl.planned_training import fit
     from hapdata.model.checkpoint import load_checkpoint
     from hapdata.train import SelectionConfig, TrainConfig
 
@@ -44,12 +43,12 @@ def main() -> None:
         for by in ("loss", "mu"):
             selection = SelectionConfig(by=by, iterations=args.iterations,
                                         prediction_scale="max", alpha=30.0)
-            config = TrainConfig(dataset_dir=str(args.dataset), split=args.split,
+            config = TrainConfig.build(dataset_dir=str(args.dataset), split=args.split,
                                  run_dir=str(Path(tmp) / by), epochs=args.epochs,
                                  init_from=args.init_from, threads=args.threads,
                                  test_part="-", selection=selection)
             if by == "loss":  # the grid store is built once, outside the timing
-                fit(dataclasses.replace(config, run_dir=str(Path(tmp) / "warm"), epochs=1),
+                fit(config.with_fields(run_dir=str(Path(tmp) / "warm"), epochs=1),
                     progress="never")
             t0 = time.perf_counter()
             result = fit(config, workers=args.workers, progress="never")

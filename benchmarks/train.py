@@ -267,8 +267,8 @@ def data_path(n: int) -> dict[str, Any]:
     from hapdata.episode import Episode, EpisodeMetadata
     from hapdata.mcapio import write_episode
     from hapdata.model.encoding import GridEncoder
-    from hapdata.train import GridDataset, open_store
-    from hapdata.train.data import batch_order
+    from hapdata.train.data.dataset import GridDataset, batch_order
+    from hapdata.train.data.store import open_store
 
     rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory() as tmp:

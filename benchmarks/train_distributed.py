@@ -5,7 +5,7 @@ Three measurements, on a folder of synthetic episodes (``hapdata synth`` + ``hap
 index``; 200 x 200 grids):
 
 ``store``
-    Build time of the grid store (:mod:`hapdata.train.store`) with 1 and 2 build workers
+    Build time of the grid store (:mod:`hapdata.train.data.store`) with 1 and 2 build workers
     and 1 or several shards, then the data time of one epoch: every batch of 10 read from
     the store and encoded (the five-category input, the label), as the training loop
     fetches them, without the model — for one process reading the whole store (the
@@ -70,7 +70,7 @@ def rss_mb() -> str:
 def episode_list(dataset: Path, copies: int) -> list[Any]:
     """The store's episode files: the index's, each ``copies`` times under its own name."""
     from hapdata.dataset import load_index
-    from hapdata.train.store import EpisodeFile
+    from hapdata.train.data.store import EpisodeFile
 
     table = load_index(dataset)
     pairs = list(zip(table["episode_id"].astype(str), table["file"].astype(str),
@@ -111,7 +111,7 @@ def epoch_data_s(store: Any, positions: list[int], seed: int) -> tuple[float, fl
     import torch
 
     from hapdata.model.encoding import GridEncoder
-    from hapdata.train.data import batch_order
+    from hapdata.train.data.dataset import batch_order
 
     torch.set_num_threads(1)
     encoder = GridEncoder("five")
@@ -126,7 +126,7 @@ def epoch_data_s(store: Any, positions: list[int], seed: int) -> tuple[float, fl
 
 def store_bench(args: argparse.Namespace) -> None:
     from hapdata.mcapio import read_episode
-    from hapdata.train.store import build_store, record_bytes
+    from hapdata.train.data.store import build_store, record_bytes
 
     dataset = Path(args.dataset)
     t0 = time.perf_counter()
@@ -162,7 +162,7 @@ def store_bench(args: argparse.Namespace) -> None:
 
 def data_epochs(manifest: Path, shards: int, cold: bool) -> None:
     """Data time of an epoch: one process over all of it; rank 0 of 2 over its shards."""
-    from hapdata.train.store import GridStore, ShardedStore
+    from hapdata.train.data.store import GridStore, ShardedStore
 
     data_files = sorted(manifest.parent.glob(f"{manifest.stem}*.grids"))
     views: list[tuple[str, Any]] = []
@@ -207,7 +207,7 @@ def scaling_bench(args: argparse.Namespace) -> None:
     variants = [(1, cores), (1, 1), (2, 0)]
     with tempfile.TemporaryDirectory(prefix="scaling-", dir=args.cache) as tmp:
         for nproc, threads in variants:
-            config = TrainConfig(dataset_dir=str(dataset), split="bench-scaling",
+            config = TrainConfig.build(dataset_dir=str(dataset), split="bench-scaling",
                                  run_dir=f"{tmp}/run{nproc}-{threads}", epochs=args.epochs,
                                  batch_size=BATCH, device="cpu", precision="fp32",
                                  test_part="-",

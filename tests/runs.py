@@ -43,6 +43,6 @@ def trained_run(tiny_dataset: Path, tmp_path_factory: pytest.TempPathFactory,
 
     run = tmp_path_factory.mktemp("runs") / "run"
     # fp32 named: "auto" is bf16 on a CPU with bf16 units, and the tests read fp32 scores.
-    train(TrainConfig(dataset_dir=str(tiny_dataset), split="tiny", run_dir=str(run),
+    train(TrainConfig.build(dataset_dir=str(tiny_dataset), split="tiny", run_dir=str(run),
                       epochs=2, batch_size=4, seed=1, precision="fp32"), progress="never")
     return run

@@ -61,7 +61,7 @@ def study(tmp_path: Path) -> Path:
     write_split(eps, Split("all", {"train": ("ep-a", "ep-b"), "val": ("ep-c",),
                                    "test": ("ep-d",)}))
     run = root / "runs" / "m"
-    train(TrainConfig(dataset_dir=str(eps), split="all", run_dir=str(run), epochs=1,
+    train(TrainConfig.build(dataset_dir=str(eps), split="all", run_dir=str(run), epochs=1,
                       batch_size=2, seed=0), progress="never")
     common = ["--iterations", "800", "--workers", "1", "--no-progress"]
     assert main(["plan", str(eps), "-o", str(root / "results" / "all" / "fcn"),
@@ -133,7 +133,7 @@ def test_a_moved_study_keeps_eval_inspect_and_plan_working(
     again = read_result(results / "fcn-again" / "ep-d.mcap")
     assert again.prediction is not None
     config = load_config(moved / "runs" / "m")
-    assert Path(config.dataset_dir).resolve() == (moved / "episodes").resolve()
+    assert Path(config.data.dataset_dir).resolve() == (moved / "episodes").resolve()
     from hapdata.train import evaluate
 
     scored = evaluate(moved / "runs" / "m", "test", progress="never", write=False)
@@ -164,7 +164,7 @@ def test_older_records_with_absolute_paths_still_read(tmp_path: Path) -> None:
 
     run = tmp_path / "old-run"
     run.mkdir()
-    config = TrainConfig(dataset_dir=str(eps), split="s", run_dir=str(run)).to_dict()
+    config = TrainConfig.build(dataset_dir=str(eps), split="s", run_dir=str(run)).to_dict()
     (run / "config.json").write_text(json.dumps({"format": "hapdata.train-config",
                                                  "version": 1, "config": config}))
     assert load_config(run).dataset_dir == str(eps)

@@ -66,7 +66,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="start from the best weights of another run, or of one of the "
                         "authors' published Keras models (fine-tuning; the network follows "
                         "that model's unless model options say otherwise)")
-    s = parser.add_argument_group("checkpoint selection (hapdata.train.selection)")
+    s = parser.add_argument_group("checkpoint selection (hapdata.train.planners)")
     s.add_argument("--select-by", choices=("loss", "mu"), default=None,
                    help="which epoch is best: loss (default, the paper: the lowest validation "
                         "loss) or mu (the lowest mean μ of one RRT* plan per validation "
@@ -189,18 +189,13 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
                     if getattr(args, dest) is not None}
     if args.resume:
         saved = load_config(args.out)
-        model = dataclasses.replace(saved.model, **model_given)
-        base = dataclasses.replace(saved, run_dir=str(args.out), model=model,
-                                   dataset_dir=str(args.dataset))
         if args.split is not None:
-            base = dataclasses.replace(base, split=args.split)
-        if medirl_given:
-            base = dataclasses.replace(base, medirl=dataclasses.replace(saved.medirl,
-                                                                        **medirl_given))
-        if select_given:
-            base = dataclasses.replace(base, selection=dataclasses.replace(saved.selection,
-                                                                           **select_given))
-        return dataclasses.replace(base, **given)
+            given["split"] = args.split
+        return saved.with_fields(
+            run_dir=str(args.out), dataset_dir=str(args.dataset),
+            model=dataclasses.replace(saved.model, **model_given),
+            medirl=dataclasses.replace(saved.medirl, **medirl_given),
+            selection=dataclasses.replace(saved.selection, **select_given), **given)
     if args.split is None:
         raise ConfigError("--split NAME is required (the split file splits/NAME.json)")
     medirl = given.get("objective") == "medirl"
@@ -213,19 +208,20 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
         given.setdefault("encoding", str(init.train_config.get("encoding", "five")))
         if medirl:  # (a path predictor's features under a cost head, hapdata.train.medirl.init)
             model_given.setdefault("head", "cost")
-        return TrainConfig(dataset_dir=str(args.dataset), split=args.split,
-                           run_dir=str(args.out),
-                           model=dataclasses.replace(init.model_config, **model_given),
-                           medirl=MedirlConfig(**medirl_given),
-                           selection=SelectionConfig(**select_given), **given)
+        return TrainConfig.build(dataset_dir=str(args.dataset), split=args.split,
+                                 run_dir=str(args.out),
+                                 model=dataclasses.replace(init.model_config, **model_given),
+                                 medirl=MedirlConfig(**medirl_given),
+                                 selection=SelectionConfig(**select_given), **given)
     encoding = given.get("encoding", "five")
     loss = given.get("loss", "mse")
     model_given.setdefault("head", "cost" if medirl else "relu" if loss == "mse"
                            else "sigmoid")
     model_given.setdefault("in_channels", encoding_channels(encoding))
-    return TrainConfig(dataset_dir=str(args.dataset), split=args.split, run_dir=str(args.out),
-                       model=ModelConfig(**model_given), medirl=MedirlConfig(**medirl_given),
-                       selection=SelectionConfig(**select_given), **given)
+    return TrainConfig.build(dataset_dir=str(args.dataset), split=args.split,
+                             run_dir=str(args.out), model=ModelConfig(**model_given),
+                             medirl=MedirlConfig(**medirl_given),
+                             selection=SelectionConfig(**select_given), **given)
 
 
 def _num(value: float) -> str:
@@ -270,7 +266,7 @@ def _eval_record(result: EvalResult | None) -> dict[str, Any] | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hapdata.train import evaluate, train
+    from hapdata.train import evaluate
 
     progress = progress_mode(args)
     if args.evaluate_only:
@@ -282,20 +278,23 @@ def run(args: argparse.Namespace) -> int:
         emit(args, eval_lines(result), test=_eval_record(result))
         return 0
     config = build_config(args)
+    on_epoch = lambda record: say(args, epoch_line(record))  # noqa: E731
     if config.objective == "medirl":
-        from hapdata.irl.medirl import fit_medirl  # the planner in the loop
+        from hapdata.irl.planned_training import fit_medirl  # the planner in the loop
 
         out = fit_medirl(config, resume=args.resume, workers=args.workers,
-                         executor=args.executor, progress=progress,
-                         on_epoch=lambda record: say(args, epoch_line(record)))
-    elif config.selection.by == "mu":
-        from hapdata.eval.validation import fit  # the validation plans
-
-        out = fit(config, resume=args.resume, workers=args.workers, executor=args.executor,
-                  progress=progress, on_epoch=lambda record: say(args, epoch_line(record)))
+                         executor=args.executor, progress=progress, on_epoch=on_epoch)
     else:
-        out = train(config, resume=args.resume, progress=progress,
-                    on_epoch=lambda record: say(args, epoch_line(record)))
+        from hapdata.irl.planned_training import fit  # (the validation plans, by mu)
+
+        epoch_log = None
+        if config.logging.rerun:
+            from hapdata.inspect.training_log import RerunLog  # rerun lives in inspect
+
+            path, name = config.logging.rerun, Path(config.run_dir).name
+            epoch_log = lambda: RerunLog(path, name)  # noqa: E731 (made once the run starts)
+        out = fit(config, resume=args.resume, workers=args.workers, executor=args.executor,
+                  progress=progress, on_epoch=on_epoch, epoch_log=epoch_log)
     if out.rank:  # another rank of a torchrun run: rank 0 reports
         return 0
     for note in out.notes:

@@ -1,75 +1,38 @@
 """Validation through the planner: plan validation episodes on a network's output, measure μ.
 
-Two learners plan in their loop: ``hapdata train --select-by mu`` picks the FCN's best epoch by
-the μ of RRT* plans on its predictions (:class:`PredictionPlanner`, a
-:class:`hapdata.train.selection.PathPlanner`; :func:`fit` wires it in), and the medirl
-objective plans on its cost maps (``hapdata.irl.medirl``, which reads its episodes through
-:func:`load_sample` too).
+``hapdata train --select-by mu`` picks the FCN's best epoch by the μ of RRT* plans on its
+predictions (:class:`PredictionPlanner`, a :class:`hapdata.train.planners.PathPlanner`;
+:func:`hapdata.irl.planned_training.fit` wires it in; the medirl objective's planner is
+:mod:`hapdata.irl.medirl`'s).
 
-The planning problem is ``hapdata plan``'s (:func:`hapdata.plan.problem_from_episode`), with
-the prediction in it, planned as ``hapdata plan --model RUN`` plans on a path prediction
-(``cost='prediction'``, the run's bias, prediction scale and α, an iteration budget and a
-seed per episode: reproducible). Episodes are read once per worker process (keyed by path,
-size and modification time: the workers plan on the same episodes every epoch). This module
-sits above plan and train in the layers; the workers import only it and plan (never torch).
+The planning problem is ``hapdata plan``'s, read once per worker process
+(:func:`hapdata.eval.demonstrations.load_problem`), with the prediction in it, planned as
+``hapdata plan --model RUN`` plans on a path prediction (``cost='prediction'``, the run's
+bias, prediction scale and α, an iteration budget and a seed per episode: reproducible).
+This module sits above plan and train in the layers; the workers import only it and plan
+(never torch).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.errors import ConfigError, HapdataError, PlanError
-from hapdata.eval.measure import demonstration_path
-from hapdata.executor import ExecutorKind, WorkerPool, run_batch
-from hapdata.grid import GridSpec, RasterStyle
-from hapdata.mcapio import read_episode
+from hapdata.errors import HapdataError
+from hapdata.eval.demonstrations import load_problem
+from hapdata.executor import WorkerPool, run_batch
 from hapdata.metrics import mu
-from hapdata.plan import PlanningProblem, RRTStarConfig, plan, problem_from_episode
-from hapdata.progress import ProgressMode
+from hapdata.plan import RRTStarConfig, plan
 from hapdata.results import PredictionGrid
 
 if TYPE_CHECKING:
-    from hapdata.train import EpochRecord, SelectionConfig, TrainConfig, TrainResult
-
-@dataclass(frozen=True)
-class Sample:
-    """One demonstration as a learner plans on it: its planning problem, its path (None if
-    it has none) and its grid."""
-
-    problem: PlanningProblem
-    demo_xy_m: npt.NDArray[np.float64] | None
-    grid: GridSpec
-    style: RasterStyle
-
-
-@functools.lru_cache(maxsize=1024)
-def _read(file: str, size: int, mtime_ns: int) -> Sample:  # noqa: ARG001 (the cache's key)
-    path = Path(file)
-    episode = read_episode(path, frames=False)
-    try:
-        problem = problem_from_episode(episode)
-    except (ConfigError, ValueError) as exc:
-        raise PlanError(path, f"cannot build the planning problem: {exc}") from exc
-    return Sample(problem, demonstration_path(episode), episode.grid, episode.style)
-
-
-def load_sample(episode_file: str) -> Sample:
-    """The planning problem, demonstration and raster geometry of an episode file, kept per
-    process (see the module docstring)."""
-    try:
-        st = Path(episode_file).stat()
-    except OSError:
-        return _read(episode_file, -1, -1)  # reading it says what is wrong, on one line
-    return _read(episode_file, st.st_size, st.st_mtime_ns)
+    from hapdata.train import SelectionConfig
 
 
 @dataclass(frozen=True)
@@ -98,7 +61,7 @@ class PlannedMu:
 
 def plan_on_prediction(task: PredictionTask) -> PlannedMu:
     """Plan the task's RRT* path on its prediction and measure it (the module docstring)."""
-    sample = load_sample(task.episode_file)
+    sample = load_problem(task.episode_file)
     problem = dataclasses.replace(sample.problem,
                                   prediction=PredictionGrid(task.prediction, sample.grid))
     config = RRTStarConfig(max_iterations=task.iterations, max_time_s=0.0, cost="prediction",
@@ -114,7 +77,7 @@ def plan_on_prediction(task: PredictionTask) -> PlannedMu:
 
 
 class PredictionPlanner:
-    """:class:`hapdata.train.selection.PathPlanner` on a :class:`WorkerPool`."""
+    """:class:`hapdata.train.planners.PathPlanner` on a :class:`WorkerPool`."""
 
     def __init__(self, pool: WorkerPool) -> None:
         self.pool = pool
@@ -135,18 +98,3 @@ class PredictionPlanner:
         done = report.done
         return (np.array([d.mu_m for d in done], np.float64),
                 np.array([d.solved for d in done], np.bool_))
-
-
-def fit(config: TrainConfig, *, resume: bool = False, workers: int | None = None,
-        executor: ExecutorKind = "local", address: str | None = None,
-        progress: ProgressMode = "auto",
-        on_epoch: Callable[[EpochRecord], None] | None = None) -> TrainResult:
-    """Train the FCN run ``config`` describes (:func:`hapdata.train.train`), its validation
-    plans on ``workers`` local processes (default: every CPU) or Ray when it selects by μ."""
-    from hapdata.train import train  # torch: only when a run is trained
-
-    if config.selection.by != "mu":
-        return train(config, resume=resume, progress=progress, on_epoch=on_epoch)
-    with WorkerPool(workers, executor=executor, address=address) as pool:
-        return train(config, resume=resume, progress=progress, on_epoch=on_epoch,
-                     planner=PredictionPlanner(pool))

@@ -57,7 +57,7 @@ MEDIRL_COLUMNS = {"train_loss": "train_surrogate", "val_loss": "val_mu_m"}
 CHART_SIZE = (560, 300)
 METRICS_FILE = "metrics.csv"
 HISTORY_FILE = "history.csv"
-"""A medirl run's per-epoch table in place of ``metrics.csv`` (hapdata.train.medirl.history)."""
+"""A medirl run's per-epoch table in place of ``metrics.csv`` (hapdata.train.history)."""
 CONFIG_FILE = "config.json"
 BEST_FILE = "best.json"
 
@@ -150,7 +150,7 @@ def sample_files(run_dir: Path, count: int) -> list[tuple[str, Path]]:
         raise FileError(run_dir / CONFIG_FILE, f"the run's dataset folder {str(dataset)!r} "
                                                "is not there")
     from hapdata.dataset import load_index, load_split  # pandas and torch: only now
-    from hapdata.train.data import resolve_parts
+    from hapdata.dataset.parts import resolve_parts
     parts = resolve_parts(load_split(dataset, split),
                           train_part=str(config.get("train_part", "")),
                           val_part=str(config.get("val_part", "")),

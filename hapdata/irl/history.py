@@ -1,4 +1,4 @@
-"""An IRL run's per-update table, ``RUN_DIR/history.csv``, rewritten whole after each update.
+"""An IRL run's per-update table, ``RUN_DIR/history.csv`` (written by :mod:`hapdata.history`).
 
 One row per weight update (row 0: the initial weights, before any update). Columns:
 
@@ -21,14 +21,7 @@ NaN is written ``nan``.
 
 from __future__ import annotations
 
-import csv
-import io
-import math
-from collections.abc import Sequence
-from pathlib import Path
-
-from hapdata.errors import FileError
-from hapdata.files import write_atomic
+from hapdata.history import Panel, Series, Table
 
 HISTORY_FILE = "history.csv"
 WEIGHT_NAMES = ("goal", "obstacle", "front", "back", "side")
@@ -37,34 +30,16 @@ COLUMNS = ("update", "epoch", "batch", "stabilizer", *(f"w_{n}" for n in WEIGHT_
            *(f"dF_{n}" for n in WEIGHT_NAMES), "dF_l1", "demos", "solved", "plans",
            "val_mu_m", "val_mu_median_m", "val_dF_l1", "val_solved", "seconds", "cpu_s")
 
-Row = dict[str, float]
-
-
-def _fmt(value: float) -> str:
-    if isinstance(value, int) or (isinstance(value, float) and value.is_integer()
-                                  and abs(value) < 2**53):
-        return str(int(value))
-    return repr(float(value))
-
-
-def write_history(path: Path, rows: Sequence[Row]) -> None:
-    """Write all rows, atomically."""
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(COLUMNS)
-    for row in rows:
-        writer.writerow([_fmt(row.get(c, math.nan)) for c in COLUMNS])
-    write_atomic(path, buf.getvalue().encode("utf-8"), what="the history")
-
-
-def read_history(path: Path) -> list[Row]:
-    """The rows of a history CSV (``FileError`` if it is not one)."""
-    try:
-        with path.open(encoding="utf-8", newline="") as f:
-            reader = csv.DictReader(f)
-            if reader.fieldnames is None or tuple(reader.fieldnames) != COLUMNS:
-                raise FileError(path, f"not a hapdata irl history (columns "
-                                      f"{reader.fieldnames})")
-            return [{k: float(v) for k, v in row.items()} for row in reader]
-    except (OSError, ValueError, csv.Error) as exc:
-        raise FileError(path, f"cannot read the history: {exc}") from exc
+IRL_TABLE = Table((COLUMNS,), "the history", "irl history")
+"""An IRL run's table."""
+PLOT_FILE = "history.png"
+PANELS = (
+    Panel(tuple(Series(f"w_{n}", n) for n in WEIGHT_NAMES), "weight (sum 1)", floor=True),
+    Panel((Series("dF_l1", "learning batch: ‖F_demo − F_plan‖₁"),
+           Series("val_dF_l1", "validation: ‖F_plan − F_demo‖₁")),
+          "feature-count difference, m"),
+    Panel((Series("val_mu_m", "mean"), Series("val_mu_median_m", "median")),
+          "validation μ, m"),
+)
+"""The plot: the five weights; ``‖ΔF‖₁`` of the batch (learning) and of the validation
+plans; the validation μ (mean and median), over the updates."""

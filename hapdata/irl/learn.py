@@ -49,18 +49,18 @@ from hapdata.dataset.parts import NO_PART, Parts, resolve_parts
 from hapdata.errors import ConfigError, FileError, HapdataError
 from hapdata.executor import ExecutorKind, WorkerPool, run_batch
 from hapdata.files import folder_lock, write_json, write_text
+from hapdata.history import Row, plot_panels
 from hapdata.irl.config import IRLConfig, check_resume, load_config, save_config
 from hapdata.irl.demos import load_demonstration
 from hapdata.irl.history import (
     COLUMNS,
     HISTORY_FILE,
+    IRL_TABLE,
+    PANELS,
+    PLOT_FILE,
     WEIGHT_NAMES,
-    Row,
-    read_history,
-    write_history,
 )
 from hapdata.irl.plans import PlanCounts, PlanSettings, PlanTask, plan_demonstration
-from hapdata.irl.plot import PLOT_FILE, plot_history
 from hapdata.manifest import claim_folder
 from hapdata.model.social import (
     SocialModel,
@@ -323,7 +323,7 @@ def _fit(config: IRLConfig, parts: Parts, files: dict[str, Path], run_dir: Path,
     if saved is not None:
         done, weights = saved
         if (run_dir / HISTORY_FILE).exists():
-            history = [r for r in read_history(run_dir / HISTORY_FILE) if r["update"] <= done]
+            history = [r for r in IRL_TABLE.read(run_dir / HISTORY_FILE) if r["update"] <= done]
         if len(history) != done + 1:
             raise FileError(run_dir / HISTORY_FILE, f"holds {len(history)} rows up to update "
                                                     f"{done}; the run cannot be resumed")
@@ -380,10 +380,10 @@ def _commit(run_dir: Path, config: IRLConfig, history: list[Row], weights: Float
             done: int, finished: bool) -> None:
     """Write the history, its plot, then the state (the resume point); at the end the
     learned social cost."""
-    write_history(run_dir / HISTORY_FILE, history)
-    plot_history(run_dir / PLOT_FILE, history,
-                 title=f"{config.method.upper()} on {Path(config.dataset_dir).name} / "
-                       f"{config.split}")
+    IRL_TABLE.write(run_dir / HISTORY_FILE, history)
+    plot_panels(run_dir / PLOT_FILE, history, "update", PANELS,
+                title=f"{config.method.upper()} on {Path(config.dataset_dir).name} / "
+                      f"{config.split}")
     _save_state(run_dir, done, weights, finished)
     if finished:
         source: dict[str, Any] = {"method": config.method, "run_dir": str(run_dir),

@@ -1,7 +1,8 @@
 """The planner in the loop of deep maximum-entropy IRL (``hapdata train --objective medirl``).
 
-:func:`fit_medirl` trains a cost-map network (:func:`hapdata.train.medirl.trainer.train_medirl`, the
-torch side) with :class:`RRTStarVisitations` planning for it: each call plans, for every
+:class:`RRTStarVisitations` plans for a cost-map network in training
+(:func:`hapdata.train.medirl.trainer.train_medirl`, the torch side;
+:func:`hapdata.irl.planned_training.fit_medirl` wires it in): each call plans, for every
 sample, RRT* paths on the sample's cost map through the executor (one task per sample, on a
 :class:`~hapdata.executor.WorkerPool` that lives as long as the run) and rasterises each path
 as the labels are drawn (:func:`hapdata.raster.rasterize_path`: the authors' thickness-3
@@ -21,16 +22,15 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from hapdata.errors import HapdataError
-from hapdata.eval.validation import load_sample
-from hapdata.executor import ExecutorKind, WorkerPool, run_batch
+from hapdata.eval.demonstrations import load_problem
+from hapdata.executor import WorkerPool, run_batch
 from hapdata.grid import GridSpec, RasterStyle
 from hapdata.metrics import mu
 from hapdata.plan import RRTStarConfig, plan
@@ -38,9 +38,6 @@ from hapdata.plan.batch import cost_map_problem_inputs
 from hapdata.progress import ProgressMode
 from hapdata.raster import rasterize_path
 from hapdata.results import PredictionGrid
-
-if TYPE_CHECKING:
-    from hapdata.train import EpochRecord, TrainConfig, TrainResult
 
 Float32Array = npt.NDArray[np.float32]
 FloatArray = npt.NDArray[np.float64]
@@ -87,7 +84,7 @@ def visitation_grid(xy_m: npt.ArrayLike, grid: GridSpec, style: RasterStyle) -> 
 def plan_visits(task: VisitTask) -> Visits:
     """Plan the task's RRT* paths and rasterise them (the module docstring)."""
     cpu0 = time.process_time()
-    sample = load_sample(task.episode_file)
+    sample = load_problem(task.episode_file)
     density, cost = cost_map_problem_inputs(PredictionGrid(task.cost, sample.grid), task.bias)
     problem = dataclasses.replace(sample.problem, social_cost=cost, prediction=density)
     config = RRTStarConfig(max_iterations=task.iterations, max_time_s=0.0, cost="social",
@@ -111,7 +108,7 @@ def plan_visits(task: VisitTask) -> Visits:
 
 
 class RRTStarVisitations:
-    """:class:`hapdata.train.medirl.trainer.VisitationPlanner` on a :class:`WorkerPool`."""
+    """:class:`hapdata.train.planners.VisitationPlanner` on a :class:`WorkerPool`."""
 
     def __init__(self, pool: WorkerPool, robot_radius_m: float,
                  progress: ProgressMode = "never") -> None:
@@ -138,17 +135,3 @@ class RRTStarVisitations:
         return (np.stack([v.visitation for v in done]),
                 np.array([v.solved for v in done], np.int64),
                 np.array([v.mu_m for v in done], np.float64))
-
-
-def fit_medirl(config: TrainConfig, *, resume: bool = False, workers: int | None = None,
-               executor: ExecutorKind = "local", address: str | None = None,
-               progress: ProgressMode = "auto",
-               on_epoch: Callable[[EpochRecord], None] | None = None) -> TrainResult:
-    """Train the medirl run ``config`` describes (``config.objective == 'medirl'``), its plans
-    on ``workers`` local processes (default: every CPU) or Ray."""
-    from hapdata.train import train_medirl  # torch: only when a run is trained
-
-    with WorkerPool(workers, executor=executor, address=address) as pool:
-        planner = RRTStarVisitations(pool, config.medirl.robot_radius_m, progress)
-        return train_medirl(config, planner, resume=resume, progress=progress,
-                            on_epoch=on_epoch)

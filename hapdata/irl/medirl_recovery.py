@@ -4,8 +4,8 @@ RRT* expert.
 :func:`medirl_check` makes the synthetic demonstrations of the linear learners' recovery
 check (:func:`hapdata.irl.recovery.make_demonstrations`: synth's scenes, each relabelled by
 the plan stage's RRT* on the known weights ``w*`` on the episode's own planning problem),
-trains a cost map on the learning part (:func:`~hapdata.irl.medirl.fit_medirl`) and measures
-on held-out demonstrations of the same expert:
+trains a cost map on the learning part (:func:`~hapdata.irl.planned_training.fit_medirl`)
+and measures on held-out demonstrations of the same expert:
 
 - **imitation**: the mean μ of RRT* on the learned cost map to the held-out demonstrations,
   against the mean μ of the same RRT* on the true cost (``w*``'s social cost, the expert's
@@ -34,7 +34,8 @@ import numpy.typing as npt
 from hapdata.errors import ConfigError, HapdataError
 from hapdata.executor import WorkerPool, run_batch
 from hapdata.irl.demos import load_demonstration
-from hapdata.irl.medirl import VisitTask, fit_medirl, plan_visits
+from hapdata.irl.medirl import VisitTask, plan_visits
+from hapdata.irl.planned_training import fit_medirl
 from hapdata.irl.plans import PlanSettings, cost_grid
 from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
 from hapdata.plan import blocked_cells
@@ -160,7 +161,7 @@ def medirl_check(root: str | Path, options: MedirlCheckOptions = MedirlCheckOpti
                         expert_iterations=options.expert_iterations,
                         robot_radius_m=options.robot_radius_m),
         workers=workers, progress=progress)
-    config = TrainConfig(dataset_dir=str(dataset), split=SPLIT, run_dir=str(root / "run"),
+    config = TrainConfig.build(dataset_dir=str(dataset), split=SPLIT, run_dir=str(root / "run"),
                          objective="medirl",
                          model=ModelConfig(head=options.head, in_channels=encoding_channels(
                              str(options.train.get("encoding", "five")))),

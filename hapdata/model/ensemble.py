@@ -9,7 +9,8 @@ An ensemble is a folder declared ``ensemble`` (``hapdata.json``, with the member
 
 (members relative to the folder, or ``pretrained:<name>``, or published ``.h5`` files). Path
 predictions average as path grids and plan as one (prediction cost, sampling bias); cost
-maps average as cost maps and plan as one (:mod:`hapdata.plan.batch`): the reference
+maps average as cost maps and plan as one (:mod:`hapdata.plan.batch`; the mean is
+:class:`hapdata.model.predictor.Ensemble`): the reference
 (:mod:`hapdata.model.reference`) gives the kind, and members of two kinds are refused when
 the ensemble is made. Each member's weights' SHA-256 is recorded: a member replaced by
 another network after the ensemble was made is refused when it is loaded.
@@ -20,15 +21,10 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
-
-import numpy as np
-import numpy.typing as npt
 
 from hapdata import __version__
 from hapdata.errors import ConfigError
 from hapdata.files import write_json
-from hapdata.grid import PAPER_GRID, GridSpec
 from hapdata.manifest import claim_folder
 from hapdata.model.reference import (
     ENSEMBLE_FILE,
@@ -36,48 +32,10 @@ from hapdata.model.reference import (
     ENSEMBLE_VERSION,
     MODEL_KIND_WORDS,
     EnsembleMember,
-    ModelKind,
     ModelRef,
     resolve_model,
 )
 from hapdata.references import relative_reference
-from hapdata.results import PredictionGrid
-
-
-class Ensemble:
-    """The members' mean output (each member encodes the grid its own way)."""
-
-    def __init__(self, members: Sequence[Any], *, kind: ModelKind = "path-prediction",
-                 run_dir: Path | None = None) -> None:
-        if not members:
-            raise ConfigError("an ensemble needs at least one member")
-        self.members = list(members)
-        self.kind = kind
-        self.run_dir = run_dir
-        self.checkpoint = "best"
-        self.epoch = max(int(getattr(m, "epoch", 0)) for m in self.members)
-
-    @property
-    def encoding(self) -> str:
-        return "+".join(str(m.encoding) for m in self.members)
-
-    def predict_batch(self, grids_u8: npt.ArrayLike) -> npt.NDArray[np.float32]:
-        """``(N, H, W)`` uint8 grids -> the members' mean ``(N, H, W)`` float32 output."""
-        total = np.asarray(self.members[0].predict_batch(grids_u8), np.float32).copy()
-        for m in self.members[1:]:
-            total += m.predict_batch(grids_u8)
-        total /= np.float32(len(self.members))
-        return total
-
-    def predict(self, grid_u8: npt.ArrayLike, grid: GridSpec | None = None) -> PredictionGrid:
-        """One uint8 grid ``(H, W)`` -> the mean output grid."""
-        arr = np.asarray(grid_u8)
-        if arr.ndim != 2:
-            raise ConfigError(f"predict: expected one grid (H, W), got shape {arr.shape}")
-        values = self.predict_batch(arr[None])[0]
-        if grid is None:
-            grid = PAPER_GRID if arr.shape == PAPER_GRID.shape else GridSpec(*arr.shape)
-        return PredictionGrid(values, grid)
 
 
 def _same_place(a: Path, b: Path) -> bool:

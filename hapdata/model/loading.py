@@ -21,9 +21,8 @@ import torch
 
 from hapdata.errors import ConfigError
 from hapdata.model.checkpoint import Checkpoint, load_checkpoint
-from hapdata.model.ensemble import Ensemble
 from hapdata.model.network import build_model
-from hapdata.model.predictor import Predictor
+from hapdata.model.predictor import Ensemble, Predictor
 from hapdata.model.reference import ModelRef, resolve_model
 from hapdata.model.runtime import resolve_runtime, set_threads
 

@@ -17,7 +17,9 @@ from hapdata.pipeline.demo import (
     resolve_size,
     run_demo,
 )
-from hapdata.pipeline.experiment import (
+from hapdata.pipeline.experiment import run_set
+from hapdata.pipeline.outcome import PipelineResult
+from hapdata.pipeline.setup import (
     BASELINE,
     PAPER_APPROACHES,
     PUBLISHED_APPROACH,
@@ -26,9 +28,7 @@ from hapdata.pipeline.experiment import (
     Approach,
     Layout,
     RunOptions,
-    run_set,
 )
-from hapdata.pipeline.outcome import PipelineResult
 from hapdata.pipeline.steps import StepRecord, Steps
 from hapdata.pipeline.synthetic import SyntheticOptions, reproduce_synthetic
 from hapdata.pipeline.upo_real import PAPER_SETS, UpoRealOptions, reproduce_upo_real

@@ -32,9 +32,10 @@ from typing import Any
 from hapdata.errors import ConfigError
 from hapdata.files import walk_mcap, write_json
 from hapdata.pipeline.data import index_step
-from hapdata.pipeline.experiment import Approach, Layout, RunOptions, run_set
+from hapdata.pipeline.experiment import run_set
 from hapdata.pipeline.outcome import PipelineResult
 from hapdata.pipeline.report import eval_step
+from hapdata.pipeline.setup import Approach, Layout, RunOptions
 from hapdata.pipeline.steps import StepRecord, Steps
 from hapdata.progress import ProgressMode
 
@@ -180,7 +181,7 @@ def run_demo(out: str | os.PathLike[str], *, size: str | None = None, seed: int 
     report = eval_step(steps, layout, [layout.results(SPLIT, a.name) for a in DEMO_APPROACHES],
                        digests, title=f"hapdata demo ({name})", workers=1, progress=progress,
                        baseline=BASELINE, notes=report_notes(name))
-    from hapdata.pipeline.experiment import part_files
+    from hapdata.pipeline.setup import part_files
 
     shown = part_files(layout.episodes, SPLIT, "test")[:preset.recorded]
     recording_step(steps, layout, shown, [*digests, report.digest])

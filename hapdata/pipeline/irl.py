@@ -2,7 +2,7 @@
 set's learning part (``hapdata irl fit``), and uniform RRT* plans on them.
 
 Each method is a step of its own (``irl-<set>-<method>``), its run folder
-``models/<set>-<method>/`` (:meth:`~hapdata.pipeline.experiment.Layout.irl_model`); an
+``models/<set>-<method>/`` (:meth:`~hapdata.pipeline.setup.Layout.irl_model`); an
 interrupted step resumes its run exactly. Their approaches (:data:`IRL_APPROACHES`) plan
 with ``hapdata plan --model`` on that folder, as :func:`hapdata.pipeline.experiment.plan_step`
 does for every approach.
@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from hapdata.pipeline.experiment import Approach, Layout, RunOptions
+from hapdata.pipeline.medirl import medirl_step
+from hapdata.pipeline.setup import Approach, Layout, RunOptions
 from hapdata.pipeline.steps import StepRecord, Steps
 
 IRL_APPROACHES = (
@@ -27,8 +28,6 @@ def irl_step(steps: Steps, layout: Layout, test_set: str, method: str, *, split:
     """Learn the weights of ``method`` on the learning part of ``split`` (resuming a run
     interrupted before); ``medirl``: the cost map (:mod:`hapdata.pipeline.medirl`)."""
     if method == "medirl":
-        from hapdata.pipeline.medirl import medirl_step
-
         return medirl_step(steps, layout, test_set, split=split, options=options,
                            upstream=upstream)
     run_dir = layout.irl_model(test_set, method)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from hapdata.pipeline.experiment import Approach, Layout, RunOptions, init_digest
+from hapdata.pipeline.setup import Approach, Layout, RunOptions, init_digest
 from hapdata.pipeline.steps import StepRecord, Steps
 
 MEDIRL_APPROACH = Approach("medirl-rrtstar", "social", False, irl="medirl",
@@ -28,16 +28,16 @@ def medirl_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
 
     def work() -> dict[str, Any]:
         from hapdata.dataset import load_split
-        from hapdata.irl.medirl import fit_medirl
+        from hapdata.dataset.parts import NO_PART, VAL_NAMES
+        from hapdata.irl.planned_training import fit_medirl
         from hapdata.model.config import ModelConfig
         from hapdata.train import MedirlConfig, TrainConfig
-        from hapdata.train.data import NO_PART, VAL_NAMES
 
         # A validation part shrunk to nothing (a small --n of a recipe): carve one instead,
         # as the FCN's training step does.
         parts = load_split(layout.episodes, split)
         empty_val = any(name in parts and not parts[name] for name in VAL_NAMES)
-        config = TrainConfig(dataset_dir=str(layout.episodes), split=split,
+        config = TrainConfig.build(dataset_dir=str(layout.episodes), split=split,
                              run_dir=str(run_dir), objective="medirl",
                              model=ModelConfig(head="cost"), epochs=options.medirl_epochs,
                              batch_size=options.batch_size, seed=options.seed, device="cpu",

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from hapdata.pipeline.experiment import Layout
+from hapdata.pipeline.setup import Layout
 from hapdata.pipeline.steps import StepRecord
 from hapdata.reports import Failure
 

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from hapdata.pipeline.experiment import BASELINE, Layout
+from hapdata.pipeline.setup import BASELINE, Layout
 from hapdata.pipeline.steps import StepRecord, Steps
 from hapdata.progress import ProgressMode
 

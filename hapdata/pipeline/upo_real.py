@@ -28,7 +28,12 @@ from hapdata.config import check_fields
 from hapdata.errors import ConfigError, ConfigFieldError
 from hapdata.files import write_json
 from hapdata.pipeline.data import default_recipe, index_step, recipe_split_step
-from hapdata.pipeline.experiment import (
+from hapdata.pipeline.experiment import run_set
+from hapdata.pipeline.irl import IRL_APPROACHES
+from hapdata.pipeline.medirl import MEDIRL_APPROACH
+from hapdata.pipeline.outcome import PipelineResult
+from hapdata.pipeline.report import eval_step
+from hapdata.pipeline.setup import (
     BASELINE,
     PAPER_APPROACHES,
     PUBLISHED_APPROACH,
@@ -36,12 +41,7 @@ from hapdata.pipeline.experiment import (
     REAL_TRAINING,
     Layout,
     RunOptions,
-    run_set,
 )
-from hapdata.pipeline.irl import IRL_APPROACHES
-from hapdata.pipeline.medirl import MEDIRL_APPROACH
-from hapdata.pipeline.outcome import PipelineResult
-from hapdata.pipeline.report import eval_step
 from hapdata.pipeline.steps import Steps
 
 PAPER_SETS = ("set1", "set2", "set3")

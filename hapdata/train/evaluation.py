@@ -10,16 +10,14 @@ default to the run's own.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import torch
 
 from hapdata.errors import ConfigError
 from hapdata.files import write_json
+from hapdata.manifest import claim_folder
 from hapdata.model.checkpoint import Checkpoint, load_checkpoint
 from hapdata.model.encoding import GridEncoder
 from hapdata.model.loading import load_weights
@@ -28,38 +26,11 @@ from hapdata.model.reference import ModelRef, resolve_model
 from hapdata.model.runtime import Runtime, resolve_runtime
 from hapdata.progress import Progress, ProgressMode
 from hapdata.train.config import TrainConfig, load_config
-from hapdata.train.data import GridDataset, batch_order, episode_files
+from hapdata.train.data.dataset import GridDataset, batch_order, episode_files
+from hapdata.train.data.store import open_store
 from hapdata.train.losses import LossFn, loss_function
+from hapdata.train.results import EvalResult
 from hapdata.train.scores import Scores
-from hapdata.train.store import open_store
-
-EVAL_FORMAT = "hapdata.train-eval"
-
-
-@dataclass(frozen=True)
-class EvalResult:
-    """One run's scores on one part of a split."""
-
-    run_dir: Path
-    split: str
-    part: str
-    checkpoint: str
-    """``best`` or ``last``."""
-    epoch: int
-    """Epochs the checkpoint had trained."""
-    episodes: int
-    scores: dict[str, float]
-    """``loss``, ``mse``, ``mae``, ``precision``, ``recall``."""
-    path: Path | None
-    """The JSON written, if any."""
-    precision: str = ""
-    """How it was computed (``fp32``, ``bf16``, ...)."""
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"format": EVAL_FORMAT, "version": 1, "split": self.split, "part": self.part,
-                "checkpoint": self.checkpoint, "epoch": self.epoch, "episodes": self.episodes,
-                "precision": self.precision,
-                "scores": {k: (None if math.isnan(v) else v) for k, v in self.scores.items()}}
 
 
 def score_dataset(model: MSFCN8, dataset: GridDataset, runtime: Runtime, loss_fn: LossFn, *,
@@ -97,11 +68,12 @@ def _model_config(model: ModelRef, ckpt: Checkpoint,
     if dataset_dir is None or split is None:
         raise ConfigError(f"{model.spec}: scoring a model that is not a run needs the dataset "
                           f"and --split")
-    encoding = str(ckpt.train_config.get("encoding", "five"))
-    loss = str(ckpt.train_config.get("loss", "mse"))
-    return TrainConfig(dataset_dir=str(dataset_dir), split=split, run_dir=str(out_dir),
-                       model=ckpt.model_config, encoding=encoding,
-                       loss=loss)  # type: ignore[arg-type]
+    record = ckpt.train_config
+    encoding = str(record.get("encoding", "five"))
+    optim = record.get("optim")
+    loss = str((optim if isinstance(optim, dict) else record).get("loss", "mse"))
+    return TrainConfig.build(dataset_dir=str(dataset_dir), split=split, run_dir=str(out_dir),
+                             model=ckpt.model_config, encoding=encoding, loss=loss)
 
 
 def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
@@ -130,8 +102,8 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
                             what="the model to score")
         ckpt = load_weights(ref)
         config = _model_config(ref, ckpt, dataset_dir, split, root)
-    data_dir = Path(dataset_dir) if dataset_dir is not None else Path(config.dataset_dir)
-    split_name = split if split is not None else config.split
+    data_dir = Path(dataset_dir) if dataset_dir is not None else Path(config.data.dataset_dir)
+    split_name = split if split is not None else config.data.split
     parts = load_split(data_dir, split_name)
     if part not in parts:
         raise ConfigError(f"split {split_name!r} has no part {part!r} "
@@ -139,29 +111,30 @@ def evaluate(run_dir: str | os.PathLike[str], part: str = "test", *,
     ids = parts[part]
     if not ids:
         raise ConfigError(f"part {part!r} of split {split_name!r} is empty")
-    runtime = resolve_runtime(device, precision or config.precision, config.channels_last)
+    rt, optim = config.runtime, config.optim
+    runtime = resolve_runtime(device, precision or rt.precision, rt.channels_last)
     model = build_model(ckpt.model_config)
     model.load_state_dict(ckpt.model_state)
     model.to(runtime.device)
     set_memory_format(model, runtime.channels_last)
     index = dict(zip(*(load_index(data_dir)[c].astype(str) for c in ("episode_id", "file")),
                      strict=True))
-    cache = cache_dir if cache_dir is not None else (config.cache_dir or None)
+    cache = cache_dir if cache_dir is not None else (config.data.cache_dir or None)
     with open_store(data_dir, episode_files(index, ids, data_dir), cache_dir=cache,
                     progress=progress) as store:
         dataset = GridDataset(store, ids, GridEncoder(config.encoding))
-        scores = score_dataset(model, dataset, runtime, loss_function(config.loss, model),
-                               batch_size=batch_size or config.batch_size,
-                               threshold=config.threshold, progress=progress,
+        scores = score_dataset(model, dataset, runtime, loss_function(optim.loss, model),
+                               batch_size=batch_size or optim.batch_size,
+                               threshold=optim.threshold, progress=progress,
                                desc=f"eval {part}")
     result = EvalResult(root, split_name, part, checkpoint, ckpt.epoch, len(ids),
                         scores.summary(), None, runtime.precision)
     if write:  # a precision other than the run's gets its own file
-        own = resolve_runtime(device, config.precision, config.channels_last,
+        own = resolve_runtime(device, rt.precision, rt.channels_last,
                               warn=False).precision  # only its name
         suffix = f"-{runtime.precision}" if runtime.precision != own else ""
-        if model_path is not None:
-            root.mkdir(parents=True, exist_ok=True)
+        if model_path is not None:  # scores of another model: a folder of evaluations
+            claim_folder(root, "eval", command="hapdata train --evaluate-only")
         result = dataclasses.replace(
             result, path=write_eval(result, root / f"eval-{split_name}-{part}{suffix}.json"))
     return result

@@ -1,61 +1,73 @@
-"""A run's per-epoch metrics table, ``RUN_DIR/metrics.csv``, rewritten whole each epoch.
+"""A training run's per-epoch table and plot, by objective (:mod:`hapdata.history` writes them).
 
-Columns: ``epoch`` (1-based), ``train_loss, train_mse, train_mae, train_precision,
-train_recall`` (running means over the epoch's batches, in training mode: dropout on, as
-Keras reports them), the same five ``val_*`` (eval mode, after the epoch), ``lr`` and
-``seconds`` (wall time of the epoch); a run that selects by μ (:mod:`hapdata.train.selection`)
-adds ``val_mu_m``, ``val_mu_median_m`` and ``val_solved`` (its validation plans). NaN is
-written as ``nan``.
+FCN runs: ``RUN_DIR/metrics.csv`` (:data:`FCN_TABLE`) and ``loss.png``. Columns: ``epoch``
+(1-based), ``train_loss, train_mse, train_mae, train_precision, train_recall`` (running
+means over the epoch's batches, in training mode: dropout on, as Keras reports them), the
+same five ``val_*`` (eval mode, after the epoch), ``lr`` and ``seconds`` (wall time of the
+epoch); a run that selects by μ (:mod:`hapdata.train.planners`) adds ``val_mu_m``,
+``val_mu_median_m`` and ``val_solved`` (its validation plans). The plot: train and
+validation loss and MSE, log scale; beside it the validation μ of a run that selects by μ,
+its best epoch starred.
+
+medirl runs: ``RUN_DIR/history.csv`` (:data:`MEDIRL_TABLE`) and ``history.png``. Columns:
+``epoch``; ``train_loss`` (the maximum-entropy surrogate averaged over the epoch's samples:
+the mean cost per visited cell of the demonstration minus that of the planned paths,
+:func:`~hapdata.train.medirl.trainer.surrogate_loss`), ``train_mse`` (per-cell MSE of the
+planned visitation against the label), ``train_solved`` (share of learning plans that
+reached the goal); ``val_loss`` (mean μ of the validation plans to their demonstrations,
+metres: what picks the best checkpoint), ``val_mu_median_m``, ``val_mse``, ``val_solved``;
+``lr``; ``seconds`` (the epoch's wall time), ``plan_s`` (of it, waiting for the planner) and
+``net_s`` (the network's forward and backward). The plot: the surrogate, and the validation
+μ (mean and median).
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import math
-from collections.abc import Sequence
-from pathlib import Path
+from dataclasses import dataclass
 
-from hapdata.errors import FileError
-from hapdata.files import write_atomic
-from hapdata.train.scores import SCORE_NAMES
+from hapdata.history import Panel, Row, Series, Table
 
+__all__ = ["FCN", "FCN_TABLE", "MEDIRL", "MEDIRL_TABLE", "METRICS_FILE", "Row", "RunHistory"]
+
+SCORE_NAMES = ("loss", "mse", "mae", "precision", "recall")
+"""The scores of an epoch (:mod:`hapdata.train.scores`), each a ``train_`` and a ``val_``
+column."""
 METRICS_FILE = "metrics.csv"
-COLUMNS = ("epoch", *(f"train_{n}" for n in SCORE_NAMES), *(f"val_{n}" for n in SCORE_NAMES),
-           "lr", "seconds")
-MU_COLUMNS = (*COLUMNS, "val_mu_m", "val_mu_median_m", "val_solved")
-"""The columns of a run that selects by μ."""
+HISTORY_FILE = "history.csv"
 
-Row = dict[str, float]
-
-
-def _fmt(value: float) -> str:
-    if isinstance(value, int) or (isinstance(value, float) and value.is_integer()
-                                  and abs(value) < 2**53 and not math.isnan(value)):
-        return str(int(value))
-    return repr(float(value))
+_FCN_COLUMNS = ("epoch", *(f"train_{n}" for n in SCORE_NAMES),
+                *(f"val_{n}" for n in SCORE_NAMES), "lr", "seconds")
+FCN_TABLE = Table((_FCN_COLUMNS, (*_FCN_COLUMNS, "val_mu_m", "val_mu_median_m", "val_solved")),
+                  "the metrics", "metrics table")
+"""An FCN run's table (the second layout: a run that selects by μ)."""
+MEDIRL_TABLE = Table((("epoch", "train_loss", "train_mse", "train_solved", "val_loss",
+                       "val_mu_median_m", "val_mse", "val_solved", "lr", "seconds", "plan_s",
+                       "net_s"),), "the history", "medirl history")
+"""A medirl run's table."""
 
 
-def write_history(path: Path, rows: Sequence[Row]) -> None:
-    """Write all rows (atomically)."""
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    columns = MU_COLUMNS if any("val_mu_m" in r for r in rows) else COLUMNS
-    writer.writerow(columns)
-    for row in rows:
-        writer.writerow([_fmt(row.get(c, math.nan)) for c in columns])
-    write_atomic(path, buf.getvalue().encode("utf-8"), what="the metrics")
+@dataclass(frozen=True)
+class RunHistory:
+    """Where an objective keeps its table and plot, and what the plot shows."""
+
+    table: Table
+    file: str
+    plot_file: str
+    panels: tuple[Panel, ...]
 
 
-def read_history(path: Path) -> list[Row]:
-    """The rows of a metrics CSV (``FileError`` if it is not one)."""
-    try:
-        with path.open(encoding="utf-8", newline="") as f:
-            reader = csv.DictReader(f)
-            if reader.fieldnames is None or tuple(reader.fieldnames) not in (COLUMNS,
-                                                                             MU_COLUMNS):
-                raise FileError(path, f"not a hapdata metrics table (columns "
-                                      f"{reader.fieldnames})")
-            return [{k: float(v) for k, v in row.items()} for row in reader]
-    except (OSError, ValueError, csv.Error) as exc:
-        raise FileError(path, f"cannot read the metrics: {exc}") from exc
+FCN = RunHistory(FCN_TABLE, METRICS_FILE, "loss.png", (
+    Panel((Series("train_loss"), Series("val_loss"), Series("train_mse", style=":"),
+           Series("val_mse", style=":")), "loss", log=True),
+    Panel((Series("val_mu_m", "val μ, mean"), Series("val_mu_median_m", "val μ, median", ":")),
+          "μ to the demonstration (m)", best="val_mu_m"),
+))
+"""The FCN objective's history."""
+MEDIRL = RunHistory(MEDIRL_TABLE, HISTORY_FILE, "history.png", (
+    Panel((Series("train_loss", "train surrogate"),), "mean cell cost: demo − plans",
+          zero_line=True),
+    Panel((Series("val_loss", "validation μ mean"),
+           Series("val_mu_median_m", "validation μ median", ":")),
+          "μ to the demonstration, m", best="val_loss"),
+))
+"""The medirl objective's history."""

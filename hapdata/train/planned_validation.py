@@ -1,4 +1,4 @@
-"""The validation plans of a run that selects by μ (:mod:`hapdata.train.selection`)."""
+"""The validation plans of a run that selects by μ (:mod:`hapdata.train.planners`)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ import numpy.typing as npt
 import torch
 
 from hapdata.model.network import MSFCN8
-from hapdata.train.data import GridDataset
-from hapdata.train.selection import PathPlanner, SelectionConfig, selection_seed
+from hapdata.train.config import SelectionConfig
+from hapdata.train.data.dataset import GridDataset
+from hapdata.train.planners import PathPlanner, selection_seed
 
 Float32Array = npt.NDArray[np.float32]
 

@@ -2,7 +2,7 @@
 
 MSE and MAE are per-cell means over every cell of every grid (the paper's MSE). Path-pixel
 precision and recall count a cell as path in the label when its value is at least 0.5 and in
-the prediction when it is at least the threshold (``TrainConfig.threshold``, default 0.5):
+the prediction when it is at least the threshold (``OptimConfig.threshold``, default 0.5):
 precision = TP / (TP + FP), recall = TP / (TP + FN), NaN when the denominator is 0. The loss
 is the mean of the batches' losses weighted by their sizes.
 """
@@ -16,8 +16,6 @@ import torch
 
 LABEL_PATH = 0.5
 """Label value at or above which a cell is path."""
-
-SCORE_NAMES = ("loss", "mse", "mae", "precision", "recall")
 
 
 @dataclass

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 
 from hapdata.errors import ConfigError, HapdataError
-from hapdata.eval.validation import PredictionPlanner, PredictionTask, fit, plan_on_prediction
+from hapdata.eval.validation import PredictionPlanner, PredictionTask, plan_on_prediction
 from hapdata.executor import WorkerPool
+from hapdata.irl.planned_training import fit
 from hapdata.mcapio import read_episode
 from hapdata.model.checkpoint import load_checkpoint
 from hapdata.model.config import ModelConfig
 from hapdata.train import SelectionConfig, TrainConfig, train
-from hapdata.train.history import METRICS_FILE, read_history
+from hapdata.train.history import FCN_TABLE, METRICS_FILE
 from tests.irl.conftest import SPLIT
 
 SETTINGS = SelectionConfig(by="mu", iterations=3000)
@@ -25,7 +26,7 @@ SETTINGS = SelectionConfig(by="mu", iterations=3000)
 def select_config(data: Path, run_dir: Path, **fields: object) -> TrainConfig:
     base: dict[str, object] = {"epochs": 3, "batch_size": 4, "seed": 5, "device": "cpu",
                                "precision": "fp32", "selection": SETTINGS}
-    return TrainConfig(dataset_dir=str(data), split=SPLIT, run_dir=str(run_dir),
+    return TrainConfig.build(dataset_dir=str(data), split=SPLIT, run_dir=str(run_dir),
                        **{**base, **fields})  # type: ignore[arg-type]
 
 
@@ -74,7 +75,7 @@ def test_a_run_keeps_the_epoch_of_the_lowest_validation_mu(dataset: Path,
                                                            tmp_path: Path) -> None:
     run = tmp_path / "mu"
     result = fit(select_config(dataset, run), workers=1, progress="never")
-    rows = read_history(run / METRICS_FILE)
+    rows = FCN_TABLE.read(run / METRICS_FILE)
     assert [r["epoch"] for r in rows] == [1, 2, 3]
     assert all(np.isfinite(r["val_mu_m"]) and r["val_solved"] == 1 for r in rows)
     mus = [r["val_mu_m"] for r in rows]
@@ -87,7 +88,7 @@ def test_a_run_keeps_the_epoch_of_the_lowest_validation_mu(dataset: Path,
     part = tmp_path / "part"
     fit(select_config(dataset, part, epochs=1), workers=1, progress="never")
     resumed = fit(select_config(dataset, part), resume=True, workers=2, progress="never")
-    assert [r["val_mu_m"] for r in read_history(part / METRICS_FILE)] == mus
+    assert [r["val_mu_m"] for r in FCN_TABLE.read(part / METRICS_FILE)] == mus
     assert resumed.best_epoch == result.best_epoch
     a = load_checkpoint(run, "last").model_state
     b = load_checkpoint(part, "last").model_state
@@ -96,7 +97,7 @@ def test_a_run_keeps_the_epoch_of_the_lowest_validation_mu(dataset: Path,
     # the same run selected by loss trains the same weights and keeps the lowest loss
     by_loss = fit(select_config(dataset, tmp_path / "loss", selection=SelectionConfig()),
                   workers=1, progress="never")
-    losses = [r["val_loss"] for r in read_history(tmp_path / "loss" / METRICS_FILE)]
+    losses = [r["val_loss"] for r in FCN_TABLE.read(tmp_path / "loss" / METRICS_FILE)]
     assert losses == [r["val_loss"] for r in rows]
     assert by_loss.best_epoch == 1 + int(np.argmin(losses))
     c = load_checkpoint(tmp_path / "loss", "last").model_state
@@ -109,10 +110,10 @@ def test_selection_by_mu_needs_a_planner_and_one_process(dataset: Path,
     with pytest.raises(ConfigError, match="pass a planner"):
         train(config, progress="never")
     with pytest.raises(ConfigError, match="one process"):
-        fit(dataclasses.replace(config, nproc=2), workers=1, progress="never")
+        fit(config.with_fields(nproc=2), workers=1, progress="never")
     assert not (tmp_path / "r").exists()
     with pytest.raises(ConfigError, match="selection"):
-        TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
+        TrainConfig.build(dataset_dir="d", split="s", run_dir="r", objective="medirl",
                     model=ModelConfig(head="cost"), selection=SelectionConfig(by="mu"))
 
 

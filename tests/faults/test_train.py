@@ -15,7 +15,7 @@ import safetensors.torch
 import torch
 
 from hapdata.errors import HapdataError
-from hapdata.train.store import CACHE_SUBDIR, GridStore
+from hapdata.train.data.store import CACHE_SUBDIR, GridStore
 from tests.faults import corpus
 from tests.faults.corpus import hapdata, snapshot
 
@@ -42,7 +42,7 @@ def _trained(dataset: Path, folder: Path, epochs: int) -> Path:
     from hapdata.train import train as train_run
 
     run = folder / "run"
-    train_run(TrainConfig(dataset_dir=str(dataset), split="tiny", run_dir=str(run),
+    train_run(TrainConfig.build(dataset_dir=str(dataset), split="tiny", run_dir=str(run),
                           epochs=epochs, batch_size=4, seed=3, test_part="-"),
               progress="never")
     return run

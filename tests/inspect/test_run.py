@@ -83,7 +83,7 @@ def trained_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     write_split(data, Split("tiny", {"train": tuple(ids[:4]), "val": tuple(ids[4:6]),
                                      "test": tuple(ids[6:])}))
     run = tmp_path_factory.mktemp("runs") / "run"
-    train(TrainConfig(dataset_dir=str(data), split="tiny", run_dir=str(run), epochs=1,
+    train(TrainConfig.build(dataset_dir=str(data), split="tiny", run_dir=str(run), epochs=1,
                       batch_size=4, threads=1), progress="never")
     return run
 
@@ -111,7 +111,7 @@ def medirl_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     synthetic episodes (4 learning, 1 validation, 1 test)."""
     from hapdata.dataset import index_dataset, write_split
     from hapdata.dataset.split import Split
-    from hapdata.irl.medirl import fit_medirl
+    from hapdata.irl.planned_training import fit_medirl
     from hapdata.model.config import ModelConfig
     from hapdata.synth import SynthConfig, generate_dataset
     from hapdata.train import MedirlConfig, TrainConfig
@@ -124,7 +124,7 @@ def medirl_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     write_split(data, Split("tiny", {"train": tuple(ids[:4]), "val": (ids[4],),
                                      "test": (ids[5],)}))
     run = tmp_path_factory.mktemp("medirl-runs") / "costs"
-    fit_medirl(TrainConfig(dataset_dir=str(data), split="tiny", run_dir=str(run), epochs=2,
+    fit_medirl(TrainConfig.build(dataset_dir=str(data), split="tiny", run_dir=str(run), epochs=2,
                            batch_size=4, objective="medirl", model=ModelConfig(head="cost"),
                            device="cpu", precision="fp32", threads=1,
                            medirl=MedirlConfig(iterations=1000, val_iterations=1000)),
@@ -133,13 +133,13 @@ def medirl_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_a_medirl_run_shows_its_mu_and_its_cost_maps(tmp_path: Path, medirl_run: Path) -> None:
-    from hapdata.train.medirl.history import read_history
+    from hapdata.train.history import MEDIRL_TABLE
 
     assert is_run_dir(medirl_run)
     assert not (medirl_run / "metrics.csv").exists()
     rec, logged = _log(tmp_path, medirl_run, samples=2)
     # its validation loss is μ to the demonstration, charted as such; no "loss" chart
-    history = read_history(medirl_run / "history.csv")
+    history = MEDIRL_TABLE.read(medirl_run / "history.csv")
     mu = [r["Scalars:scalars"][0] for r in rec.rows("/runs/costs/mu_m/val", "Scalars:scalars")]
     np.testing.assert_allclose(mu, [r["val_loss"] for r in history])
     assert rec.has("/runs/costs/surrogate/train", "Scalars:scalars")
@@ -162,11 +162,11 @@ def test_a_medirl_run_shows_its_mu_and_its_cost_maps(tmp_path: Path, medirl_run:
 
 
 def test_a_run_selected_by_mu_charts_its_validation_mu(tmp_path: Path) -> None:
-    from hapdata.train.history import write_history
+    from hapdata.train.history import FCN_TABLE
 
     run = write_run_dir(tmp_path / "by mu", epochs=3)
     mus = [0.5, 0.3, 0.4]
-    write_history(run / "metrics.csv", [
+    FCN_TABLE.write(run / "metrics.csv", [
         {"epoch": e, "train_loss": 1 / e, "val_loss": 0.5 / e, "train_mse": 1 / e,
          "val_mse": 0.5 / e, "val_mu_m": m, "val_mu_median_m": m / 2, "val_solved": 1.0,
          "lr": 1e-3, "seconds": 2.0} for e, m in zip((1, 2, 3), mus, strict=True)])

@@ -17,7 +17,7 @@ from hapdata.dataset import index_dataset, write_split
 from hapdata.dataset.split import Split
 from hapdata.errors import ConfigError, FileError, HapdataError
 from hapdata.irl import IRLResult, UpdateRecord, fit
-from hapdata.irl.history import COLUMNS, read_history
+from hapdata.irl.history import COLUMNS, IRL_TABLE
 from hapdata.mcapio import read_result, write_episode
 from hapdata.model.social import load_social_model
 from hapdata.plan.batch import make_options, plan_episodes
@@ -45,7 +45,7 @@ def test_the_run_folder_holds_what_the_docs_say(serial: IRLResult) -> None:
                  "social_cost.json"):
         assert (run / name).is_file(), name
     assert (run / "history.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    rows = read_history(run / "history.csv")
+    rows = IRL_TABLE.read(run / "history.csv")
     assert len(rows) == 5
     assert [r["update"] for r in rows] == [0, 1, 2, 3, 4]
     assert [r["epoch"] for r in rows] == [0, 1, 1, 2, 2]

@@ -13,14 +13,15 @@ import pytest
 import torch
 
 from hapdata.executor import WorkerPool
-from hapdata.irl.medirl import RRTStarVisitations, VisitTask, fit_medirl, plan_visits
+from hapdata.irl.medirl import RRTStarVisitations, VisitTask, plan_visits
+from hapdata.irl.planned_training import fit_medirl
 from hapdata.mcapio import read_episode, read_result
 from hapdata.model.checkpoint import load_checkpoint
 from hapdata.model.config import ModelConfig
 from hapdata.model.loading import load_model
 from hapdata.raster import clip_path_to_window, rasterize_path
 from hapdata.train import MedirlConfig, TrainConfig
-from hapdata.train.medirl.history import HISTORY_FILE, read_history
+from hapdata.train.history import HISTORY_FILE, MEDIRL_TABLE
 from tests.irl.conftest import SPLIT
 
 
@@ -28,7 +29,7 @@ def medirl_config(dataset: Path, run_dir: Path, **fields: object) -> TrainConfig
     base: dict[str, object] = {"epochs": 2, "batch_size": 4, "seed": 3, "device": "cpu",
                                "precision": "fp32"}
     base["model"] = ModelConfig(head="cost")
-    return TrainConfig(dataset_dir=str(dataset), split=SPLIT, run_dir=str(run_dir),
+    return TrainConfig.build(dataset_dir=str(dataset), split=SPLIT, run_dir=str(run_dir),
                        objective="medirl",
                        medirl=MedirlConfig(repetitions=2, iterations=2000,
                                            val_iterations=2000),
@@ -111,7 +112,7 @@ def test_run_folder_resume_and_plan_on_the_cost_map(dataset: Path, tmp_path: Pat
     for name in ("config.json", "best.json", "best.safetensors", "last.json",
                  "last.safetensors", HISTORY_FILE, "history.png"):
         assert (run / name).is_file(), name
-    rows = read_history(run / HISTORY_FILE)
+    rows = MEDIRL_TABLE.read(run / HISTORY_FILE)
     assert [r["epoch"] for r in rows] == [1, 2]
     assert all(r["train_solved"] > 0 and np.isfinite(r["val_loss"]) for r in rows)
 
@@ -200,7 +201,7 @@ def test_train_cli_starts_from_a_path_predictor(dataset: Path, tmp_path: Path,
                  "--batch-size", "4", "--plans", "1", "--plan-iterations", "1000",
                  "--val-iterations", "1000", "--no-progress"]) == 0
     config = load_config(run)
-    assert (config.model.head, config.init_from, config.device) == (
+    assert (config.model.head, config.init_from, config.runtime.device) == (
         "cost", "pretrained:synthetic-paper", "cpu")
     assert config.medirl.repetitions == 1
     # one epoch from the predictor's features: the cost map is no longer flat, and its
@@ -237,14 +238,14 @@ def test_augmented_medirl_turns_the_map_back_for_the_planner_and_the_plans_forwa
         dataset: Path, tmp_path: Path) -> None:
     from hapdata.model.encoding import GridEncoder
     from hapdata.model.network import build_model
-    from hapdata.train import augment
+    from hapdata.train.data import augment
     from hapdata.train.medirl.trainer import train_medirl
 
     config = medirl_config(dataset, tmp_path / "aug", epochs=1, augment="dihedral",
                            model=ModelConfig(head="cost", dropout=0.0))
     planner = _DemonstrationPlanner()
     train_medirl(config, planner, progress="never")
-    torch.manual_seed(config.seed)
+    torch.manual_seed(config.optim.seed)
     start = build_model(config.model).eval()
     # the plans were the demonstration in every frame: a zero gradient, the weights unmoved
     end = load_checkpoint(tmp_path / "aug", "last").model_state

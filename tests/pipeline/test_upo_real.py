@@ -118,9 +118,9 @@ def test_reproduce_cli_quick_run(bags: Path, tmp_path: Path,
     assert config["config"]["selection"] == {"by": "mu", "iterations": 300, "bias": 0.7,
                                              "prediction_scale": "max", "alpha": 30.0,
                                              "robot_radius_m": 0.2}
-    from hapdata.train.history import read_history
+    from hapdata.train.history import FCN_TABLE
 
-    rows = read_history(out / "models" / "set1" / "metrics.csv")
+    rows = FCN_TABLE.read(out / "models" / "set1" / "metrics.csv")
     assert [r["val_solved"] for r in rows] == [1]
     assert rows[0]["val_mu_m"] > 0
     # and the medirl cost network from the same pretraining's features

@@ -85,7 +85,7 @@ def test_same_seed_same_result(episodes: list[Path], tmp_path: Path) -> None:
 
 
 def test_bias_without_a_model_is_refused(tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match="samples from a network.s output"):
+    with pytest.raises(ConfigError, match="samples from a network"):
         make_options(tmp_path, bias=0.7)
     with pytest.raises(ConfigError, match="needs a path-predicting network"):
         make_options(tmp_path, cost="prediction")
@@ -139,7 +139,7 @@ def test_with_a_model_the_prediction_is_cost_bias_and_output(episodes: list[Path
     index_dataset(folder)
     write_split(folder, Split("all", {"train": ("ep0", "ep1"), "val": ("ep2",)}))
     run = tmp_path / "run"
-    train(TrainConfig(dataset_dir=str(folder), split="all", run_dir=str(run), epochs=1,
+    train(TrainConfig.build(dataset_dir=str(folder), split="all", run_dir=str(run), epochs=1,
                       batch_size=2, seed=0), progress="never")
     out = tmp_path / "fcn"
     code = main(["plan", str(folder), "-o", str(out), "--model", str(run), "--iterations",

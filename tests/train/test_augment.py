@@ -1,4 +1,4 @@
-"""Symmetries for augmentation (hapdata.train.augment) and their use in training."""
+"""Symmetries for augmentation (hapdata.train.data.augment) and their use in training."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ import torch
 from hapdata.errors import ConfigError
 from hapdata.grid import PAPER_GRID
 from hapdata.model.checkpoint import load_checkpoint
-from hapdata.train import TrainConfig, augment, train
+from hapdata.train import TrainConfig, train
+from hapdata.train.data import augment
 
 
 @pytest.mark.parametrize("code", range(8))
@@ -55,7 +56,7 @@ def test_apply_turns_each_sample_by_its_own_code() -> None:
 def test_augmented_training_is_deterministic_and_differs(tiny_dataset: Path,
                                                           tmp_path: Path) -> None:
     def run(name: str, kind: str) -> dict[str, torch.Tensor]:
-        config = TrainConfig(dataset_dir=str(tiny_dataset), split="tiny",
+        config = TrainConfig.build(dataset_dir=str(tiny_dataset), split="tiny",
                              run_dir=str(tmp_path / name), epochs=1, batch_size=4, seed=2,
                              augment=kind, test_part="-")
         train(config, progress="never")
@@ -68,4 +69,5 @@ def test_augmented_training_is_deterministic_and_differs(tiny_dataset: Path,
 
 def test_config_refuses_an_unknown_augmentation(tiny_dataset: Path) -> None:
     with pytest.raises(ConfigError, match="--augment"):
-        TrainConfig(dataset_dir=str(tiny_dataset), split="tiny", run_dir="x", augment="jitter")
+        TrainConfig.build(dataset_dir=str(tiny_dataset), split="tiny", run_dir="x",
+                          augment="jitter")

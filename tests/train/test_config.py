@@ -13,12 +13,13 @@ from hapdata.train import TrainConfig, load_config, save_config
 
 
 def config(tmp_path: Path, **kw: object) -> TrainConfig:
-    return TrainConfig(dataset_dir="d", split="s", run_dir=str(tmp_path), **kw)  # type: ignore[arg-type]
+    return TrainConfig.build(dataset_dir="d", split="s", run_dir=str(tmp_path), **kw)  # type: ignore[arg-type]
 
 
 def test_paper_defaults(tmp_path: Path) -> None:
     c = config(tmp_path)
-    assert (c.epochs, c.batch_size, c.lr, c.loss, c.model.dropout) == (80, 10, 1e-3, "mse", 0.1)
+    assert (c.optim.epochs, c.optim.batch_size, c.optim.lr, c.optim.loss, c.model.dropout) == (
+        80, 10, 1e-3, "mse", 0.1)
 
 
 def test_round_trip(tmp_path: Path) -> None:

@@ -9,11 +9,12 @@ import pytest
 import torch
 
 from hapdata.dataset import load_index
+from hapdata.dataset.parts import carve_validation, resolve_parts
 from hapdata.errors import ConfigError
 from hapdata.model.encoding import GridEncoder
 from hapdata.raster import encode, encode_label
-from hapdata.train import GridDataset, carve_validation, resolve_parts
-from hapdata.train.store import open_store
+from hapdata.train.data.dataset import GridDataset
+from hapdata.train.data.store import open_store
 
 
 def test_carve_is_deterministic_and_order_free() -> None:

@@ -16,7 +16,6 @@ valid, random run.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import subprocess
@@ -30,8 +29,8 @@ import torch
 from hapdata.errors import ConfigError
 from hapdata.model.config import ModelConfig
 from hapdata.train import TrainConfig, TrainResult, evaluate, train
-from hapdata.train.distributed import World, world_from_env
-from hapdata.train.trainer import EpochRecord
+from hapdata.train.parallel.distributed import World, world_from_env
+from hapdata.train.results import EpochRecord
 from tests.train.episodes import make_dataset
 
 RTOL = 1e-4
@@ -49,7 +48,7 @@ def config(dataset: Path, run: Path, **kw: object) -> TrainConfig:
     base: dict[str, object] = {"epochs": 3, "batch_size": 8, "seed": 5, "threads": 1,
                                "precision": "fp32", "model": ModelConfig(dropout=0.0)}
     base.update(kw)
-    return TrainConfig(dataset_dir=str(dataset), split="eq", run_dir=str(run),
+    return TrainConfig.build(dataset_dir=str(dataset), split="eq", run_dir=str(run),
                        **base)  # type: ignore[arg-type]
 
 
@@ -123,7 +122,7 @@ def test_a_distributed_run_resumes_exactly(eq_dataset: Path, tmp_path: Path,
     whole, _ = two_ranks
     part = config(eq_dataset, tmp_path / "run", nproc=2, epochs=1)
     assert train(part, progress="never").epochs_done == 1
-    rest = train(dataclasses.replace(part, epochs=3), resume=True, progress="never")
+    rest = train(part.with_fields(epochs=3), resume=True, progress="never")
     assert rest.epochs_done == 3
     sw, sr = state(whole.run_dir), state(rest.run_dir)
     assert all(torch.equal(sw[k], sr[k]) for k in sw)  # gloo's sums are deterministic

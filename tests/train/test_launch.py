@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 from hapdata.errors import ConfigError
-from hapdata.train.distributed import World
-from hapdata.train.launch import RankFailedError, Send, run_ranks
+from hapdata.train.parallel.distributed import World
+from hapdata.train.parallel.launch import RankFailedError, Send, run_ranks
 from tests.faults.test_signals import alive, descendants, wait_for
 from tests.train.episodes import make_dataset
 

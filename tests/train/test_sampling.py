@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hapdata.train.data import batch_order
-from hapdata.train.sampling import global_steps, rank_seed, shard_steps
+from hapdata.train.data.dataset import batch_order
+from hapdata.train.data.sampling import global_steps, rank_seed, shard_steps
 
 
 @pytest.mark.parametrize(("n", "batch", "world"), [(24, 8, 2), (25, 8, 2), (30, 6, 3),

@@ -12,7 +12,7 @@ import pytest
 from hapdata.dataset import load_index
 from hapdata.errors import ConfigError, HapdataError
 from hapdata.mcapio import read_episode
-from hapdata.train.store import (
+from hapdata.train.data.store import (
     BUILD_CHUNK,
     CACHE_SUBDIR,
     SHARDS_FORMAT,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import dataclasses
 from pathlib import Path
 
 import pytest
@@ -15,13 +14,13 @@ from hapdata.model.checkpoint import load_checkpoint
 from hapdata.model.config import ModelConfig
 from hapdata.train import TrainConfig, train
 from hapdata.train.config import Loss
-from hapdata.train.trainer import EpochRecord
+from hapdata.train.results import EpochRecord
 
 
 def config(dataset: Path, run: Path, **kw: object) -> TrainConfig:
     base: dict[str, object] = {"epochs": 2, "batch_size": 4, "seed": 7}
     base.update(kw)
-    return TrainConfig(dataset_dir=str(dataset), split="tiny", run_dir=str(run),
+    return TrainConfig.build(dataset_dir=str(dataset), split="tiny", run_dir=str(run),
                        **base)  # type: ignore[arg-type]
 
 
@@ -70,7 +69,7 @@ def test_resume_is_exact(tiny_dataset: Path, tmp_path: Path) -> None:
     part = config(tiny_dataset, tmp_path / "part", epochs=1, test_part="-")
     first = train(part, progress="never")
     assert first.epochs_done == 1
-    rest = train(dataclasses.replace(part, epochs=3), resume=True, progress="never")
+    rest = train(part.with_fields(epochs=3), resume=True, progress="never")
     assert rest.epochs_done == 3
     assert len(rest.history) == 3
     ww, wr = weights(whole.run_dir), weights(rest.run_dir)
@@ -84,7 +83,7 @@ def test_existing_run_and_resume_mismatch_refused(tiny_dataset: Path, tmp_path: 
     with pytest.raises(ConfigError, match="already holds a run"):
         train(cfg, progress="never")
     with pytest.raises(ConfigError, match="--resume: lr"):
-        train(dataclasses.replace(cfg, lr=0.1), resume=True, progress="never")
+        train(cfg.with_fields(lr=0.1), resume=True, progress="never")
 
 
 def test_patience_stops_early(tiny_dataset: Path, tmp_path: Path) -> None:
@@ -98,16 +97,16 @@ def test_patience_stops_early(tiny_dataset: Path, tmp_path: Path) -> None:
 @pytest.mark.parametrize(("loss", "encoding"), [("bce", "six"), ("dice", "multi")])
 def test_variants_train(tiny_dataset: Path, tmp_path: Path, loss: Loss, encoding: str) -> None:
     channels = 4 if encoding == "multi" else 1
-    cfg = dataclasses.replace(
-        config(tiny_dataset, tmp_path / "run", epochs=1, loss="mse", test_part="-"),
-        loss=loss, encoding=encoding, model=ModelConfig(in_channels=channels, head="sigmoid"))
+    cfg = config(tiny_dataset, tmp_path / "run", epochs=1, loss="mse", test_part="-"
+                 ).with_fields(loss=loss, encoding=encoding,
+                               model=ModelConfig(in_channels=channels, head="sigmoid"))
     out = train(cfg, progress="never")
     assert out.history[0]["val_loss"] > 0
 
 
 def test_carved_validation_and_channel_check(tiny_dataset: Path, tmp_path: Path) -> None:
-    out = train(dataclasses.replace(config(tiny_dataset, tmp_path / "run", epochs=1),
-                                    split="novalid"), progress="never")
+    out = train(config(tiny_dataset, tmp_path / "run", epochs=1).with_fields(split="novalid"),
+                progress="never")
     assert out.parts.val_part == "train[carved]"
     assert len(out.parts.val) == 2
     assert len(out.parts.train) == 16

@@ -2,13 +2,8 @@
 
 ``hapdata train --objective medirl`` (:func:`~hapdata.train.medirl.trainer.train_medirl`,
 exported by :mod:`hapdata.train`, with the planner of :mod:`hapdata.irl.medirl`): MSFCN8 with
-the ``cost`` head outputs a positive cost map; each step plans ``K`` RRT* paths per sample
-on it and back-propagates ``v_demo − mean v_plan``. See docs/medirl.md.
-
-(This ``__init__`` holds only the settings, which :mod:`hapdata.train.config` imports; the
-loop is in :mod:`~hapdata.train.medirl.trainer`.)
+a cost head outputs a positive cost map; each step plans ``K`` RRT* paths per sample on it
+and back-propagates ``v_demo − mean v_plan``. Its settings are
+:class:`hapdata.train.config.MedirlConfig`; its starting weights :mod:`~.init`. See
+docs/medirl.md.
 """
-
-from hapdata.train.medirl.config import Mass, MedirlConfig
-
-__all__ = ["Mass", "MedirlConfig"]

@@ -18,10 +18,11 @@ measures μ to the demonstration: ``val_loss`` is its mean and picks the best ch
 
 The planner is passed in (:class:`VisitationPlanner`): planning is the plan stage's, which
 sits above train in the layers, so the caller (``hapdata.irl.medirl``) wires it in. The run
-folder is a ``hapdata train`` run (``config.json``, ``best``/``last`` checkpoints, exact
-resume, the folder lock) with ``history.csv`` / ``history.png`` (:mod:`.history`) in place of
-``metrics.csv`` / ``loss.png``; ``hapdata.train.load_model`` loads it, and its
-``predict`` returns the cost map.
+folder is a training run declared ``medirl-run`` (``config.json``, ``best``/``last``
+checkpoints, exact resume, the folder lock: the scaffold of :mod:`hapdata.train.loop`) with
+``history.csv`` / ``history.png`` (:data:`hapdata.train.history.MEDIRL`) in place of
+``metrics.csv`` / ``loss.png``; the model layer loads it as a cost map
+(:mod:`hapdata.model.reference`), and its ``predict`` returns the cost map.
 
 Determinism: as ``hapdata train`` (the weights from the seed; each epoch's dropout and
 shuffle from the seed and the epoch) and every plan's seed from the seed, the epoch, the
@@ -37,62 +38,46 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 import torch
 
 from hapdata.errors import ConfigError, TrainingDivergedError
-from hapdata.model.checkpoint import load_resume_point, save_checkpoint
+from hapdata.history import Row
+from hapdata.model.checkpoint import save_checkpoint
 from hapdata.model.cpu import configure_process
 from hapdata.model.encoding import GridEncoder, encoding_channels
 from hapdata.model.network import MSFCN8, build_model, set_memory_format
 from hapdata.model.runtime import resolve_runtime, set_threads
 from hapdata.progress import Progress, ProgressMode
-from hapdata.train import augment
-from hapdata.train.config import TrainConfig, config_record, load_config
-from hapdata.train.data import GridDataset, Parts, batch_order, episode_files, resolve_parts
-from hapdata.train.medirl.config import Mass
-from hapdata.train.medirl.history import (
-    HISTORY_FILE,
-    PLOT_FILE,
-    Row,
-    plot_history,
-    read_history,
-    write_history,
+from hapdata.train.config import Mass, TrainConfig, config_record, load_config
+from hapdata.train.data import augment
+from hapdata.train.data.dataset import (
+    GridDataset,
+    Parts,
+    batch_order,
+    episode_files,
+    resolve_parts,
+)
+from hapdata.train.data.store import open_store
+from hapdata.train.history import MEDIRL
+from hapdata.train.loop import (
+    epoch_seed,
+    holds_checkpoints,
+    index_files,
+    prepare_run_dir,
+    run_epochs,
+    run_folder_lock,
+    run_kind,
+    start,
 )
 from hapdata.train.medirl.init import initial_cost_weights
 from hapdata.train.planned_validation import predictions
-from hapdata.train.store import open_store
-from hapdata.train.trainer import (
-    EpochRecord,
-    TrainResult,
-    _holds_checkpoints,
-    _index_files,
-    epoch_seed,
-    prepare_run_dir,
-    run_folder_lock,
-    run_kind,
-)
+from hapdata.train.planners import VisitationPlanner
+from hapdata.train.results import EpochRecord, TrainResult
 
 Float32Array = npt.NDArray[np.float32]
-
-
-class VisitationPlanner(Protocol):
-    """Plans on cost maps and returns the visitations (``hapdata.irl.medirl`` has one)."""
-
-    def visitations(self, files: Sequence[str], costs: Float32Array,
-                    seeds: Sequence[Sequence[int]], iterations: int, *, measure: bool,
-                    bias: float = 0.0,
-                    ) -> tuple[Float32Array, npt.NDArray[np.int64], npt.NDArray[np.float64]]:
-        """For each episode file ``files[i]`` and its cost map ``costs[i]`` (per metre, ``(H,
-        W)``), one RRT* plan per seed of ``seeds[i]`` with ``iterations`` iterations (a share
-        ``bias`` of the samples drawn from the map's cheap cells): the mean
-        rasterised visitation of the solved plans ``(N, H, W)`` (0 where none was solved),
-        the number solved ``(N,)`` and, with ``measure``, their mean μ to the demonstration
-        ``(N,)`` (NaN otherwise)."""
-        ...
 
 
 def plan_seed(seed: int, epoch: int, episode_id: str, repetition: int) -> int:
@@ -106,21 +91,21 @@ def validation_seed(seed: int, episode_id: str) -> int:
 
 
 def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.Optimizer:
-    """Adam at ``config.lr``, or AdamW with ``config.medirl.weight_decay`` when it is set."""
-    decay = config.medirl.weight_decay
+    """Adam at ``optim.lr``, or AdamW with ``config.medirl.weight_decay`` when it is set."""
+    decay, lr = config.medirl.weight_decay, config.optim.lr
     if decay > 0:
-        return torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=decay)
-    return torch.optim.Adam(model.parameters(), lr=config.lr)
+        return torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=decay)
+    return torch.optim.Adam(model.parameters(), lr=lr)
 
 
 def epoch_lr(config: TrainConfig, epoch: int) -> float:
-    """The learning rate of epoch ``epoch`` (0-based): a half cosine from ``config.lr`` at the
-    first epoch to ``config.lr · config.medirl.lr_final`` at the last."""
-    final = config.medirl.lr_final
-    if final == 1.0 or config.epochs < 2:
-        return config.lr
-    t = epoch / (config.epochs - 1)
-    return config.lr * (final + (1.0 - final) * 0.5 * (1.0 + math.cos(math.pi * t)))
+    """The learning rate of epoch ``epoch`` (0-based): a half cosine from ``optim.lr`` at the
+    first epoch to ``optim.lr · medirl.lr_final`` at the last."""
+    final, lr, epochs = config.medirl.lr_final, config.optim.lr, config.optim.epochs
+    if final == 1.0 or epochs < 2:
+        return lr
+    t = epoch / (epochs - 1)
+    return lr * (final + (1.0 - final) * 0.5 * (1.0 + math.cos(math.pi * t)))
 
 
 def _seed(*parts: object) -> int:
@@ -191,31 +176,35 @@ def train_medirl(config: TrainConfig, planner: VisitationPlanner, *, resume: boo
     through ``planner``. Errors as :func:`hapdata.train.train`."""
     if config.objective != "medirl":
         raise ConfigError(f"train_medirl: the run's objective is {config.objective!r}")
-    runtime = resolve_runtime(config.device, config.precision, config.channels_last)
+    rt = config.runtime
+    runtime = resolve_runtime(rt.device, rt.precision, rt.channels_last)
     if runtime.device.type != "cpu" or runtime.precision != "fp32":
         # (the cost map goes to the planner every step; a GPU run would pay the copies for
         # a network that is not the bottleneck: kept to the tested path)
         raise ConfigError("--objective medirl trains on the CPU in fp32 (--device cpu "
                           "--precision fp32)")
-    if config.nproc > 1:
+    if config.parallel.nproc > 1:
         raise ConfigError("--objective medirl trains in one process (its planning workers are "
                           "the parallel part): --nproc 1")
+    if config.logging.rerun:
+        raise ConfigError("--rerun logs FCN runs; a medirl run's epochs are in its history")
     channels = encoding_channels(config.encoding)
     if config.model.in_channels != channels:
         raise ConfigError(f"--encoding {config.encoding} has {channels} channel(s), the model "
                           f"takes {config.model.in_channels}")
-    if config.threads:
-        set_threads(config.threads)
+    if rt.threads:
+        set_threads(rt.threads)
     configure_process(runtime.device)
 
     from hapdata.dataset import load_split
 
-    dataset_dir = Path(config.dataset_dir)
-    parts = resolve_parts(load_split(dataset_dir, config.split), train_part=config.train_part,
-                          val_part=config.val_part, test_part="-",
-                          val_fraction=config.val_fraction)
-    files = episode_files(_index_files(dataset_dir), parts.all_ids(), dataset_dir)
-    fresh = not (resume and _holds_checkpoints(Path(config.run_dir)))
+    data = config.data
+    dataset_dir = Path(data.dataset_dir)
+    parts = resolve_parts(load_split(dataset_dir, data.split), train_part=data.train_part,
+                          val_part=data.val_part, test_part="-",
+                          val_fraction=data.val_fraction)
+    files = episode_files(index_files(dataset_dir), parts.all_ids(), dataset_dir)
+    fresh = not (resume and holds_checkpoints(Path(config.run_dir)))
     # (checked before the run folder is made: a bad --init-from leaves nothing behind)
     initial = (initial_cost_weights(config.init_from, config.model)
                if config.init_from and fresh else None)
@@ -234,94 +223,72 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], paths: dict
            resume: bool, progress: ProgressMode,
            on_epoch: Callable[[EpochRecord], None] | None) -> TrainResult:
     run_dir = Path(config.run_dir)
-    resume_from, note = (load_resume_point(run_dir) if resume and _holds_checkpoints(run_dir)
-                         else (None, None))
-    torch.manual_seed(config.seed)
+    optim, data = config.optim, config.data
+    resume_from, state = start(run_dir, resume=resume, patience=optim.patience,
+                               history=MEDIRL)
+    torch.manual_seed(optim.seed)
     model = build_model(config.model)
     if initial is not None and resume_from is None:
         model.load_state_dict(initial)
-    start, history = 0, []
-    state: dict[str, Any] = {"best_val_loss": math.inf, "best_epoch": 0, "bad_epochs": 0,
-                             "stopped_early": False}
-    optimizer_state = None
     if resume_from is not None:
         model.load_state_dict(resume_from.model_state)
-        optimizer_state = resume_from.optimizer_state
-        start = resume_from.epoch
-        state.update(resume_from.progress)
-        if state.get("best_val_loss") is None:
-            state["best_val_loss"] = math.inf
-        state["stopped_early"] = bool(config.patience
-                                      and state["bad_epochs"] >= config.patience)
-        if (run_dir / HISTORY_FILE).exists():
-            history = [r for r in read_history(run_dir / HISTORY_FILE) if r["epoch"] <= start]
-    set_memory_format(model, config.channels_last)
+    set_memory_format(model, config.runtime.channels_last)
     optimizer = make_optimizer(model, config)
-    if optimizer_state is not None:
-        optimizer.load_state_dict(optimizer_state)
+    if resume_from is not None and resume_from.optimizer_state is not None:
+        optimizer.load_state_dict(resume_from.optimizer_state)
     train_dict = config_record(config)
-    with open_store(Path(config.dataset_dir), files, cache_dir=config.cache_dir or None,
+    with open_store(Path(data.dataset_dir), files, cache_dir=data.cache_dir or None,
                     progress=progress) as store:
         encoder = GridEncoder(config.encoding)
-        augment.check_shape(config.augment, store.rows, store.cols)
+        augment.check_shape(data.augment, store.rows, store.cols)
         train_set = GridDataset(store, parts.train, encoder)
         val_set = GridDataset(store, parts.val, encoder)
-        epoch = start
-        while epoch < config.epochs and not state["stopped_early"]:
-            t0 = time.perf_counter()
-            lr = epoch_lr(config, epoch)
+
+        def epoch(e: int) -> Row:
+            lr = epoch_lr(config, e)
             for group in optimizer.param_groups:
                 group["lr"] = lr
             row = _epoch(model, train_set, paths, planner, optimizer, config=config,
-                         epoch=epoch, progress=progress)
+                         epoch=e, progress=progress)
             row.update(_validate(model, val_set, paths, planner, config))
-            epoch += 1
-            row.update(epoch=float(epoch), lr=lr, seconds=time.perf_counter() - t0)
-            history.append(row)
-            best = row["val_loss"] < state["best_val_loss"]
-            if best:
-                state.update(best_val_loss=row["val_loss"], best_epoch=epoch, bad_epochs=0)
-            else:
-                state["bad_epochs"] += 1
-            if config.patience and state["bad_epochs"] >= config.patience:
-                state["stopped_early"] = True
-            common: dict[str, Any] = {
-                "model": model, "model_config": config.model, "epoch": epoch,
-                "train_config": train_dict, "optimizer": optimizer, "scaler_state": None,
-                "progress": state, "metrics": row}
-            if best:
-                save_checkpoint(run_dir, "best", **common)
-            save_checkpoint(run_dir, "last", **common)
-            write_history(run_dir / HISTORY_FILE, history)
-            plot_history(run_dir / PLOT_FILE, history, f"medirl {config.split}: {run_dir.name}")
-            if on_epoch is not None:
-                on_epoch(EpochRecord(row, config.epochs, best))
-    return TrainResult(run_dir, int(history[-1]["epoch"]) if history else start,
-                       int(state["best_epoch"]), float(state["best_val_loss"]),
-                       bool(state["stopped_early"]), tuple(history), parts,
-                       "cpu, fp32 (medirl)", None, () if note is None else (note,))
+            row["lr"] = lr
+            return row
+
+        def save(name: str, done: int, row: Row) -> None:
+            save_checkpoint(run_dir, name, model=model, model_config=config.model, epoch=done,
+                            train_config=train_dict, optimizer=optimizer, scaler_state=None,
+                            progress=state.progress, metrics=row)
+
+        run_epochs(state, epochs=optim.epochs, patience=optim.patience, epoch=epoch,
+                   score=lambda row: row["val_loss"], save=save, run_dir=run_dir,
+                   history=MEDIRL, title=f"medirl {data.split}: {run_dir.name}",
+                   on_epoch=on_epoch)
+    progress_state = state.progress
+    return TrainResult(run_dir, state.epochs_done, int(progress_state["best_epoch"]),
+                       float(progress_state["best_val_loss"]),
+                       bool(progress_state["stopped_early"]), tuple(state.history), parts,
+                       "cpu, fp32 (medirl)", None, state.notes)
 
 
 def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
            planner: VisitationPlanner, optimizer: torch.optim.Optimizer, *,
            config: TrainConfig, epoch: int, progress: ProgressMode) -> Row:
-    settings = config.medirl
+    settings, optim, augment_name = config.medirl, config.optim, config.data.augment
     model.train()
-    order_seed = epoch_seed(config.seed, epoch)
+    order_seed = epoch_seed(optim.seed, epoch)
     torch.manual_seed(order_seed)
     sums = _Sums()
     plan_s = net_s = 0.0
-    n_batches = -(-len(dataset) // config.batch_size)
+    n_batches = -(-len(dataset) // optim.batch_size)
     # The symmetries of the epoch (``--augment``), one per item, from a stream of their own
     # so the shuffle and dropout stay those of a run without augmentation.
-    codes = augment.draw(config.augment, len(dataset),
-                         np.random.default_rng([order_seed, 1]))
-    with Progress(n_batches, desc=f"epoch {epoch + 1}/{config.epochs}", mode=progress,
+    codes = augment.draw(augment_name, len(dataset), np.random.default_rng([order_seed, 1]))
+    with Progress(n_batches, desc=f"epoch {epoch + 1}/{optim.epochs}", mode=progress,
                   unit="batch") as bar:
-        for idx in batch_order(len(dataset), config.batch_size, order_seed):
+        for idx in batch_order(len(dataset), optim.batch_size, order_seed):
             ids = [dataset.episode_ids[i] for i in idx]
             t0 = time.perf_counter()
-            symmetries = codes[idx] if config.augment != "none" else None
+            symmetries = codes[idx] if augment_name != "none" else None
             # (with a symmetry the network sees the turned scene and the turned label; its
             # map is turned back for the planner, which plans the episode's own problem, and
             # the plans' visitation turned like the label: the gradient is the turned one)
@@ -332,7 +299,7 @@ def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
             if symmetries is not None:
                 costs = _turned(costs, symmetries, augment.inverse)
             t1 = time.perf_counter()
-            seeds = [[plan_seed(config.seed, epoch, e, k) for k in range(settings.repetitions)]
+            seeds = [[plan_seed(optim.seed, epoch, e, k) for k in range(settings.repetitions)]
                      for e in ids]
             visits, solved, _ = planner.visitations([files[e] for e in ids], costs, seeds,
                                                     settings.iterations, measure=False,
@@ -377,12 +344,14 @@ def _validate(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
               planner: VisitationPlanner, config: TrainConfig) -> Row:
     sums = _Sums()
     mus: list[float] = []
-    for start in range(0, len(dataset), config.batch_size):
-        idx = list(range(start, min(start + config.batch_size, len(dataset))))
+    batch = config.optim.batch_size
+    for first in range(0, len(dataset), batch):
+        idx = list(range(first, min(first + batch, len(dataset))))
         ids = [dataset.episode_ids[i] for i in idx]
         costs = cost_maps(model, dataset, idx)
         visits, solved, mu = planner.visitations(
-            [files[e] for e in ids], costs, [[validation_seed(config.seed, e)] for e in ids],
+            [files[e] for e in ids], costs,
+            [[validation_seed(config.optim.seed, e)] for e in ids],
             config.medirl.val_iterations, measure=True, bias=config.medirl.bias)
         _, y = dataset.batch(np.asarray(idx, np.int64))
         sums.add_visits(visits, y[:, 0].numpy(), solved, 1)

@@ -13,7 +13,7 @@ from hapdata.errors import ConfigError
 from hapdata.model.config import COST_RANGE, LOG_COST_RANGE, ModelConfig
 from hapdata.model.network import build_model
 from hapdata.train import MedirlConfig, TrainConfig
-from hapdata.train.medirl.config import Mass
+from hapdata.train.config import Mass
 from hapdata.train.medirl.trainer import (
     epoch_lr,
     make_optimizer,
@@ -105,19 +105,20 @@ def test_logcost_head_is_bounded_in_log_space_and_centred() -> None:
 
 def test_objective_and_head_go_together(tmp_path: object) -> None:
     with pytest.raises(ConfigError, match="objective"):
-        TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl")
+        TrainConfig.build(dataset_dir="d", split="s", run_dir="r", objective="medirl")
     with pytest.raises(ConfigError, match="objective"):
-        TrainConfig(dataset_dir="d", split="s", run_dir="r", model=ModelConfig(head="cost"))
+        TrainConfig.build(dataset_dir="d", split="s", run_dir="r", model=ModelConfig(head="cost"))
     with pytest.raises(ConfigError, match="objective"):
-        TrainConfig(dataset_dir="d", split="s", run_dir="r", model=ModelConfig(head="logcost"))
+        TrainConfig.build(dataset_dir="d", split="s", run_dir="r",
+                          model=ModelConfig(head="logcost"))
     for head in ("cost", "logcost"):
-        config = TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
+        config = TrainConfig.build(dataset_dir="d", split="s", run_dir="r", objective="medirl",
                              model=ModelConfig(head=head))
         assert TrainConfig.from_dict(config.to_dict()) == config
 
 
 def test_learning_rate_follows_a_half_cosine_to_its_final_share() -> None:
-    config = TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
+    config = TrainConfig.build(dataset_dir="d", split="s", run_dir="r", objective="medirl",
                          model=ModelConfig(head="cost"), lr=1e-3, epochs=5,
                          medirl=MedirlConfig(lr_final=0.1))
     rates = [epoch_lr(config, e) for e in range(5)]
@@ -125,7 +126,7 @@ def test_learning_rate_follows_a_half_cosine_to_its_final_share() -> None:
     assert rates[-1] == pytest.approx(1e-4)
     assert rates[2] == pytest.approx(5.5e-4)  # halfway down the cosine
     assert all(a > b for a, b in itertools.pairwise(rates))
-    constant = TrainConfig(dataset_dir="d", split="s", run_dir="r", objective="medirl",
+    constant = TrainConfig.build(dataset_dir="d", split="s", run_dir="r", objective="medirl",
                            model=ModelConfig(head="cost"), lr=1e-3, epochs=5)
     assert {epoch_lr(constant, e) for e in range(5)} == {1e-3}
     with pytest.raises(ConfigError, match="lr_final"):

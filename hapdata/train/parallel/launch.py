@@ -40,7 +40,7 @@ from types import FrameType
 from typing import Any, TypeVar, cast
 
 from hapdata.errors import HapdataError
-from hapdata.train.distributed import World
+from hapdata.train.parallel.distributed import World
 
 PayloadT = TypeVar("PayloadT")
 ResultT = TypeVar("ResultT")

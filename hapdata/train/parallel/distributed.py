@@ -3,7 +3,7 @@ collectives the trainer needs (torch.distributed).
 
 A run is ``N`` processes, the ranks, each with a replica of the model in
 ``DistributedDataParallel``: gloo on CPUs, NCCL on GPUs (one GPU per local rank). They come
-from ``hapdata train --nproc N`` (:mod:`hapdata.train.launch`, ranks on this machine) or
+from ``hapdata train --nproc N`` (:mod:`hapdata.train.parallel.launch`, ranks on this machine) or
 from ``torchrun``, whose environment (``RANK``, ``WORLD_SIZE``, ``LOCAL_RANK``,
 ``LOCAL_WORLD_SIZE``, ``MASTER_ADDR``/``MASTER_PORT``) :func:`world_from_env` reads.
 
@@ -31,7 +31,7 @@ TIMEOUT = datetime.timedelta(hours=2)
 """How long a rank waits for the others in a collective. Long, because under ``torchrun``
 the other ranks wait at a barrier while rank 0 builds the grid store (an hour for a million
 episodes on a few cores); a rank that fails is noticed sooner by the launcher, which then
-stops the others (``--nproc``: :mod:`hapdata.train.launch`; torchrun does the same)."""
+stops the others (``--nproc``: :mod:`hapdata.train.parallel.launch`; torchrun does the same)."""
 
 _ENV = ("RANK", "WORLD_SIZE", "LOCAL_RANK", "LOCAL_WORLD_SIZE")
 

@@ -1,6 +1,6 @@
 """Which samples each rank of a data-parallel run trains on, step by step.
 
-A run of ``N`` ranks (:mod:`hapdata.train.distributed`) with global batch ``B`` takes
+A run of ``N`` ranks (:mod:`hapdata.train.parallel.distributed`) with global batch ``B`` takes
 ``B / N`` samples per rank and step; the gradients are averaged over the ranks, weighted by
 their share of the step's samples, so that a step follows the gradient of the mean loss of
 all its samples, as one process with batch ``B`` would. Two orders (``TrainConfig.sampling``):
@@ -16,7 +16,7 @@ all its samples, as one process with batch ``B`` would. Two orders (``TrainConfi
 
 ``shard``
     Rank ``r`` owns the store's shards ``s`` with ``s % N == r``
-    (:mod:`hapdata.train.store`) and reads nothing else: it shuffles its own episodes each
+    (:mod:`hapdata.train.data.store`) and reads nothing else: it shuffles its own episodes each
     epoch (a stream of its own) and takes ``B / N`` of them per step. The ranks hold about
     the same number of episodes (shards differ by at most one episode); an epoch has as many
     steps as the fullest rank needs, and a rank that has run out takes part in the last
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.train.data import batch_order
+from hapdata.train.data.dataset import batch_order
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class Step:
     global_size: int
     """Samples of the step over all ranks (the global batch; the last may be smaller)."""
     draws: int
-    """Random symmetries drawn for the step (:mod:`hapdata.train.augment`): the global
+    """Random symmetries drawn for the step (:mod:`hapdata.train.data.augment`): the global
     batch's in ``global`` order, so that each sample gets the single-process draw."""
     pick: slice
     """This rank's part of those draws."""

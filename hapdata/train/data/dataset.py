@@ -31,8 +31,8 @@ from hapdata.dataset.parts import (
 )
 from hapdata.errors import ConfigError
 from hapdata.model.encoding import GridEncoder
-from hapdata.train import augment
-from hapdata.train.store import GridRecords
+from hapdata.train.data import augment
+from hapdata.train.data.store import GridRecords
 
 __all__ = [  # the part names and resolution moved to hapdata.dataset.parts; still here too
     "NO_PART",
@@ -89,7 +89,7 @@ class GridDataset(Dataset[tuple[torch.Tensor, torch.Tensor]]):
     def batch(self, indices: Indices, symmetries: npt.NDArray[np.int64] | None = None,
               ) -> tuple[torch.Tensor, torch.Tensor]:
         """Items ``indices`` as ``(B, C, H, W)`` channels-last inputs, ``(B, 1, H, W)`` labels;
-        ``symmetries`` turns each item's grids first (:func:`hapdata.train.augment.apply`)."""
+        ``symmetries`` turns each item's grids first (:func:`hapdata.train.data.augment.apply`)."""
         raw = self.raw(indices)
         if symmetries is not None:
             raw = augment.apply(raw, symmetries)
