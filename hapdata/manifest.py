@@ -144,8 +144,9 @@ def require_manifest(folder: str | os.PathLike[str], *, wanted: str = "a hapdata
     manifest = read_manifest(root)
     if manifest is None:
         raise FileError(root, f"not {wanted}: it has no {MANIFEST_FILE} (every folder "
-                              f"hapdata >= 0.2 writes declares its kind there; a folder "
-                              f"from hapdata 0.1 must be made again)")
+                              f"hapdata >= 0.2 writes declares its kind there; a folder of "
+                              f"hapdata 0.1 is declared by writing {MANIFEST_FILE} into it: "
+                              f"docs/reliability.md, 'Folder kinds')")
     return manifest
 
 

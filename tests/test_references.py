@@ -15,10 +15,12 @@ import pytest
 from hapdata.cli.main import main
 from hapdata.dataset import index_dataset, write_split
 from hapdata.dataset.split import Split
+from hapdata.manifest import claim_folder
 from hapdata.mcapio import McapFile, read_result, write_episode, write_result
 from hapdata.references import relative_reference, resolve_entry, resolve_from
 from hapdata.scene import Pose2D
 from hapdata.train import TrainConfig, load_config, train
+from hapdata.train.config import FLAT_GROUPS
 from tests.episodes import make_episode
 
 GOALS = {"ep-a": Pose2D(3.0, -1.0, 0.3), "ep-b": Pose2D(2.5, 2.0, 0.0),
@@ -163,8 +165,9 @@ def test_older_records_with_absolute_paths_still_read(tmp_path: Path) -> None:
     assert table["episode_file"].tolist() == [str(episode)]
 
     run = tmp_path / "old-run"
-    run.mkdir()
-    config = TrainConfig.build(dataset_dir=str(eps), split="s", run_dir=str(run)).to_dict()
+    claim_folder(run, "fcn-run")  # (a 0.1 run folder, its manifest added as the docs say)
+    grouped = TrainConfig.build(dataset_dir=str(eps), split="s", run_dir=str(run)).to_dict()
+    flat = {k: v for g in FLAT_GROUPS for k, v in grouped.pop(g).items()} | grouped
     (run / "config.json").write_text(json.dumps({"format": "hapdata.train-config",
-                                                 "version": 1, "config": config}))
-    assert load_config(run).dataset_dir == str(eps)
+                                                 "version": 1, "config": flat}))
+    assert load_config(run).data.dataset_dir == str(eps)

@@ -146,7 +146,8 @@ def test_cuda_amp_training_run(tiny_dataset: Path, tmp_path: Path, precision: Pr
     # The GPU check of `hapdata train --device cuda`: AMP (bf16, or fp16 with the gradient
     # scaler), channels-last, checkpoints loadable on CPU.
     cfg = TrainConfig.build(dataset_dir=str(tiny_dataset), split="tiny",
-                            run_dir=str(tmp_path / "r"), epochs=2, batch_size=4, seed=1, device="cuda", precision=precision)
+                            run_dir=str(tmp_path / "r"), epochs=2, batch_size=4, seed=1,
+                            device="cuda", precision=precision)
     out = train(cfg, progress="never")
     losses = [r["train_loss"] for r in out.history]
     assert all(torch.isfinite(torch.tensor(losses)))
