@@ -1,7 +1,7 @@
 """Benchmark: the IRL learners (``hapdata irl fit``): the recovery check at full size, the
 time of the authors' settings, and what the RRT* budget does to the learned weights.
 
-- ``recovery``: :func:`hapdata.irl.recovery.recovery_check` with 250 learning (25 carved out
+- ``recovery``: :func:`hapdata.irl.weights_check.recovery_check` with 250 learning (25 carved out
   for validation) and 50 held-out synthetic demonstrations made by RRT* on known weights
   w*; the authors' 30 epochs and 3 plans per demonstration, batches of 25 (10 updates per
   epoch: the same 22,500 plans as the authors' batch of 250, ten times as many updates).
@@ -45,7 +45,7 @@ def _fmt(w: np.ndarray) -> str:
 
 
 def recovery(args: argparse.Namespace, root: Path) -> None:
-    from hapdata.irl.recovery import RecoveryOptions, recovery_check
+    from hapdata.irl.weights_check import RecoveryOptions, recovery_check
 
     print("| method | demonstrations | w* | learned | initial cosine | cosine (≥ 0.95) | "
           "μ on w*, m | μ on learned, m | ratio (≤ 1.10) | learning: wall, s / CPU of the "
@@ -70,7 +70,7 @@ def recovery(args: argparse.Namespace, root: Path) -> None:
 
 def budget(args: argparse.Namespace, root: Path) -> None:
     from hapdata.irl import IRLConfig, fit
-    from hapdata.irl.recovery import cosine
+    from hapdata.irl.weights_check import cosine
 
     runs = [(int(b), int(s)) for b in args.iterations.split(",") for s in args.seeds.split(",")]
     print("| iterations | seed | learned (goal, obstacle, front, back, side) | L1 to first | "

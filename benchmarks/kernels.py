@@ -1,16 +1,16 @@
 """Benchmark: hapdata's geometry kernels against scipy doing the same jobs.
 
-Why hapdata has its own compiled primitives (:mod:`hapdata.kernels`) rather than scipy's:
+Why hapdata has its own compiled primitives (:mod:`hapdata.spatial`) rather than scipy's:
 each case times hapdata and its scipy anchor in the same process, alternating, best of
 ``--repeat``, checks that both give the same numbers, and prints the ratio scipy / hapdata
 (> 1: hapdata is faster).
 
 - ``edt-*``: the exact Euclidean distance transform of a boolean grid
-  (:func:`hapdata.kernels.distance_to` vs ``scipy.ndimage.distance_transform_edt``), on a
+  (:func:`hapdata.spatial.distance_to` vs ``scipy.ndimage.distance_transform_edt``), on a
   procedural world (what synth's sampler clears against), the largest of the authors' maps
   when ``../shared/data/maps`` is there, and a 2,000 x 2,000 grid with 1 % sites;
 - ``lattice``: the nearest of ~600 laser points at each of the 40,000 cell centres of the
-  paper's grid (the social cost grid's search, :func:`hapdata.kernels.lattice_nearest`)
+  paper's grid (the social cost grid's search, :func:`hapdata.spatial.lattice_nearest`)
   vs ``scipy.spatial.cKDTree`` built on the points and queried at the centres;
 - ``points``: the same points queried at 200 points of a path (eval's feature counts,
   :func:`hapdata.social.obstacle_distances`: a bucket grid built and queried) vs a
@@ -19,7 +19,7 @@ each case times hapdata and its scipy anchor in the same process, alternating, b
 
 scipy is the ``bench`` extra's anchor only; hapdata does not import it.
 
-    python benchmarks/kernels.py [--repeat N]
+    python benchmarks/spatial.py [--repeat N]
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hapdata import kernels
+from hapdata import spatial
 from hapdata.grid import PAPER_GRID
 from hapdata.scene import People, Pose2D, Scene
 from hapdata.social import obstacle_distances
@@ -57,7 +57,7 @@ def best_s(fn: Callable[[], object], repeat: int) -> float:
 
 
 def scipy_edt(ndimage: Any, mask: npt.NDArray[np.bool_], resolution_m: float) -> FloatArray:
-    """scipy's transform, scaled as :func:`hapdata.kernels.distance_to` scales its own."""
+    """scipy's transform, scaled as :func:`hapdata.spatial.distance_to` scales its own."""
     out: FloatArray = ndimage.distance_transform_edt(~mask) * resolution_m
     return out
 
@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
 
     cases: dict[str, tuple[Callable[[], object], Callable[[], object], str]] = {}
     for name, mask in grids.items():
-        cases[name] = (functools.partial(kernels.distance_to, mask, 0.05),
+        cases[name] = (functools.partial(spatial.distance_to, mask, 0.05),
                        functools.partial(scipy_edt, ndimage, mask, 0.05),
                        f"{mask.shape[0]} x {mask.shape[1]}")
 
@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     def lattice() -> FloatArray:
         order = np.argsort(pts[:, 0], kind="stable")
         out = np.empty(PAPER_GRID.shape)
-        kernels.lattice_nearest(np.ascontiguousarray(pts[order, 0]),
+        spatial.lattice_nearest(np.ascontiguousarray(pts[order, 0]),
                                 np.ascontiguousarray(pts[order, 1]), col_x, row_y, out)
         return out.reshape(-1)
 

@@ -92,7 +92,7 @@ def freemap(args: argparse.Namespace, root: Path) -> None:
     from hapdata.irl.demos import load_demonstration
     from hapdata.irl.medirl import VisitTask, plan_visits, visitation_grid
     from hapdata.irl.plans import PlanSettings, cost_grid
-    from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
+    from hapdata.irl.weights_check import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
     from hapdata.train.medirl.trainer import surrogate_loss
 
     dataset = make_demonstrations(root / "episodes", RecoveryOptions(
@@ -144,7 +144,7 @@ def heads(args: argparse.Namespace, root: Path) -> None:
     from hapdata.irl.demos import load_demonstration
     from hapdata.irl.medirl_recovery import MedirlCheckOptions, _test_plans
     from hapdata.irl.plans import PlanSettings, cost_grid
-    from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
+    from hapdata.irl.weights_check import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
     from hapdata.model.config import COST_RANGE, LOG_COST_RANGE
 
     dataset = make_demonstrations(root / "episodes", RecoveryOptions(
@@ -198,7 +198,7 @@ def oracle(args: argparse.Namespace, root: Path) -> None:
     from hapdata.irl.demos import load_demonstration
     from hapdata.irl.medirl_recovery import MedirlCheckOptions, _test_plans, spearman
     from hapdata.irl.plans import PlanSettings, cost_grid
-    from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
+    from hapdata.irl.weights_check import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
     from hapdata.mcapio import read_episode
     from hapdata.model.checkpoint import save_checkpoint
     from hapdata.model.config import LOG_COST_RANGE, ModelConfig
@@ -302,7 +302,7 @@ def checkmaps(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no
     from hapdata.dataset import load_index, load_split
     from hapdata.irl.demos import load_demonstration
     from hapdata.irl.plans import PlanSettings, cost_grid
-    from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS
+    from hapdata.irl.weights_check import SPLIT, TRUE_WEIGHTS
     from hapdata.mcapio import read_episode
     from hapdata.model.loading import load_model
 

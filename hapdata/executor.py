@@ -1,7 +1,7 @@
 """Parallel work over items (files, episodes): the one executor of ingest, synth and plan.
 
 ``run_batch(fn, items)`` calls ``fn(item)`` for every item and returns a :class:`BatchReport`
-(a :class:`hapdata.reports.Report`) with one outcome per item, in input order whatever the
+(a :class:`hapdata.command_report.Report`) with one outcome per item, in input order whatever the
 number of workers: a :class:`Done` with the value, or a :class:`Failed` with the error's type
 and one-line message. One item's
 failure never stops the batch. Ctrl-C does: pending work is cancelled, the workers are
@@ -79,10 +79,10 @@ from types import FrameType, ModuleType
 from typing import Any, Generic, Literal, Protocol, TypeVar
 
 from hapdata import __version__
+from hapdata.command_report import Failure
 from hapdata.config import PositiveInt, check_value
 from hapdata.errors import ConfigError, FileError, HapdataError, MissingDependencyError
 from hapdata.progress import Progress, ProgressMode
-from hapdata.reports import Failure
 
 ItemT = TypeVar("ItemT")
 ResultT = TypeVar("ResultT")
@@ -156,7 +156,7 @@ class Failed(Generic[ItemT]):
         return text if not message else f"{text} ({self.error_type})"
 
     def failure(self, item: str | None = None) -> Failure:
-        """The report's :class:`~hapdata.reports.Failure`: ``item`` (default: the item's
+        """The report's :class:`~hapdata.command_report.Failure`: ``item`` (default: the item's
         label) and :meth:`describe`'s line."""
         return Failure(_label(self.item) if item is None else item, self.describe())
 
@@ -184,7 +184,7 @@ class BatchReport(Generic[ItemT, ResultT]):
 
     @property
     def failures(self) -> tuple[Failure, ...]:
-        """:attr:`failed` as the report's :class:`~hapdata.reports.Failure` lines."""
+        """:attr:`failed` as the report's :class:`~hapdata.command_report.Failure` lines."""
         return tuple(f.failure() for f in self.failed)
 
     @property

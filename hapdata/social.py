@@ -50,7 +50,7 @@ Choices made here, each a :class:`SocialShape` field:
 
 The grid version (:func:`social_cost_grid`) is the point function at the cell centres; its
 nearest-obstacle search runs row by row over the lattice
-(:func:`hapdata.kernels.lattice_nearest`, a lower envelope of distance parabolas) instead of
+(:func:`hapdata.spatial.lattice_nearest`, a lower envelope of distance parabolas) instead of
 the point queries' bucket grid: the same distances (tested to 1e-12), and faster
 (BENCHMARKS.md, geometry kernels).
 """
@@ -65,7 +65,7 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-from hapdata import kernels
+from hapdata import spatial
 from hapdata.config import NonNegative, Positive, check_fields, from_mapping, one_of, to_mapping
 from hapdata.grid import PAPER_GRID, GridSpec
 from hapdata.scene import Scene
@@ -172,7 +172,7 @@ DEFAULT_SHAPE = SocialShape()
 
 def _nearest_distances(q: FloatArray, points: FloatArray) -> FloatArray:
     """Distance from each query ``(N, 2)`` to the closest of ``points`` (inf: none), through
-    a bucket grid of :data:`_BUCKET_M` over the points (:func:`hapdata.kernels.bucket_nearest`)."""
+    a bucket grid of :data:`_BUCKET_M` over the points (:func:`hapdata.spatial.bucket_nearest`)."""
     out = np.full(len(q), np.inf)
     if len(points) == 0 or len(q) == 0:
         return out
@@ -184,8 +184,8 @@ def _nearest_distances(q: FloatArray, points: FloatArray) -> FloatArray:
     ys = np.ascontiguousarray(points[:, 1])
     bhead = np.full(nbx * nby, -1, np.int64)
     bnext = np.full(len(points), -1, np.int64)
-    ccount = np.zeros(kernels.coarse_cells(nbx, nby), np.int64)
-    kernels.bucket_rebuild(len(points), xs, ys, bhead, bnext, ccount, x0, y0, _BUCKET_M, nbx, nby)
+    ccount = np.zeros(spatial.coarse_cells(nbx, nby), np.int64)
+    spatial.bucket_rebuild(len(points), xs, ys, bhead, bnext, ccount, x0, y0, _BUCKET_M, nbx, nby)
     _nearest_all(q, xs, ys, bhead, bnext, ccount, x0, y0, _BUCKET_M, nbx, nby, out)
     return out
 
@@ -196,7 +196,7 @@ def _nearest_all(q: FloatArray, xs: FloatArray, ys: FloatArray,  # noqa: PLR0917
                  ccount: npt.NDArray[np.int64], x0: float, y0: float, bsize: float, nbx: int,
                  nby: int, out: FloatArray) -> None:
     for i in range(q.shape[0]):
-        j = kernels.bucket_nearest(q[i, 0], q[i, 1], xs, ys, bhead, bnext, ccount, x0, y0,
+        j = spatial.bucket_nearest(q[i, 0], q[i, 1], xs, ys, bhead, bnext, ccount, x0, y0,
                                    bsize, nbx, nby)
         dx = xs[j] - q[i, 0]
         dy = ys[j] - q[i, 1]
@@ -310,7 +310,7 @@ def grid_features(scene: Scene, grid: GridSpec = PAPER_GRID,
     dist = np.full(grid.shape, np.inf)
     if len(pts):
         order = np.argsort(pts[:, 0], kind="stable")
-        kernels.lattice_nearest(np.ascontiguousarray(pts[order, 0]),
+        spatial.lattice_nearest(np.ascontiguousarray(pts[order, 0]),
                                 np.ascontiguousarray(pts[order, 1]),
                                 np.ascontiguousarray(col_x), np.ascontiguousarray(row_y), dist)
     feats = _features(centres, dist.reshape(-1), scene, shape)

@@ -1,4 +1,4 @@
-"""Slow, clear references for the compiled primitives of :mod:`hapdata.kernels`.
+"""Slow, clear references for the compiled primitives of :mod:`hapdata.spatial`.
 
 Each one computes the same thing another way: a segment is cut at every grid line (instead
 of walking cells), distances are brute force over all sites or points.

@@ -19,9 +19,9 @@ from typing import Any
 import pytest
 
 from hapdata import __version__, executor
+from hapdata.command_report import Failure, Report
 from hapdata.errors import ConfigError, MissingDependencyError
 from hapdata.executor import BatchReport, Done, Failed, iter_batch, run_batch
-from hapdata.reports import Failure, Report
 from tests import executor_jobs as jobs
 
 N_ITEMS = 40

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from hapdata.cli.options import add_progress_option, progress_mode
 from hapdata.cli.output import emit, emit_report
-from hapdata.reports import Report
+from hapdata.command_report import Report
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

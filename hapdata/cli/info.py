@@ -7,9 +7,9 @@ import sys
 from typing import Any
 
 from hapdata.cli.output import emit, wants_json
+from hapdata.command_report import Failure
 from hapdata.errors import HapdataError
 from hapdata.mcapio import format_summary, summarize
-from hapdata.reports import Failure
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from hapdata.cli.options import add_parallel_options, named_by_options, progress_mode
 from hapdata.cli.output import emit
-from hapdata.reports import Report
+from hapdata.command_report import Report
 
 
 def _batch_options(parser: argparse.ArgumentParser) -> None:

@@ -27,8 +27,8 @@ import sys
 from collections.abc import Iterator, Sequence
 from typing import Any
 
+from hapdata.command_report import Failure, Report
 from hapdata.files import json_text
-from hapdata.reports import Failure, Report
 
 LOGGER = "hapdata"
 """The logger every module's ``logging.getLogger(__name__)`` is under."""
@@ -116,7 +116,7 @@ def emit(args: argparse.Namespace, lines: Sequence[str], *, ok: bool = True,
 
 
 def emit_report(args: argparse.Namespace, report: Report, **data: Any) -> None:
-    """:func:`emit` of a :class:`~hapdata.reports.Report`: its summary lines, ``ok`` and
+    """:func:`emit` of a :class:`~hapdata.command_report.Report`: its summary lines, ``ok`` and
     failures."""
     emit(args, report.summary_lines(), ok=report.ok, failures=report.failures, **data)
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from hapdata.cli.output import emit
-from hapdata.reports import Failure
+from hapdata.command_report import Failure
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

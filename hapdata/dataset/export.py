@@ -19,12 +19,12 @@ import numpy as np
 import numpy.typing as npt
 from PIL import Image
 
+from hapdata.command_report import Failure
 from hapdata.executor import ExecutorKind, run_batch
 from hapdata.files import find_mcap_files, make_folder, write_atomic
 from hapdata.mcapio import read_episode
 from hapdata.naming import WINDOWS_FORBIDDEN
 from hapdata.progress import ProgressMode
-from hapdata.reports import Failure
 
 INPUT_DIR = "input"
 LABELS_DIR = "labels"
@@ -32,7 +32,7 @@ LABELS_DIR = "labels"
 
 @dataclass(frozen=True)
 class ExportReport:
-    """What :func:`export_images` wrote (a :class:`hapdata.reports.Report`)."""
+    """What :func:`export_images` wrote (a :class:`hapdata.command_report.Report`)."""
 
     out_dir: Path
     written: tuple[tuple[str, str, str], ...]

@@ -16,6 +16,7 @@ from typing import Any
 
 import pandas as pd
 
+from hapdata.command_report import Failure
 from hapdata.dataset.rows import COLUMNS, episode_row
 from hapdata.dataset.stats import IndexStats
 from hapdata.errors import ConfigError, FileError
@@ -23,7 +24,6 @@ from hapdata.executor import ExecutorKind, run_batch
 from hapdata.files import walk_mcap, write_atomic
 from hapdata.mcapio import read_episode
 from hapdata.progress import ProgressMode
-from hapdata.reports import Failure
 
 INDEX_FILE = "index.parquet"
 SPLITS_DIR = "splits"
@@ -36,7 +36,7 @@ SUMMARY_FIELDS = ("n_people", "path_length_m", "duration_s", "min_person_distanc
 
 @dataclass(frozen=True)
 class IndexResult:
-    """What :func:`index_dataset` produced (a :class:`hapdata.reports.Report`)."""
+    """What :func:`index_dataset` produced (a :class:`hapdata.command_report.Report`)."""
 
     path: Path
     """The parquet file written."""

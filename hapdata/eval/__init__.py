@@ -25,6 +25,7 @@ from hapdata.eval.collect import (
     results_dir,
     results_dirs,
 )
+from hapdata.eval.evaluation import EvalOptions, EvalReport, evaluate_results, measure_file
 from hapdata.eval.measure import (
     MeasureOptions,
     demonstration_measures,
@@ -34,7 +35,6 @@ from hapdata.eval.measure import (
     path_measures,
 )
 from hapdata.eval.plots import bar_figure, cdf_figure
-from hapdata.eval.report import EvalOptions, EvalReport, evaluate_results, measure_file
 from hapdata.eval.summary import describe, paired, summarize
 
 __all__ = [

@@ -37,6 +37,7 @@ import pyarrow as pa
 from PIL import Image
 
 from hapdata import __version__
+from hapdata.command_report import Failure
 from hapdata.dataset.rows import COLUMNS
 from hapdata.errors import ConfigError
 from hapdata.executor import Done, ExecutorKind, iter_batch
@@ -53,7 +54,6 @@ from hapdata.exports.staging import staged_folder
 from hapdata.files import write_text
 from hapdata.mcapio import read_episode
 from hapdata.progress import ProgressMode
-from hapdata.reports import Failure
 
 DATA_DIR = "data"
 CARD_FILE = "README.md"
@@ -95,7 +95,7 @@ COLUMN_DOCS = {
 
 @dataclass(frozen=True)
 class HfExportReport:
-    """What :func:`export_hf` wrote (a :class:`hapdata.reports.Report`)."""
+    """What :func:`export_hf` wrote (a :class:`hapdata.command_report.Report`)."""
 
     out_dir: Path
     splits: dict[str, int]

@@ -32,6 +32,7 @@ import pyarrow as pa
 from PIL import Image
 
 from hapdata import __version__
+from hapdata.command_report import Failure
 from hapdata.episode import Episode
 from hapdata.errors import ConfigError, FileError
 from hapdata.executor import Done, ExecutorKind, iter_batch
@@ -68,7 +69,6 @@ from hapdata.exports.timeseries import (
 from hapdata.files import write_json, write_text
 from hapdata.mcapio import read_episode
 from hapdata.progress import ProgressMode
-from hapdata.reports import Failure
 
 EPISODES_BLOCK = 100
 """Episode rows per row group of ``meta/episodes``."""
@@ -154,7 +154,7 @@ def episode_frames(path: str, *, fps: float, slots: int,
 
 @dataclass(frozen=True)
 class LeRobotExportReport:
-    """What :func:`export_lerobot` wrote (a :class:`hapdata.reports.Report`)."""
+    """What :func:`export_lerobot` wrote (a :class:`hapdata.command_report.Report`)."""
 
     out_dir: Path
     episodes: int

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pandas as pd
 
+from hapdata.command_report import Failure
 from hapdata.dataset import INDEX_FILE, Split, load_index, read_split
 from hapdata.errors import ConfigError
-from hapdata.reports import Failure
 
 DEFAULT_PART = "train"
 _PART_RE = re.compile(r"^\w+(\.\w+)*$")

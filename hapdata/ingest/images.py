@@ -25,6 +25,7 @@ import numpy.typing as npt
 from PIL import Image, UnidentifiedImageError
 
 from hapdata import __version__
+from hapdata.command_report import Failure
 from hapdata.config import Positive, check_fields
 from hapdata.episode import Episode, EpisodeMetadata
 from hapdata.errors import ConfigError, EpisodeWriteError, IngestError
@@ -37,7 +38,6 @@ from hapdata.mcapio import write_episode
 from hapdata.naming import episode_file_name
 from hapdata.progress import ProgressMode
 from hapdata.raster import INPUT_CLASSES, classify_grey
-from hapdata.reports import Failure
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".pgm", ".bmp")
 BAG_SUFFIXES = (".bag", ".mcap", ".db3")

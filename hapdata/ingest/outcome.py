@@ -6,9 +6,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+from hapdata.command_report import Failure
 from hapdata.errors import FileError
 from hapdata.mcapio import McapFile
-from hapdata.reports import Failure
 
 Status = Literal["written", "skipped"]
 
@@ -30,7 +30,7 @@ class IngestOutcome:
 
 @dataclass(frozen=True)
 class IngestReport:
-    """The outcome of a batch (a :class:`hapdata.reports.Report`): one entry per source, in
+    """The outcome of a batch (a :class:`hapdata.command_report.Report`): one entry per source, in
     input order."""
 
     outcomes: tuple[IngestOutcome, ...]

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hapdata import __version__
+from hapdata.command_report import Failure
 from hapdata.errors import ConfigError, EpisodeWriteError, IngestError
 from hapdata.executor import ExecutorKind, run_batch
 from hapdata.files import make_folder, require_regular_file, write_json
@@ -30,7 +31,6 @@ from hapdata.ingest.typestore import DefinitionKey
 from hapdata.mcapio import write_episode
 from hapdata.naming import episode_file_name
 from hapdata.progress import ProgressMode
-from hapdata.reports import Failure
 
 
 @dataclass(frozen=True)

@@ -15,12 +15,12 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
+from hapdata.command_report import Failure
 from hapdata.episode import Episode
 from hapdata.errors import HapdataError
 from hapdata.executor import Done, default_workers, iter_batch
 from hapdata.inspect.sources import ResultSource, Slot
 from hapdata.mcapio import read_episode, read_result
-from hapdata.reports import Failure
 from hapdata.results import PlanResult
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import rerun as rr
 
+from hapdata.command_report import Failure
 from hapdata.errors import HapdataError
 from hapdata.inspect.blueprint import Contents, default_blueprint
 from hapdata.inspect.comparison import Compared, log_comparison
@@ -34,12 +35,12 @@ from hapdata.inspect.placement import Placement
 from hapdata.inspect.result import log_result
 from hapdata.inspect.run import log_run
 from hapdata.inspect.sources import Sources, find_sources, plan_slots
-from hapdata.reports import Failure
 
 
 @dataclass(frozen=True)
 class InspectReport:
-    """What went into the recording, and what could not (a :class:`hapdata.reports.Report`)."""
+    """What went into the recording, and what could not (a
+    :class:`hapdata.command_report.Report`)."""
 
     episodes: int = 0
     results: int = 0

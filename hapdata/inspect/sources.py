@@ -22,12 +22,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hapdata.command_report import Failure
 from hapdata.errors import HapdataError
 from hapdata.files import walk_mcap
 from hapdata.inspect.entities import plan_name
 from hapdata.inspect.run import is_run_dir
 from hapdata.mcapio import McapFile
-from hapdata.reports import Failure
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 RRT* expert.
 
 :func:`medirl_check` makes the synthetic demonstrations of the linear learners' recovery
-check (:func:`hapdata.irl.recovery.make_demonstrations`: synth's scenes, each relabelled by
+check (:func:`hapdata.irl.weights_check.make_demonstrations`: synth's scenes, each relabelled by
 the plan stage's RRT* on the known weights ``w*`` on the episode's own planning problem),
 trains a cost map on the learning part (:func:`~hapdata.irl.planned_training.fit_medirl`)
 and measures on held-out demonstrations of the same expert:
@@ -37,7 +37,7 @@ from hapdata.irl.demos import load_demonstration
 from hapdata.irl.medirl import VisitTask, plan_visits
 from hapdata.irl.planned_training import fit_medirl
 from hapdata.irl.plans import PlanSettings, cost_grid
-from hapdata.irl.recovery import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
+from hapdata.irl.weights_check import SPLIT, TRUE_WEIGHTS, RecoveryOptions, make_demonstrations
 from hapdata.plan import blocked_cells
 from hapdata.progress import ProgressMode
 from hapdata.social import SocialWeights

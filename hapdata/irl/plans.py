@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from hapdata import kernels
+from hapdata import spatial
 from hapdata.eval.measure import MeasureOptions, path_feature_count
 from hapdata.grid import GridSpec
 from hapdata.irl.demos import Demonstration, load_demonstration
@@ -127,7 +127,7 @@ def demonstration_distance(path_xy_m: npt.ArrayLike, grid: GridSpec) -> FloatArr
     col_x = grid.cell_centers(np.zeros(grid.cols), np.arange(grid.cols))[:, 0]
     row_y = grid.cell_centers(np.arange(grid.rows), np.zeros(grid.rows))[:, 1]
     out = np.empty(grid.shape)
-    kernels.lattice_nearest(np.ascontiguousarray(pts[order, 0]),
+    spatial.lattice_nearest(np.ascontiguousarray(pts[order, 0]),
                             np.ascontiguousarray(pts[order, 1]),
                             np.ascontiguousarray(col_x), np.ascontiguousarray(row_y), out)
     return out

@@ -32,9 +32,9 @@ from typing import Any
 from hapdata.errors import ConfigError
 from hapdata.files import walk_mcap, write_json
 from hapdata.pipeline.data import index_step
+from hapdata.pipeline.eval_step import eval_step
 from hapdata.pipeline.experiment import run_set
 from hapdata.pipeline.outcome import PipelineResult
-from hapdata.pipeline.report import eval_step
 from hapdata.pipeline.setup import Approach, Layout, RunOptions
 from hapdata.pipeline.steps import StepRecord, Steps
 from hapdata.progress import ProgressMode

@@ -5,15 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from hapdata.command_report import Failure
 from hapdata.pipeline.setup import Layout
 from hapdata.pipeline.steps import StepRecord
-from hapdata.reports import Failure
 
 
 @dataclass(frozen=True)
 class PipelineResult:
     """One run (or resumed run) of ``hapdata reproduce``/``hapdata demo`` (a
-    :class:`hapdata.reports.Report` whose items are the steps)."""
+    :class:`hapdata.command_report.Report` whose items are the steps)."""
 
     layout: Layout
     steps: tuple[StepRecord, ...]

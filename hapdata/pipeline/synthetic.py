@@ -19,10 +19,10 @@ from hapdata.config import check_fields
 from hapdata.errors import ConfigError, ConfigFieldError
 from hapdata.files import write_json
 from hapdata.pipeline.data import default_recipe, file_digest, index_step
+from hapdata.pipeline.eval_step import eval_step
 from hapdata.pipeline.experiment import run_set
 from hapdata.pipeline.medirl import MEDIRL_APPROACH
 from hapdata.pipeline.outcome import PipelineResult
-from hapdata.pipeline.report import eval_step
 from hapdata.pipeline.setup import PAPER_APPROACHES, Layout, RunOptions
 from hapdata.pipeline.steps import Steps
 

@@ -4,7 +4,7 @@ A cost grid is a float64 array of the grid's shape holding a cost per metre for 
 (dimensionless, ≥ :data:`MIN_CELL_COST`). The cost of a segment is its line integral over
 the grid, ``Σ cell cost x length of the segment inside the cell``, computed exactly for the
 piecewise-constant field (not by sampling) by the same cell walk the planners check their
-edges with (:mod:`hapdata.kernels`). With no grid, the cost is the length in metres.
+edges with (:mod:`hapdata.spatial`). With no grid, the cost is the length in metres.
 
 The prediction transform (documented choice): ``cost = 1 + α (1 − clip(p, 0, 1))``. The 1
 keeps every metre at a positive price (RRT*'s rewiring needs strictly positive edge costs,
@@ -31,7 +31,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from hapdata import kernels
+from hapdata import spatial
 from hapdata.errors import ConfigError
 from hapdata.grid import GridSpec
 from hapdata.results import PredictionGrid
@@ -99,7 +99,7 @@ def segment_costs(xy_m: npt.ArrayLike, cost: npt.ArrayLike | None, grid: GridSpe
     """The cost of each segment of a polyline ``(K, 2)``: ``K - 1`` values.
 
     A segment's cost is its line integral over ``cost`` (its length when ``cost`` is None),
-    computed exactly by walking the cells it crosses (:func:`hapdata.kernels.segment`, the
+    computed exactly by walking the cells it crosses (:func:`hapdata.spatial.segment`, the
     planners' own check); ``inf`` where it enters a ``blocked`` cell (the cells the robot
     may not enter, already inflated; none when None) or leaves the grid.
     """
@@ -107,7 +107,7 @@ def segment_costs(xy_m: npt.ArrayLike, cost: npt.ArrayLike | None, grid: GridSpe
     b = np.zeros(grid.shape, np.uint8) if blocked is None else \
         np.ascontiguousarray(blocked, dtype=np.uint8)
     c = np.ones((1, 1)) if cost is None else np.ascontiguousarray(cost, dtype=np.float64)
-    out: FloatArray = kernels.segment_costs(xy, b, c, cost is not None,
+    out: FloatArray = spatial.segment_costs(xy, b, c, cost is not None,
                                             float(grid.half_width_m), float(grid.half_height_m),
                                             float(grid.resolution_m))
     return out

@@ -1,4 +1,4 @@
-"""Prediction-biased RRT*: the driver around the compiled kernel (:mod:`hapdata.plan.kernel`).
+"""Prediction-biased RRT*: the driver around its compiled kernel (:mod:`~.rrtstar_kernel`).
 
 The driver prepares the arrays (inflated obstacles, cost grid, sampling CDF, bucket index),
 draws the random stream chunk by chunk, lets the kernel grow the tree, grows the arrays
@@ -27,14 +27,14 @@ import numpy.typing as npt
 
 from hapdata.errors import ConfigError
 from hapdata.grid import GridSpec
-from hapdata.kernels import COARSE
-from hapdata.plan import kernel
+from hapdata.plan import rrtstar_kernel as kernel
 from hapdata.plan.config import RRTStarConfig
 from hapdata.plan.cost import scaled_prediction
 from hapdata.plan.outcome import PlanOutcome
 from hapdata.plan.problem import PlanningProblem, blocked_cells, objective_grid
 from hapdata.results import PlanStats, Tree
 from hapdata.scene import Path2D
+from hapdata.spatial import COARSE
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]

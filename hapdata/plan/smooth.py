@@ -6,7 +6,7 @@ vertex whose straight segment crosses only free cells and costs no more than the
 replaces; repeat from there. Each replacement keeps the cost the same or lowers it, so the
 result is never costlier than the input (and a free straight line start-goal that is no
 costlier than the path replaces it entirely). Collision checks and costs are the planners'
-own (:func:`hapdata.kernels.segment`: exact grid traversal, line integral of the cost), so
+own (:func:`hapdata.spatial.segment`: exact grid traversal, line integral of the cost), so
 a smoothed path is feasible for the same definition as a planned one.
 """
 
@@ -16,7 +16,7 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-from hapdata import kernels
+from hapdata import spatial
 from hapdata.grid import GridSpec
 from hapdata.plan.cost import segment_costs
 
@@ -33,7 +33,7 @@ def _shortcut(xy: FloatArray, blocked: UInt8Grid, cost: FloatArray,  # noqa: PLR
               keep: npt.NDArray[np.int64]) -> int:
     """Indices of the kept vertices into ``keep``; returns how many."""
     n = xy.shape[0]
-    seg = kernels.segment_costs(xy, blocked, cost, use_cost, hw, hh, res)
+    seg = spatial.segment_costs(xy, blocked, cost, use_cost, hw, hh, res)
     cum = np.zeros(n)
     for i in range(n - 1):
         cum[i + 1] = cum[i] + seg[i]
@@ -45,7 +45,7 @@ def _shortcut(xy: FloatArray, blocked: UInt8Grid, cost: FloatArray,  # noqa: PLR
         nxt = i + 1
         for j in range(n - 1, i + 1, -1):
             along = cum[j] - cum[i]
-            free, c = kernels.segment(xy[i, 0], xy[i, 1], xy[j, 0], xy[j, 1], blocked, cost,
+            free, c = spatial.segment(xy[i, 0], xy[i, 1], xy[j, 0], xy[j, 1], blocked, cost,
                                       use_cost, hw, hh, res)
             if free and c <= along * (1.0 + _REL_TOL):
                 nxt = j

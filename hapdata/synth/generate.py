@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from hapdata import __version__
+from hapdata.command_report import Failure
 from hapdata.config import NonNegativeInt, check_value
 from hapdata.episode import Episode, EpisodeMetadata
 from hapdata.errors import ConfigError, FileError
@@ -37,7 +38,6 @@ from hapdata.grid import AUTHORS_STYLE, PAPER_GRID
 from hapdata.mcapio import write_episode
 from hapdata.progress import ProgressMode
 from hapdata.raster import clip_path_to_window, rasterize_path, rasterize_scene
-from hapdata.reports import Failure
 from hapdata.scene import Path2D
 from hapdata.social import social_cost_grid
 from hapdata.synth.config import SynthConfig
@@ -199,7 +199,7 @@ def write_one(job: SynthJob, index: int) -> EpisodeSummary:
 
 @dataclass(frozen=True)
 class SynthReport:
-    """What :func:`generate_dataset` did (a :class:`hapdata.reports.Report`)."""
+    """What :func:`generate_dataset` did (a :class:`hapdata.command_report.Report`)."""
 
     out_dir: Path
     seed: int

@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hapdata.errors import ConfigError
-from hapdata.kernels import distance_to
+from hapdata.spatial import distance_to
 from hapdata.synth.maps import OccupancyMap
 
 BoolGrid = npt.NDArray[np.bool_]

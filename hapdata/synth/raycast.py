@@ -14,7 +14,7 @@ the default noise is 0. People are in the cloud: every tracked person has laser 
 (across) half-axes, which the raster's 0.3 m person disc then covers.
 
 The cast is exact on the grid: a beam is the planners' cell walk
-(:func:`hapdata.kernels.walk`, Amanatides & Woo) of the segment to its maximum range, and
+(:func:`hapdata.spatial.walk`, Amanatides & Woo) of the segment to its maximum range, and
 stops where it enters the first opaque cell, so every point lies on the boundary of an
 opaque cell that borders the free cell the beam came from. Opaque: occupied cells and, by
 default, unknown cells (outside the image too): in the authors' SLAM maps some walls are
@@ -42,8 +42,8 @@ from hapdata.config import (
     to_mapping,
 )
 from hapdata.errors import ConfigError, ConfigFieldError
-from hapdata.kernels import WALK_BLOCKED, WALK_OUTSIDE, walk
 from hapdata.scene import Pose2D
+from hapdata.spatial import WALK_BLOCKED, WALK_OUTSIDE, walk
 from hapdata.synth.maps import OccupancyMap
 
 FloatArray = npt.NDArray[np.float64]
@@ -103,7 +103,7 @@ class LaserConfig:
 
 def opaque_grid(world: OccupancyMap, unknown_blocks: bool) -> UInt8Grid:
     """1 where a beam stops; rows bottom-up (row 0 is the image's last row), so that a
-    cell's row grows with the image frame's ``v`` as :func:`hapdata.kernels.walk` needs."""
+    cell's row grows with the image frame's ``v`` as :func:`hapdata.spatial.walk` needs."""
     mask = ~world.free if unknown_blocks else world.occupied
     return np.ascontiguousarray(mask[::-1], dtype=np.uint8)
 

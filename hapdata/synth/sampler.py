@@ -31,9 +31,9 @@ import numpy as np
 import numpy.typing as npt
 
 from hapdata.grid import PAPER_GRID, GridSpec
-from hapdata.kernels import distance_to
 from hapdata.plan import inflate, reachable
 from hapdata.scene import IDENTITY, People, Pose2D, Scene, wrap_angle
+from hapdata.spatial import distance_to
 from hapdata.synth.config import SynthConfig
 from hapdata.synth.maps import OccupancyMap
 from hapdata.synth.raycast import cast_laser, opaque_grid

@@ -9,12 +9,12 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+from hapdata.command_report import Report
 from hapdata.dataset import load_index
 from hapdata.errors import ConfigError
 from hapdata.exports import export_hf
 from hapdata.exports.huggingface import HfExportReport
 from hapdata.mcapio import read_episode
-from hapdata.reports import Report
 from tests.exports.datasets import IDS, PARTS, write_dataset
 
 

@@ -18,7 +18,7 @@ from hapdata.irl.planned_training import fit_medirl
 from hapdata.mcapio import read_episode, read_result
 from hapdata.model.checkpoint import load_checkpoint
 from hapdata.model.config import ModelConfig
-from hapdata.model.loading import load_model
+from hapdata.model.loading import load_model, load_weights
 from hapdata.raster import clip_path_to_window, rasterize_path
 from hapdata.train import MedirlConfig, TrainConfig
 from hapdata.train.history import HISTORY_FILE, MEDIRL_TABLE
@@ -207,7 +207,7 @@ def test_train_cli_starts_from_a_path_predictor(dataset: Path, tmp_path: Path,
     # one epoch from the predictor's features: the cost map is no longer flat, and its
     # first layers still carry the predictor's features (a step of Adam moves them a little)
     learned = load_checkpoint(run, "last").model_state
-    source = load_checkpoint("pretrained:synthetic-paper", "best").model_state
+    source = load_weights("pretrained:synthetic-paper").model_state
     assert torch.count_nonzero(learned["out.weight"]) > 0
     w, w0 = learned["coarse.0.weight"], source["coarse.0.weight"]
     assert float((w - w0).abs().max()) < 0.1 * float(w0.abs().max())

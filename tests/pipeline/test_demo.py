@@ -10,7 +10,7 @@ import pytest
 from hapdata.cli.main import main
 from hapdata.errors import ConfigError
 from hapdata.pipeline import resolve_size
-from tests.eval.test_report import REPORT_FILES, assert_real_image
+from tests.eval.test_evaluation import REPORT_FILES, assert_real_image
 
 
 @pytest.mark.slow

@@ -1,7 +1,7 @@
 """A slow, clear RRT* kept beside the compiled one and tested against it.
 
 It follows the same algorithm and the same random-stream contract as
-:mod:`hapdata.plan.kernel` (iteration ``i`` uses row ``i`` of ``random_stream(seed)``), but
+:mod:`hapdata.plan.rrtstar_kernel` (iteration ``i`` uses row ``i`` of ``random_stream(seed)``), but
 with brute-force nearest / near queries over all nodes, an independent segment check
 (:func:`tests.kernel_reference.segment_reference`, which cuts the segment at every grid line
 instead of walking cells) and whole-subtree cost recomputation with plain Python lists.

@@ -11,8 +11,9 @@ import torch
 
 from hapdata.errors import ConfigError
 from hapdata.manifest import claim_folder
-from hapdata.model.checkpoint import load_checkpoint, save_checkpoint
+from hapdata.model.checkpoint import save_checkpoint
 from hapdata.model.config import COST_RANGE, ModelConfig
+from hapdata.model.loading import load_weights
 from hapdata.model.network import build_model
 from hapdata.train.medirl.init import initial_cost_weights, last_conv
 
@@ -20,7 +21,7 @@ COST = ModelConfig(head="cost")
 
 
 def test_a_path_predictor_gives_its_features_and_a_flat_cost_map() -> None:
-    source = load_checkpoint("pretrained:synthetic-paper", "best")
+    source = load_weights("pretrained:synthetic-paper")
     assert source.model_config.head == "relu"
     state = initial_cost_weights("pretrained:synthetic-paper", COST)
     out = last_conv(COST)

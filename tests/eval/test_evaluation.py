@@ -162,7 +162,7 @@ def test_unknown_baseline_names_the_approaches(planned: tuple[list[Path], list[P
 
 def test_descriptions_per_approach_name_the_sets_where_they_differ() -> None:
     from hapdata.eval import ResultsDir
-    from hapdata.eval.report import approach_descriptions
+    from hapdata.eval.evaluation import approach_descriptions
 
     dirs = [ResultsDir(Path("a"), "fcn", "set1", "model set1", ()),
             ResultsDir(Path("b"), "fcn", "set2", "model set2", ()),

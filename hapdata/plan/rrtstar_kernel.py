@@ -3,7 +3,7 @@
 :func:`grow` runs RRT* iterations over a chunk of pre-drawn uniforms (4 per iteration), the
 tree in flat arrays; the driver (:mod:`hapdata.plan.rrtstar`) draws the uniforms, grows the
 arrays between chunks and turns the arrays into results. Its geometry comes from
-:mod:`hapdata.kernels`: the exact segment check and cost (:func:`~hapdata.kernels.segment`),
+:mod:`hapdata.spatial`: the exact segment check and cost (:func:`~hapdata.spatial.segment`),
 and the bucket grid for nearest / near queries, which grows with the tree. The bucket edge
 starts at 4x the rewiring cap and halves (the nodes re-filed) while the tree holds at least
 one node per bucket and the edge exceeds half the rewiring radius, so a near query scans
@@ -30,7 +30,7 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.kernels import (
+from hapdata.spatial import (
     F64,
     I64,
     Arr,
@@ -133,7 +133,7 @@ class TreeArrays(NamedTuple):
 
 
 class Buckets(NamedTuple):
-    """The tree's bucket grid (:mod:`hapdata.kernels`); its size and edge live in the state."""
+    """The tree's bucket grid (:mod:`hapdata.spatial`); its size and edge live in the state."""
 
     bhead: I64
     bnext: I64

@@ -32,6 +32,7 @@ from typing import Any
 import pandas as pd
 
 from hapdata import __version__
+from hapdata.command_report import Failure
 from hapdata.episode import Episode
 from hapdata.errors import ConfigError, FileError
 from hapdata.eval.catalog import DEMONSTRATION, FEATURE_COUNT_COLUMNS, SUMMARY_METRICS
@@ -44,7 +45,6 @@ from hapdata.executor import ExecutorKind, run_batch
 from hapdata.files import make_folder, write_json, write_text
 from hapdata.mcapio import read_episode, read_result
 from hapdata.progress import ProgressMode
-from hapdata.reports import Failure
 
 log = logging.getLogger(__name__)
 
@@ -159,7 +159,8 @@ def column_order(columns: list[str]) -> list[str]:
 
 @dataclass(frozen=True)
 class EvalReport:
-    """What :func:`evaluate_results` measured and wrote (a :class:`hapdata.reports.Report`)."""
+    """What :func:`evaluate_results` measured and wrote (a
+    :class:`hapdata.command_report.Report`)."""
 
     out_dir: Path
     table: pd.DataFrame

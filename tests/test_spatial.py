@@ -1,4 +1,4 @@
-"""hapdata.kernels: every compiled primitive against its slow reference
+"""hapdata.spatial: every compiled primitive against its slow reference
 (``tests/kernel_reference.py``)."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from hapdata import kernels
+from hapdata import spatial
 from hapdata.grid import PAPER_GRID
 from tests.kernel_reference import (
     distance_reference,
@@ -39,7 +39,7 @@ coord = st.floats(-4.999, 4.999, allow_nan=False)
 
 def _segment(a: tuple[float, float], b: tuple[float, float],
              use_cost: bool) -> tuple[bool, float]:
-    ok, c = kernels.segment(a[0], a[1], b[0], b[1], BLOCKED_U8, COST, use_cost,
+    ok, c = spatial.segment(a[0], a[1], b[0], b[1], BLOCKED_U8, COST, use_cost,
                             G.half_width_m, G.half_height_m, G.resolution_m)
     return bool(ok), float(c)
 
@@ -97,7 +97,7 @@ def test_segment_matches_reference_on_generic_segments() -> None:
 
 
 def test_segment_rejects_leaving_the_grid() -> None:
-    ok, c = kernels.segment(4.9, 0.0, 5.2, 0.0, np.zeros(G.shape, np.uint8), COST, False,
+    ok, c = spatial.segment(4.9, 0.0, 5.2, 0.0, np.zeros(G.shape, np.uint8), COST, False,
                             G.half_width_m, G.half_height_m, G.resolution_m)
     assert not ok
     assert c == math.inf
@@ -106,7 +106,7 @@ def test_segment_rejects_leaving_the_grid() -> None:
 def test_segment_costs_are_the_segments() -> None:
     rng = np.random.default_rng(5)
     xy = np.cumsum(rng.uniform(-0.4, 0.4, (40, 2)), axis=0).clip(-4.9, 4.9)
-    out = kernels.segment_costs(xy, BLOCKED_U8, COST, True, G.half_width_m, G.half_height_m,
+    out = spatial.segment_costs(xy, BLOCKED_U8, COST, True, G.half_width_m, G.half_height_m,
                                 G.resolution_m)
     assert out.shape == (39,)
     for i in range(39):
@@ -126,11 +126,11 @@ def test_walk_as_a_ray_enters_the_first_blocked_cell_where_the_reference_does() 
         reach = rng.uniform(0.1, 8.0)
         ux, uy = math.cos(ang), math.sin(ang)
         b = a + reach * np.array([ux, uy])
-        status, t, _ = kernels.walk((hw + a[0]) / res, (hh - a[1]) / res, (hw + b[0]) / res,
+        status, t, _ = spatial.walk((hw + a[0]) / res, (hh - a[1]) / res, (hw + b[0]) / res,
                                     (hh - b[1]) / res, ux, -uy, res, reach, BLOCKED_U8, COST,
                                     False)
         ref = entry_reference((a[0], a[1]), (b[0], b[1]), BLOCKED, G)
-        if status == kernels.WALK_FREE:
+        if status == spatial.WALK_FREE:
             assert ref == math.inf
         else:
             hits += 1
@@ -154,7 +154,7 @@ def test_distance_transform_matches_brute_force(density: float) -> None:
     rng = np.random.default_rng(int(density * 1000))
     for shape in ((1, 1), (1, 17), (23, 1), (31, 47)):
         mask = rng.random(shape) < density
-        d = kernels.distance_to(mask, 0.05)
+        d = spatial.distance_to(mask, 0.05)
         brute = distance_reference(mask)
         if not mask.any():
             assert np.isinf(d).all()
@@ -162,7 +162,7 @@ def test_distance_transform_matches_brute_force(density: float) -> None:
         np.testing.assert_allclose(d, brute * 0.05, rtol=1e-12)
         assert (d[mask] == 0).all()
         # Squared distances in cells are exact integers.
-        sq = kernels.squared_distance_cells(mask)
+        sq = spatial.squared_distance_cells(mask)
         np.testing.assert_array_equal(sq, np.round(brute ** 2))
 
 
@@ -176,7 +176,7 @@ def test_lattice_nearest_matches_brute_force(n_points: int) -> None:
     col_x = np.linspace(-3.5, 3.5, 23)
     row_y = np.linspace(3.5, -3.5, 37)
     out = np.empty((37, 23))
-    kernels.lattice_nearest(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]),
+    spatial.lattice_nearest(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]),
                             col_x, row_y, out)
     for r, y in enumerate(row_y):
         for c, x in enumerate(col_x):
@@ -202,19 +202,19 @@ class Index:
         nb = math.ceil(10.0 / bsize)
         idx = cls(np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]),
                   np.full(nb * nb, -1, np.int64), np.full(len(xy), -1, np.int64),
-                  np.zeros(kernels.coarse_cells(nb, nb), np.int64), bsize, nb)
-        kernels.bucket_rebuild(len(xy), idx.nx, idx.ny, idx.bhead, idx.bnext, idx.ccount,
+                  np.zeros(spatial.coarse_cells(nb, nb), np.int64), bsize, nb)
+        spatial.bucket_rebuild(len(xy), idx.nx, idx.ny, idx.bhead, idx.bnext, idx.ccount,
                                -5.0, -5.0, bsize, nb, nb)
         return idx
 
     def nearest(self, p: F64) -> int:
-        return int(kernels.bucket_nearest(p[0], p[1], self.nx, self.ny, self.bhead,
+        return int(spatial.bucket_nearest(p[0], p[1], self.nx, self.ny, self.bhead,
                                           self.bnext, self.ccount, -5.0, -5.0, self.bsize,
                                           self.nb, self.nb))
 
     def near(self, p: F64, r: float) -> list[int]:
         out = np.zeros(len(self.nx), np.int64)
-        m = kernels.bucket_near(p[0], p[1], r, self.nx, self.ny, self.bhead, self.bnext,
+        m = spatial.bucket_near(p[0], p[1], r, self.nx, self.ny, self.bhead, self.bnext,
                                 -5.0, -5.0, self.bsize, self.nb, self.nb, out)
         return sorted(int(v) for v in out[:m])
 

@@ -1,4 +1,4 @@
-"""``hapdata.reports``: every stage's report has the one shape (ok, failures, summary_lines).
+"""``hapdata.command_report``: every stage's report has the one shape (ok, failures, summary_lines).
 
 The list below is typed ``list[Report]``, so mypy checks each class against the protocol;
 the test checks what the names mean.
@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pandas as pd
 
+from hapdata.command_report import Failure, Report
 from hapdata.dataset import ExportReport, IndexResult, IndexStats
 from hapdata.eval import EvalReport
 from hapdata.executor import BatchReport, Done, Failed
 from hapdata.ingest.outcome import IngestOutcome, IngestReport
 from hapdata.inspect import InspectReport
 from hapdata.pipeline import Layout, PipelineResult, StepRecord
-from hapdata.reports import Failure, Report
 from hapdata.synth import SynthReport
 from hapdata.synth.generate import EpisodeSummary
 

@@ -1,7 +1,7 @@
 """The check that can fail, small: RTIRL recovers known weights from their own RRT* expert.
 
 30 synthetic learning demonstrations (3 carved out for validation) made by RRT* on w*
-(``hapdata.irl.recovery``), 10 epochs of 5 updates, one 10,000-iteration plan per
+(``hapdata.irl.weights_check``), 10 epochs of 5 updates, one 10,000-iteration plan per
 demonstration; ~40 s of CPU in one process. The benchmark (benchmarks/irl.py) runs the
 full size (250 demonstrations, the authors' 3 plans per demonstration) with RTIRL and RLT.
 """
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from hapdata.irl.recovery import RecoveryOptions, recovery_check
+from hapdata.irl.weights_check import RecoveryOptions, recovery_check
 
 MIN_COSINE = 0.95
 MU_TOLERANCE = 0.10
