@@ -17,9 +17,9 @@ other::
     plan
     train
     dataset | ingest
-    social_model                                       (a learned social cost on disk)
-    raster | mcapio | social | executor | naming       (the ground floor)
-    kernels | metrics | reports | progress | files | references | results
+    model                                              (what a model is; loading it)
+    raster | mcapio | social | executor | naming | manifest | history   (the ground floor)
+    spatial | metrics | command_report | progress | files | references | results
     episode
     scene | grid                                       (the core types)
     config                                             (configurations checked once)
@@ -27,9 +27,9 @@ other::
 
 A stage's modules are its own: other packages import the stage's package (its
 ``__init__``) or one of the few entry modules the contracts name public. torch is imported
-only inside ``train`` and rerun only inside ``inspect``; the others reach them through
-those stages' APIs, lazily (the planner loads a model only when it is given one). See
-``docs/architecture.md``.
+only inside ``model`` and ``train``, and rerun only inside ``inspect``; the others reach them
+lazily (the planner loads a network through ``model`` only when it is given one, never the
+trainer). No module imports another that imports it back. See ``docs/architecture.md``.
 """
 
 from hapdata.episode import SCHEMA_VERSION, Episode, EpisodeMetadata

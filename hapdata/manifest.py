@@ -178,6 +178,32 @@ def _create_exclusive(path: Path, manifest: Manifest) -> bool:
             tmp.unlink()
 
 
+def check_claim(folder: str | os.PathLike[str], kind: FolderKind, *,
+                command: str = "this command") -> Manifest | None:
+    """What :func:`claim_folder` would refuse, checked without writing anything: the
+    folder's manifest when it already is of ``kind`` (None: absent or empty, it would be
+    declared). Call it before making or locking a folder, then claim it under the lock."""
+    if kind not in FOLDER_KINDS:
+        raise ConfigError(f"claim_folder: unknown folder kind {kind!r}")
+    root = Path(folder)
+    if root.exists() and not root.is_dir():
+        raise FileError(root, "exists and is not a folder")
+    existing = read_manifest(root) if root.is_dir() else None
+    if existing is None:
+        others = visible_entries(root) if root.is_dir() else []
+        if others:
+            more = f" and {len(others) - 1} more" if len(others) > 1 else ""
+            raise FileError(root, f"exists, is not empty ({others[0]}{more}) and is not a "
+                                  f"folder hapdata wrote (no {MANIFEST_FILE}); {command} "
+                                  f"writes {KIND_WORDS[kind]}: choose another folder")
+        return None
+    if existing.kind != kind:
+        raise FileError(root, f"is {existing.words}; {command} writes {KIND_WORDS[kind]} and "
+                              f"does not write into a folder of another kind: choose another "
+                              f"folder")
+    return existing
+
+
 def claim_folder(folder: str | os.PathLike[str], kind: FolderKind, *,
                  fields: Mapping[str, Any] | None = None,
                  command: str = "this command") -> Manifest:
@@ -185,33 +211,22 @@ def claim_folder(folder: str | os.PathLike[str], kind: FolderKind, *,
 
     Returns the folder's manifest: a new one, or the existing one when the folder already is
     of this kind (a resumed run, a re-run that adds or replaces results: what to do with its
-    files is the caller's). Refuses, with a :class:`FileError` on one line naming the folder:
-    a folder of another kind (both kinds named), and a non-empty folder without a manifest
-    (files hapdata did not write, or a folder of hapdata 0.1).
+    files is the caller's). Refuses, with a :class:`FileError` on one line naming the folder
+    (:func:`check_claim`): a folder of another kind (both kinds named), and a non-empty
+    folder without a manifest (files hapdata did not write, or a folder of hapdata 0.1).
     """
-    if kind not in FOLDER_KINDS:
-        raise ConfigError(f"claim_folder: unknown folder kind {kind!r}")
-    root = Path(folder)
-    existing = read_manifest(root) if root.is_dir() else None
-    if existing is None:
-        root = make_folder(root)
-        others = visible_entries(root)
-        if others:
-            more = f" and {len(others) - 1} more" if len(others) > 1 else ""
-            raise FileError(root, f"exists, is not empty ({others[0]}{more}) and is not a "
-                                  f"folder hapdata wrote (no {MANIFEST_FILE}); {command} "
-                                  f"writes {KIND_WORDS[kind]}: choose another folder")
-        manifest = Manifest(kind, dict(fields or {}))
-        if _create_exclusive(manifest_path(root), manifest):
-            return manifest
-        existing = read_manifest(root)  # another process claimed it a moment ago
-        if existing is None:  # pragma: no cover - it was made, then removed at once
-            raise FileError(root, "its manifest appeared and vanished; try again")
-    if existing.kind != kind:
-        raise FileError(root, f"is {existing.words}; {command} writes {KIND_WORDS[kind]} and "
-                              f"does not write into a folder of another kind: choose another "
-                              f"folder")
-    return existing
+    existing = check_claim(folder, kind, command=command)
+    if existing is not None:
+        return existing
+    root = make_folder(folder)
+    manifest = Manifest(kind, dict(fields or {}))
+    if _create_exclusive(manifest_path(root), manifest):
+        return manifest
+    # another process claimed it a moment ago: of this kind, or refused
+    claimed = check_claim(root, kind, command=command)
+    if claimed is None:  # pragma: no cover - it was made, then removed at once
+        raise FileError(root, "its manifest appeared and vanished; try again")
+    return claimed
 
 
 def write_manifest(folder: str | os.PathLike[str], manifest: Manifest) -> Path:

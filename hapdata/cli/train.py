@@ -165,7 +165,8 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
     select = {field: "--" + dest.replace("_", "-") for dest, field in SELECT_FIELDS.items()
               if getattr(args, dest) is not None}  # (field names shared with MedirlConfig)
     with named_by_options(select, ("SelectionConfig",)), named_by_options(
-            flags, ("TrainConfig", "ModelConfig", "MedirlConfig")):
+            flags, ("TrainConfig", "DataConfig", "OptimConfig", "RuntimeConfig",
+                    "ParallelConfig", "LogConfig", "ModelConfig", "MedirlConfig")):
         return _build_config(args)
 
 

@@ -48,7 +48,7 @@ import numpy.typing as npt
 from hapdata.dataset.parts import NO_PART, Parts, resolve_parts
 from hapdata.errors import ConfigError, FileError, HapdataError
 from hapdata.executor import ExecutorKind, WorkerPool, run_batch
-from hapdata.files import folder_lock, write_json, write_text
+from hapdata.files import folder_lock, make_folder, write_json, write_text
 from hapdata.history import Row, plot_panels
 from hapdata.irl.config import IRLConfig, check_resume, load_config, save_config
 from hapdata.irl.demos import load_demonstration
@@ -61,7 +61,7 @@ from hapdata.irl.history import (
     WEIGHT_NAMES,
 )
 from hapdata.irl.plans import PlanCounts, PlanSettings, PlanTask, plan_demonstration
-from hapdata.manifest import claim_folder
+from hapdata.manifest import check_claim, claim_folder
 from hapdata.model.social import (
     SocialModel,
     social_model_path,
@@ -281,9 +281,10 @@ def fit(config: IRLConfig, *, resume: bool = False, workers: int | None = None,
     parts, files = resolve_demonstrations(config)
     if resume:
         load_config(config.run_dir)  # a folder that holds no run is refused before it is made
-    run_dir = Path(config.run_dir)
-    claim_folder(run_dir, "irl-run", command="hapdata irl fit")
+    check_claim(config.run_dir, "irl-run", command="hapdata irl fit")
+    run_dir = make_folder(config.run_dir, what="the run folder")
     with folder_lock(run_dir, doing="learning"):
+        claim_folder(run_dir, "irl-run", command="hapdata irl fit")
         config = _prepare(config, resume)
         with WorkerPool(workers, executor=executor, address=address) as pool:
             return _fit(config, parts, files, run_dir, pool, resume=resume, progress=progress,

@@ -168,6 +168,237 @@ def _now() -> float:
 
 
 @numba.njit(cache=True)
+def _sample(uk: F64, search: Search, has_cdf: bool, p_pred: float) -> tuple[float, float]:
+    """The point of one iteration: the goal (``u0 < goal_bias``), a cell drawn from the
+    prediction by inverse CDF (``u1``; ``u2, u3`` place the point in it), or a uniform point
+    of the window (``u2, u3``)."""
+    rows, cols = search.blocked.shape
+    res = search.res
+    if uk[0] < search.goal_bias:
+        return search.goal_x, search.goal_y
+    if uk[0] < p_pred and has_cdf:
+        cell = np.searchsorted(search.cdf, uk[1], side="right")
+        cell = min(cell, rows * cols - 1)
+        row = cell // cols
+        col = cell - row * cols
+        return -search.half_w + (col + uk[2]) * res, search.half_h - (row + uk[3]) * res
+    return (-search.half_w + uk[2] * 2.0 * search.half_w,
+            -search.half_h + uk[3] * 2.0 * search.half_h)
+
+
+@numba.njit(cache=True)
+def _steer(sx: float, sy: float, nn: int, search: Search, tree: TreeArrays
+           ) -> tuple[bool, float, float, float]:
+    """From node ``nn`` towards the sample by at most ``step``: ``(ok, qx, qy, cost)``, ok
+    when the sample is not the node itself and the edge is free."""
+    nx, ny = tree.nx, tree.ny
+    ddx = sx - nx[nn]
+    ddy = sy - ny[nn]
+    d = math.sqrt(ddx * ddx + ddy * ddy)
+    if d == 0.0:
+        return False, 0.0, 0.0, 0.0
+    if d > search.step:
+        qx = nx[nn] + ddx * (search.step / d)
+        qy = ny[nn] + ddy * (search.step / d)
+    else:
+        qx = sx
+        qy = sy
+    ok, c = segment(nx[nn], ny[nn], qx, qy, search.blocked, search.cost, search.use_cost,
+                    search.half_w, search.half_h, search.res)
+    return ok, qx, qy, c
+
+
+@numba.njit(cache=True)
+def _refine_buckets(n_nodes: int, radius: float, search: Search, tree: TreeArrays,  # noqa: PLR0917
+                    buckets: Buckets, ist: I64, fst: F64) -> None:
+    """Halve the buckets as the tree fills them (about one node per bucket) and the radius
+    shrinks (edge down to r/4..r/2, measured best): a query then scans a few small buckets
+    instead of a fixed area that fills up with nodes, and a sparse young tree is not
+    searched through thousands of empty buckets."""
+    bsize = fst[F_BSIZE]
+    nbx, nby = ist[I_NBX], ist[I_NBY]
+    if not (bsize > 0.5 * radius and n_nodes >= nbx * nby
+            and 4 * nbx * nby <= buckets.bhead.shape[0]):
+        return
+    bsize *= 0.5
+    nbx = math.ceil(2.0 * search.half_w / bsize)
+    nby = math.ceil(2.0 * search.half_h / bsize)
+    bucket_rebuild(n_nodes, tree.nx, tree.ny, buckets.bhead, buckets.bnext, buckets.ccount,
+                   -search.half_w, -search.half_h, bsize, nbx, nby)
+    fst[F_BSIZE] = bsize
+    ist[I_NBX] = nbx
+    ist[I_NBY] = nby
+
+
+@numba.njit(cache=True)
+def _choose_parent(qx: float, qy: float, nn: int, c_nn: float, m: int, search: Search,  # noqa: PLR0917
+                   tree: TreeArrays, scratch: Scratch) -> tuple[int, float]:
+    """The cheapest free parent of the new point among the ``m`` near nodes (the nearest
+    one, ``nn``, is always a candidate): ``(parent, cost from the root)``. On a tie the
+    nearest node wins, then the lowest index: a rule that does not depend on the order of
+    the near set. Fills the near set's edge states, costs and lower bounds for the rewiring."""
+    nx, ny, cc = tree.nx, tree.ny, tree.cc
+    near_idx, near_state, near_c, near_lb = (scratch.near_idx, scratch.near_state,
+                                             scratch.near_c, scratch.near_lb)
+    best_p = nn
+    best_c = cc[nn] + c_nn
+    for a in range(m):
+        j = near_idx[a]
+        if j == nn:
+            near_state[a] = _FREE
+            near_c[a] = c_nn
+            continue
+        ddx = qx - nx[j]
+        ddy = qy - ny[j]
+        near_lb[a] = math.sqrt(ddx * ddx + ddy * ddy) * search.lb_per_m
+        near_state[a] = _UNKNOWN
+        # An edge costs at least its lower bound: skip the traversal when even that
+        # loses (float addition is monotone, so the bound never loses wrongly).
+        if cc[j] + near_lb[a] > best_c:
+            continue
+        okj, cj = segment(nx[j], ny[j], qx, qy, search.blocked, search.cost, search.use_cost,
+                          search.half_w, search.half_h, search.res)
+        near_state[a] = _FREE if okj else _BLOCKED
+        near_c[a] = cj
+        if okj:
+            c = cc[j] + cj
+            if c < best_c or (c == best_c and best_p != nn and j < best_p):
+                best_c = c
+                best_p = j
+    return best_p, best_c
+
+
+@numba.njit(cache=True)
+def _add_node(q: int, qx: float, qy: float, p: int, c: float, tree: TreeArrays,  # noqa: PLR0917
+              buckets: Buckets, fst: F64, ist: I64, search: Search) -> None:
+    """Node ``q`` at ``(qx, qy)`` under ``p`` at cost ``c``: the arrays, its parent's child
+    list, the bucket grid, its goal flag."""
+    tree.nx[q] = qx
+    tree.ny[q] = qy
+    tree.parent[q] = p
+    tree.cc[q] = c
+    tree.inc[q] = c - tree.cc[p] if p >= 0 else 0.0
+    tree.first_child[q] = -1
+    tree.prev_sib[q] = -1
+    if p >= 0:
+        tree.next_sib[q] = tree.first_child[p]
+        if tree.first_child[p] >= 0:
+            tree.prev_sib[tree.first_child[p]] = q
+        tree.first_child[p] = q
+    else:
+        tree.next_sib[q] = -1
+    bucket_insert(q, qx, qy, buckets.bhead, buckets.bnext, buckets.ccount, -search.half_w,
+                  -search.half_h, fst[F_BSIZE], ist[I_NBX], ist[I_NBY])
+    ddx = qx - search.goal_x
+    ddy = qy - search.goal_y
+    tree.is_goal[q] = ddx * ddx + ddy * ddy <= search.goal_r * search.goal_r
+
+
+@numba.njit(cache=True)
+def _reparent(j: int, q: int, edge: float, tree: TreeArrays, scratch: Scratch, best: int,  # noqa: PLR0917
+              best_cost: float) -> tuple[int, float]:
+    """Move node ``j`` under ``q`` (edge cost ``edge``) and recompute the costs below it from
+    their parents (no drift from deltas); the best goal node after it (only goal nodes met
+    here can become the best one: all costs only fall)."""
+    parent, cc, inc = tree.parent, tree.cc, tree.inc
+    first_child, next_sib, prev_sib = tree.first_child, tree.next_sib, tree.prev_sib
+    # Detach j from its parent's child list, attach it under q.
+    pj = parent[j]
+    if prev_sib[j] >= 0:
+        next_sib[prev_sib[j]] = next_sib[j]
+    else:
+        first_child[pj] = next_sib[j]
+    if next_sib[j] >= 0:
+        prev_sib[next_sib[j]] = prev_sib[j]
+    parent[j] = q
+    inc[j] = edge
+    cc[j] = cc[q] + edge
+    prev_sib[j] = -1
+    next_sib[j] = first_child[q]
+    if first_child[q] >= 0:
+        prev_sib[first_child[q]] = j
+    first_child[q] = j
+    stack = scratch.stack
+    stack[0] = j
+    top = 1
+    while top > 0:
+        top -= 1
+        v = stack[top]
+        if v != j:
+            cc[v] = cc[parent[v]] + inc[v]
+        if tree.is_goal[v] and (cc[v] < best_cost or (cc[v] == best_cost and v < best)):
+            best = v
+            best_cost = cc[v]
+        ch = first_child[v]
+        while ch >= 0:
+            stack[top] = ch
+            top += 1
+            ch = next_sib[ch]
+    return best, best_cost
+
+
+@numba.njit(cache=True)
+def _rewire(q: int, best_p: int, m: int, search: Search, tree: TreeArrays, scratch: Scratch,  # noqa: PLR0917
+            best: int, best_cost: float) -> tuple[int, float]:
+    """Rewire each near node through the new node ``q`` when that is strictly cheaper; the
+    best goal node after it. Costs only fall during the loop, so a near node whose bound
+    fails now never rewires: keep the others, and visit them in index order (rewiring one can
+    lower another's cost, so the order matters; index order is the reference's)."""
+    nx, ny, cc = tree.nx, tree.ny, tree.cc
+    near_idx, near_state, near_c, near_lb, cand = (scratch.near_idx, scratch.near_state,
+                                                   scratch.near_c, scratch.near_lb,
+                                                   scratch.cand)
+    qx, qy = nx[q], ny[q]
+    mc = 0
+    for a in range(m):
+        j = near_idx[a]
+        if j == best_p or near_state[a] == _BLOCKED:
+            continue
+        if near_state[a] == _FREE:
+            if cc[q] + near_c[a] >= cc[j]:
+                continue
+        elif cc[q] + near_lb[a] >= cc[j]:
+            continue
+        cand[mc] = (j << 31) | a
+        mc += 1
+    cand[:mc].sort()
+    for e in range(mc):
+        j = cand[e] >> 31
+        a = cand[e] & 0x7FFFFFFF
+        if near_state[a] == _UNKNOWN:
+            okj, cj = segment(nx[j], ny[j], qx, qy, search.blocked, search.cost,
+                              search.use_cost, search.half_w, search.half_h, search.res)
+            near_state[a] = _FREE if okj else _BLOCKED
+            near_c[a] = cj
+            if not okj:
+                continue
+        if cc[q] + near_c[a] < cc[j]:
+            best, best_cost = _reparent(j, q, near_c[a], tree, scratch, best, best_cost)
+    return best, best_cost
+
+
+@numba.njit(cache=True)
+def _record_best(it: int, best: int, best_cost: float, search: Search, record: Record,  # noqa: PLR0917
+                 ist: I64, fst: F64) -> None:
+    """Keep the best goal node after iteration ``it``; record an improvement of its cost and
+    the progress that convergence counts."""
+    if best_cost < fst[F_BEST]:
+        ist[I_BEST] = best
+        fst[F_BEST] = best_cost
+        e = ist[I_IMPROVED]
+        record.imp_iter[e] = it + 1
+        record.imp_time[e] = _now() - fst[F_T0]
+        record.imp_cost[e] = best_cost
+        ist[I_IMPROVED] = e + 1
+        if best_cost < fst[F_PROGRESS_COST] * (1.0 - search.conv_tol) or \
+                fst[F_PROGRESS_COST] == math.inf:
+            fst[F_PROGRESS_COST] = best_cost
+            ist[I_LAST_PROGRESS] = it + 1
+    elif best != ist[I_BEST]:
+        ist[I_BEST] = best  # an equally cheap goal node with a lower index
+
+
+@numba.njit(cache=True)
 def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PLR0917
          record: Record, scratch: Scratch, ist: I64, fst: F64) -> int:
     """Run one RRT* iteration per row of ``u`` (uniforms in [0, 1), shape ``(K, 4)``).
@@ -176,62 +407,24 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
     improvement record likewise. A root is placed at the start on the first call.
     Returns :data:`CHUNK_DONE`, :data:`TIME_UP` or :data:`CONVERGED`.
 
-    Per iteration: sample (``u0`` picks goal / prediction / uniform; ``u1`` picks the
-    prediction cell by inverse CDF; ``u2, u3`` place the point), steer from the nearest node
-    by at most ``step``, keep the new node if that edge is free, choose the cheapest free
-    parent among the nodes within ``r = min(r_cap, r_rrt sqrt(log n / n))``, then rewire
-    each near node through the new one when that is strictly cheaper. Edges whose cost
-    bound (``lb_per_m`` x length) already loses are not traversed.
+    Per iteration: sample (:func:`_sample`), steer from the nearest node by at most
+    ``step`` (:func:`_steer`), keep the new node if that edge is free, choose the cheapest
+    free parent among the nodes within ``r = min(r_cap, r_rrt sqrt(log n / n))``
+    (:func:`_choose_parent`), then rewire each near node through the new one when that is
+    strictly cheaper (:func:`_rewire`). Edges whose cost bound (``lb_per_m`` x length)
+    already loses are not traversed. Each step is its own function; numba compiles them
+    into this one (the plan benchmark measures the same speed as one function body).
     """
-    blocked, cost, use_cost, lb_per_m, cdf = (search.blocked, search.cost, search.use_cost,
-                                              search.lb_per_m, search.cdf)
-    half_w, half_h, res = search.half_w, search.half_h, search.res
-    start_x, start_y = search.start_x, search.start_y
-    goal_x, goal_y, goal_r = search.goal_x, search.goal_y, search.goal_r
-    goal_bias, bias, step = search.goal_bias, search.bias, search.step
-    r_rrt, r_cap, max_time_s = search.r_rrt, search.r_cap, search.max_time_s
-    conv_iters, conv_tol = search.conv_iters, search.conv_tol
-    nx, ny, parent, cc, inc = tree.nx, tree.ny, tree.parent, tree.cc, tree.inc
-    first_child, next_sib, prev_sib, is_goal = (tree.first_child, tree.next_sib,
-                                                tree.prev_sib, tree.is_goal)
-    bhead, bnext, ccount = buckets.bhead, buckets.bnext, buckets.ccount
-    imp_iter, imp_time, imp_cost = record.imp_iter, record.imp_time, record.imp_cost
-    near_idx, near_state, near_c, near_lb, cand, stack = (
-        scratch.near_idx, scratch.near_state, scratch.near_c, scratch.near_lb, scratch.cand,
-        scratch.stack)
-
-    x0 = -half_w
-    y0 = -half_h
-    width = 2.0 * half_w
-    height = 2.0 * half_h
-    rows, cols = blocked.shape
-    has_cdf = cdf.shape[0] > 0
-    p_pred = goal_bias + (1.0 - goal_bias) * bias
-    gr2 = goal_r * goal_r
-
-    bsize = fst[F_BSIZE]
-    nbx = ist[I_NBX]
-    nby = ist[I_NBY]
+    has_cdf = search.cdf.shape[0] > 0
+    p_pred = search.goal_bias + (1.0 - search.goal_bias) * search.bias
     if fst[F_T0] < 0.0:
         fst[F_T0] = _now()
-    t0 = fst[F_T0]
-    deadline = t0 + max_time_s if max_time_s > 0.0 else math.inf
+    deadline = fst[F_T0] + search.max_time_s if search.max_time_s > 0.0 else math.inf
 
     if ist[I_NODES] == 0:
-        nx[0] = start_x
-        ny[0] = start_y
-        parent[0] = -1
-        cc[0] = 0.0
-        inc[0] = 0.0
-        first_child[0] = -1
-        next_sib[0] = -1
-        prev_sib[0] = -1
-        bucket_insert(0, start_x, start_y, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+        _add_node(0, search.start_x, search.start_y, -1, 0.0, tree, buckets, fst, ist, search)
         ist[I_NODES] = 1
-        ddx = start_x - goal_x
-        ddy = start_y - goal_y
-        is_goal[0] = ddx * ddx + ddy * ddy <= gr2
-        if is_goal[0]:
+        if tree.is_goal[0]:
             ist[I_GOALS] = 1
             ist[I_BEST] = 0
             fst[F_BEST] = 0.0
@@ -242,192 +435,34 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
         if it % _TIME_CHECK_EVERY == 0 and _now() >= deadline:
             ist[I_ITER] = it
             return TIME_UP
-
-        # --- sample
-        u0 = u[k, 0]
-        if u0 < goal_bias:
-            sx = goal_x
-            sy = goal_y
-        elif u0 < p_pred and has_cdf:
-            cell = np.searchsorted(cdf, u[k, 1], side="right")
-            cell = min(cell, rows * cols - 1)
-            row = cell // cols
-            col = cell - row * cols
-            sx = x0 + (col + u[k, 2]) * res
-            sy = half_h - (row + u[k, 3]) * res
-        else:
-            sx = x0 + u[k, 2] * width
-            sy = y0 + u[k, 3] * height
-
-        # --- extend
+        sx, sy = _sample(u[k], search, has_cdf, p_pred)
         n_nodes = ist[I_NODES]
-        nn = bucket_nearest(sx, sy, nx, ny, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
-        ddx = sx - nx[nn]
-        ddy = sy - ny[nn]
-        d = math.sqrt(ddx * ddx + ddy * ddy)
-        if d == 0.0:
-            continue
-        if d > step:
-            qx = nx[nn] + ddx * (step / d)
-            qy = ny[nn] + ddy * (step / d)
-        else:
-            qx = sx
-            qy = sy
-        ok, c_nn = segment(nx[nn], ny[nn], qx, qy, blocked, cost, use_cost, half_w,
-                           half_h, res)
+        nn = bucket_nearest(sx, sy, tree.nx, tree.ny, buckets.bhead, buckets.bnext,
+                            buckets.ccount, -search.half_w, -search.half_h, fst[F_BSIZE],
+                            ist[I_NBX], ist[I_NBY])
+        ok, qx, qy, c_nn = _steer(sx, sy, nn, search, tree)
         if not ok:
             continue
-
-        # --- choose parent among the near nodes (the nearest one is always a candidate)
         card = float(n_nodes + 1)
-        radius = min(r_cap, r_rrt * math.sqrt(math.log(card) / card))
-        if bsize > 0.5 * radius and n_nodes >= nbx * nby and \
-                4 * nbx * nby <= bhead.shape[0]:
-            # Halve the buckets as the tree fills them (about one node per bucket) and the
-            # radius shrinks (edge down to r/4..r/2, measured best): a query then scans a
-            # few small buckets instead of a fixed area that fills up with nodes, and a
-            # sparse young tree is not searched through thousands of empty buckets.
-            bsize *= 0.5
-            nbx = math.ceil(width / bsize)
-            nby = math.ceil(height / bsize)
-            bucket_rebuild(n_nodes, nx, ny, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
-            fst[F_BSIZE] = bsize
-            ist[I_NBX] = nbx
-            ist[I_NBY] = nby
-        m = bucket_near(qx, qy, radius, nx, ny, bhead, bnext, x0, y0, bsize, nbx, nby, near_idx)
-        # The winner is the cheapest candidate; on a tie the nearest node, then the lowest
-        # index: a rule that does not depend on the order of the near set.
-        best_p = nn
-        best_c = cc[nn] + c_nn
-        for a in range(m):
-            j = near_idx[a]
-            if j == nn:
-                near_state[a] = _FREE
-                near_c[a] = c_nn
-                continue
-            ddx = qx - nx[j]
-            ddy = qy - ny[j]
-            near_lb[a] = math.sqrt(ddx * ddx + ddy * ddy) * lb_per_m
-            near_state[a] = _UNKNOWN
-            # An edge costs at least its lower bound: skip the traversal when even that
-            # loses (float addition is monotone, so the bound never loses wrongly).
-            if cc[j] + near_lb[a] > best_c:
-                continue
-            okj, cj = segment(nx[j], ny[j], qx, qy, blocked, cost, use_cost, half_w,
-                              half_h, res)
-            near_state[a] = _FREE if okj else _BLOCKED
-            near_c[a] = cj
-            if okj:
-                c = cc[j] + cj
-                if c < best_c or (c == best_c and best_p != nn and j < best_p):
-                    best_c = c
-                    best_p = j
-
-        # --- add the node
+        radius = min(search.r_cap, search.r_rrt * math.sqrt(math.log(card) / card))
+        _refine_buckets(n_nodes, radius, search, tree, buckets, ist, fst)
+        m = bucket_near(qx, qy, radius, tree.nx, tree.ny, buckets.bhead, buckets.bnext,
+                        -search.half_w, -search.half_h, fst[F_BSIZE], ist[I_NBX], ist[I_NBY],
+                        scratch.near_idx)
+        best_p, best_c = _choose_parent(qx, qy, nn, c_nn, m, search, tree, scratch)
         q = n_nodes
-        nx[q] = qx
-        ny[q] = qy
-        parent[q] = best_p
-        cc[q] = best_c
-        inc[q] = best_c - cc[best_p]
-        first_child[q] = -1
-        prev_sib[q] = -1
-        next_sib[q] = first_child[best_p]
-        if first_child[best_p] >= 0:
-            prev_sib[first_child[best_p]] = q
-        first_child[best_p] = q
-        bucket_insert(q, qx, qy, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+        _add_node(q, qx, qy, best_p, best_c, tree, buckets, fst, ist, search)
         ist[I_NODES] = n_nodes + 1
         best = ist[I_BEST]
         best_cost = fst[F_BEST]
-        ddx = qx - goal_x
-        ddy = qy - goal_y
-        is_goal[q] = ddx * ddx + ddy * ddy <= gr2
-        if is_goal[q]:
+        if tree.is_goal[q]:
             ist[I_GOALS] += 1
-            if cc[q] < best_cost:
+            if tree.cc[q] < best_cost:
                 best = q
-                best_cost = cc[q]
-
-        # --- rewire. Costs only fall during the loop, so a near node whose bound fails
-        # now never rewires: keep the others, and visit them in index order (rewiring one
-        # can lower another's cost, so the order matters; index order is the reference's).
-        mc = 0
-        for a in range(m):
-            j = near_idx[a]
-            if j == best_p or near_state[a] == _BLOCKED:
-                continue
-            if near_state[a] == _FREE:
-                if cc[q] + near_c[a] >= cc[j]:
-                    continue
-            elif cc[q] + near_lb[a] >= cc[j]:
-                continue
-            cand[mc] = (j << 31) | a
-            mc += 1
-        cand[:mc].sort()
-        for e in range(mc):
-            j = cand[e] >> 31
-            a = cand[e] & 0x7FFFFFFF
-            if near_state[a] == _UNKNOWN:
-                okj, cj = segment(nx[j], ny[j], qx, qy, blocked, cost, use_cost, half_w,
-                                  half_h, res)
-                near_state[a] = _FREE if okj else _BLOCKED
-                near_c[a] = cj
-                if not okj:
-                    continue
-            new_c = cc[q] + near_c[a]
-            if new_c < cc[j]:
-                # Detach j from its parent's child list, attach it under q.
-                pj = parent[j]
-                if prev_sib[j] >= 0:
-                    next_sib[prev_sib[j]] = next_sib[j]
-                else:
-                    first_child[pj] = next_sib[j]
-                if next_sib[j] >= 0:
-                    prev_sib[next_sib[j]] = prev_sib[j]
-                parent[j] = q
-                inc[j] = near_c[a]
-                cc[j] = new_c
-                prev_sib[j] = -1
-                next_sib[j] = first_child[q]
-                if first_child[q] >= 0:
-                    prev_sib[first_child[q]] = j
-                first_child[q] = j
-                # Recompute the costs below j from their parents (no drift from deltas);
-                # only goal nodes met here can become the best one (all costs only fall).
-                stack[0] = j
-                top = 1
-                while top > 0:
-                    top -= 1
-                    v = stack[top]
-                    if v != j:
-                        cc[v] = cc[parent[v]] + inc[v]
-                    if is_goal[v] and (cc[v] < best_cost or (cc[v] == best_cost and v < best)):
-                        best = v
-                        best_cost = cc[v]
-                    ch = first_child[v]
-                    while ch >= 0:
-                        stack[top] = ch
-                        top += 1
-                        ch = next_sib[ch]
-
-        # --- best goal node
-        if best_cost < fst[F_BEST]:
-            ist[I_BEST] = best
-            fst[F_BEST] = best_cost
-            e = ist[I_IMPROVED]
-            imp_iter[e] = it + 1
-            imp_time[e] = _now() - t0
-            imp_cost[e] = best_cost
-            ist[I_IMPROVED] = e + 1
-            if best_cost < fst[F_PROGRESS_COST] * (1.0 - conv_tol) or \
-                    fst[F_PROGRESS_COST] == math.inf:
-                fst[F_PROGRESS_COST] = best_cost
-                ist[I_LAST_PROGRESS] = it + 1
-        elif best != ist[I_BEST]:
-            ist[I_BEST] = best  # an equally cheap goal node with a lower index
-
-        if conv_iters > 0 and ist[I_BEST] >= 0 and \
-                it + 1 - ist[I_LAST_PROGRESS] >= conv_iters:
+                best_cost = tree.cc[q]
+        best, best_cost = _rewire(q, best_p, m, search, tree, scratch, best, best_cost)
+        _record_best(it, best, best_cost, search, record, ist, fst)
+        if search.conv_iters > 0 and ist[I_BEST] >= 0 and \
+                it + 1 - ist[I_LAST_PROGRESS] >= search.conv_iters:
             return CONVERGED
     return CHUNK_DONE

@@ -33,9 +33,9 @@ from pathlib import Path
 from typing import Any
 
 from hapdata.errors import ConfigError
-from hapdata.files import folder_lock
+from hapdata.files import folder_lock, make_folder
 from hapdata.history import Row, plot_panels
-from hapdata.manifest import FolderKind, claim_folder
+from hapdata.manifest import FolderKind, check_claim, claim_folder
 from hapdata.model.checkpoint import Checkpoint, load_resume_point
 from hapdata.model.record import checkpoint_paths
 from hapdata.train.config import (
@@ -104,9 +104,10 @@ def run_folder_lock(run_dir: str | os.PathLike[str], kind: FolderKind = "fcn-run
     before anything is written), and hold its lock while the block runs: a second process
     that trains, resumes or evaluates into the same folder is refused at once
     (:func:`hapdata.files.folder_lock`), rather than mixing its files with this one's."""
-    folder = Path(run_dir)
-    claim_folder(folder, kind, command="hapdata train")
+    check_claim(run_dir, kind, command="hapdata train")  # (refused before anything is made)
+    folder = make_folder(run_dir, what="the run folder")
     with folder_lock(folder, doing="training"):
+        claim_folder(folder, kind, command="hapdata train")
         yield folder
 
 

@@ -25,6 +25,7 @@ def test_ensemble_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert main(["ensemble", str(tmp_path / "nope"), "pretrained:synthetic-paper",
                  "-o", str(tmp_path / "bad")]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"hapdata ensemble: error: {tmp_path / 'nope' / 'best.json'}: "
-                   f"no such checkpoint file"]
+    assert len(err) == 1
+    assert err[0].startswith(f"hapdata ensemble: error: {tmp_path / 'nope'}: no such file or "
+                             f"folder (an ensemble member: expected a model")
     assert not (tmp_path / "bad").exists()

@@ -100,7 +100,7 @@ def test_sigterm_stops_a_batch_like_ctrl_c(long_plans: tuple[list[str], Path]) -
     assert "hapdata plan: stopped by SIGTERM" in err
     assert "Traceback" not in err
     wait_for(lambda: not alive(below), 15, "every worker ends")
-    assert sorted(p.name for p in out.iterdir()) == ["plan.json"]  # nothing partial
+    assert sorted(p.name for p in out.iterdir()) == ["hapdata.json", "plan.json"]  # all whole
 
 
 def test_a_killed_parent_leaves_no_process_behind(long_plans: tuple[list[str], Path]) -> None:
@@ -116,7 +116,7 @@ def test_a_killed_parent_leaves_no_process_behind(long_plans: tuple[list[str], P
     again = [a for a in argv if a not in ("60", "--time", "2", "--workers")]
     hapdata_process(*again, "--iterations", "5", "--workers", "1", timeout_s=240).ok()
     assert sorted(p.name for p in out.iterdir()) == ["a.mcap", "b.mcap", "c.mcap",
-                                                     "plan.json"]
+                                                     "hapdata.json", "plan.json"]
 
 
 def test_two_ingests_into_one_folder_at_once(tmp_path: Path) -> None:

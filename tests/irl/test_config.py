@@ -10,6 +10,7 @@ import pytest
 from hapdata.errors import ConfigError, FileError
 from hapdata.irl import IRLConfig, load_config
 from hapdata.irl.config import check_resume, save_config
+from hapdata.manifest import claim_folder
 
 
 def _config(**fields: object) -> IRLConfig:
@@ -43,10 +44,14 @@ def test_bad_values_are_config_errors(fields: dict[str, object], match: str) -> 
 def test_the_config_round_trips(tmp_path: Path) -> None:
     config = dataclasses.replace(_config(method="rlt", alpha=0.3, seed=4),
                                  run_dir=str(tmp_path))
+    claim_folder(tmp_path, "irl-run")
     save_config(config, tmp_path)
     assert load_config(tmp_path) == config
-    with pytest.raises(FileError, match="no run config here"):
+    with pytest.raises(FileError, match=r"nothing: no such folder \(expected an IRL run"):
         load_config(tmp_path / "nothing")
+    claim_folder(tmp_path / "fcn", "fcn-run")
+    with pytest.raises(FileError, match=r"is an FCN training run \(hapdata train\), not an IRL"):
+        load_config(tmp_path / "fcn")
     (tmp_path / "config.json").write_text('{"format": "hapdata.train-config"}')
     with pytest.raises(FileError, match="not a hapdata irl run config"):
         load_config(tmp_path)

@@ -117,7 +117,7 @@ def test_a_resumed_run_ends_as_an_uninterrupted_one(dataset: Path, serial: IRLRe
 
 
 def test_resuming_a_folder_without_a_run_leaves_nothing(dataset: Path, tmp_path: Path) -> None:
-    with pytest.raises(FileError, match="no run config here"):
+    with pytest.raises(FileError, match=r"none: no such folder \(expected an IRL run"):
         fit(small_config(dataset, tmp_path / "none"), resume=True, progress="never")
     assert not (tmp_path / "none").exists()
 

@@ -82,7 +82,8 @@ def test_existing_run_and_resume_mismatch_refused(tiny_dataset: Path, tmp_path: 
     train(cfg, progress="never")
     with pytest.raises(ConfigError, match="already holds a run"):
         train(cfg, progress="never")
-    with pytest.raises(ConfigError, match="--resume: lr"):
+    with pytest.raises(ConfigError,
+                       match=r"--resume: optim\.lr was 0\.001 in the saved run, now 0\.1"):
         train(cfg.with_fields(lr=0.1), resume=True, progress="never")
 
 
@@ -124,8 +125,14 @@ def test_bf16_autocast_on_cpu(tiny_dataset: Path, tmp_path: Path) -> None:
 def test_rerun_recording(tiny_dataset: Path, tmp_path: Path) -> None:
     pytest.importorskip("rerun")
     rrd = tmp_path / "run.rrd"
-    train(config(tiny_dataset, tmp_path / "run", epochs=1, test_part="-", rerun=str(rrd)),
-          progress="never")
+    cfg = config(tiny_dataset, tmp_path / "run", epochs=1, test_part="-", rerun=str(rrd))
+    with pytest.raises(ConfigError, match="pass the epoch log that writes it"):
+        train(cfg, progress="never")  # (train does not import the viewer's layer)
+    assert not rrd.exists()
+
+    from hapdata.inspect.training_log import RerunLog
+
+    train(cfg, progress="never", epoch_log=lambda: RerunLog(rrd, "run"))
     assert rrd.stat().st_size > 1000
     assert rrd.read_bytes()[:3] == b"RRF"
 
@@ -153,7 +160,7 @@ def test_init_from_another_network_is_refused(trained_run: Path, tiny_dataset: P
 
 
 def test_a_bad_init_from_leaves_no_run_folder(tiny_dataset: Path, tmp_path: Path) -> None:
-    with pytest.raises(HapdataError, match=r"none/best\.json: no such checkpoint"):
+    with pytest.raises(HapdataError, match=r"none: no such file or folder \(--init-from: "):
         train(config(tiny_dataset, tmp_path / "r", init_from=str(tmp_path / "none")),
               progress="never")
     assert not (tmp_path / "r").exists()

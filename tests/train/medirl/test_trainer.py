@@ -135,12 +135,11 @@ def test_learning_rate_follows_a_half_cosine_to_its_final_share() -> None:
 
 def test_weight_decay_switches_to_adamw() -> None:
     model = build_model(ModelConfig(head="cost"))
-    base = {"dataset_dir": "d", "split": "s", "run_dir": "r", "objective": "medirl",
-            "model": ModelConfig(head="cost"), "lr": 1e-3}
-    plain = make_optimizer(model, TrainConfig(**base))  # type: ignore[arg-type]
+    base = TrainConfig.build(dataset_dir="d", split="s", run_dir="r", objective="medirl",
+                             model=ModelConfig(head="cost"), lr=1e-3)
+    plain = make_optimizer(model, base)
     assert type(plain) is torch.optim.Adam
-    decayed = make_optimizer(model, TrainConfig(
-        **base, medirl=MedirlConfig(weight_decay=1e-2)))  # type: ignore[arg-type]
+    decayed = make_optimizer(model, base.with_fields(medirl=MedirlConfig(weight_decay=1e-2)))
     assert type(decayed) is torch.optim.AdamW
     assert decayed.param_groups[0]["weight_decay"] == 1e-2
     with pytest.raises(ConfigError, match="weight_decay"):
