@@ -49,6 +49,7 @@ FolderKind = Literal["fcn-run", "medirl-run", "irl-run", "ensemble", "plan", "ev
                      "export-hf", "export-lerobot", "export-images", "reproduce", "demo"]
 """The kinds of folder hapdata writes."""
 FOLDER_KINDS: tuple[str, ...] = get_args(FolderKind)
+"""The kinds of :data:`FolderKind`, in order."""
 
 KIND_WORDS: dict[str, str] = {
     "fcn-run": "an FCN training run (hapdata train)",
@@ -71,7 +72,7 @@ class Manifest:
     """A folder's manifest, read back."""
 
     kind: str
-    """One of :data:`FOLDER_KINDS`."""
+    """One of :data:`hapdata.manifest.FOLDER_KINDS`."""
     fields: Mapping[str, Any] = field(default_factory=dict)
     """The kind's own declarations (an ensemble's ``members_kind``...)."""
     hapdata_version: str = __version__

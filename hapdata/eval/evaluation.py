@@ -42,7 +42,8 @@ from hapdata.eval.measure import DEFAULT_OPTIONS, MeasureOptions, measure_result
 from hapdata.eval.plots import bar_figure, cdf_figure, save_figure
 from hapdata.eval.summary import paired, summarize
 from hapdata.executor import ExecutorKind, run_batch
-from hapdata.files import make_folder, write_json, write_text
+from hapdata.files import write_json, write_text
+from hapdata.manifest import claim_folder
 from hapdata.mcapio import read_episode, read_result
 from hapdata.progress import ProgressMode
 
@@ -268,7 +269,7 @@ def write_report(table: pd.DataFrame, summary: pd.DataFrame, pairs: pd.DataFrame
     """Write the tables, figures and ``summary.md``; return the paths (``summary.md``
     first)."""
     out = options.out_dir
-    make_folder(out, what="the report folder")
+    claim_folder(out, "eval", command="hapdata eval")
     base = options.baseline
     files = [write_csv(out / "metrics.csv", table), write_csv(out / "summary.csv", summary)]
     if pairs is not None:

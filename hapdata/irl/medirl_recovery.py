@@ -64,7 +64,8 @@ class MedirlCheckOptions:
     """Plans per held-out demonstration and cost."""
     robot_radius_m: float = 0.20
     head: Literal["cost", "logcost"] = "cost"
-    """The network's cost head (``cost`` or ``logcost``, :class:`~hapdata.train.ModelConfig`)."""
+    """The network's cost head (``cost`` or ``logcost``,
+    :class:`~hapdata.model.config.ModelConfig`)."""
     train: dict[str, Any] = field(default_factory=dict)
     """Overrides of :class:`~hapdata.train.TrainConfig` fields (epochs, batch_size, lr, ...)."""
     medirl: dict[str, Any] = field(default_factory=dict)

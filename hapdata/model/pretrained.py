@@ -3,10 +3,10 @@
 A shipped model is an FCN run folder's manifest and best checkpoint (``hapdata.json``,
 ``best.json``, ``best.safetensors``) and a ``MODEL_CARD.md`` (the data, the command that made
 them, their scores, the licence) under ``hapdata/model/weights/<name>/``
-(:mod:`hapdata.model.ship` packages one). Wherever a model is read (:func:`hapdata.model.
-reference.resolve_model`: ``plan --model``, ``train --init-from``, ``ensemble``, ``info``...)
-``pretrained:<name>`` stands for that folder, so fine-tuning from the project's own
-pretraining costs a user nothing. Torch-free.
+(:mod:`hapdata.model.ship` packages one). Wherever a model is read
+(:func:`hapdata.model.reference.resolve_model`: ``plan --model``, ``train --init-from``,
+``ensemble``, ``info``...) ``pretrained:<name>`` stands for that folder, so fine-tuning from
+the project's own pretraining costs a user nothing. Torch-free.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The authors' published Keras networks (``.h5``) read as hapdata checkpoints.
 
 Pérez-Higueras, Caballero and Merino published their trained MSFCN8 models as Keras 2 HDF5
-files (robotics-upo/upo_fcn_learning, ``scripts/TrainedNets/``). :func:`load_published`
+files (robotics-upo/upo_fcn_learning, ``scripts/TrainedNets/``). :func:`read_published`
 turns one into a :class:`~hapdata.model.checkpoint.Checkpoint`, so a published model runs
 wherever a run's checkpoint does (``load_model``, ``plan --model``, ``train --init-from``,
 ``train --evaluate-only``), without Keras or Theano. It needs ``h5py`` (the ``published``

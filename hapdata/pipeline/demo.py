@@ -31,6 +31,7 @@ from typing import Any
 
 from hapdata.errors import ConfigError
 from hapdata.files import walk_mcap, write_json
+from hapdata.manifest import claim_folder
 from hapdata.pipeline.data import index_step
 from hapdata.pipeline.eval_step import eval_step
 from hapdata.pipeline.experiment import run_set
@@ -142,7 +143,7 @@ def run_demo(out: str | os.PathLike[str], *, size: str | None = None, seed: int 
     run = RunOptions(epochs=preset.epochs, iterations=preset.iterations, time_s=0.0,
                      seed=seed, workers=1, progress=progress)
     steps = Steps(layout.steps, say=say)
-    layout.root.mkdir(parents=True, exist_ok=True)
+    claim_folder(layout.root, "demo", command="hapdata demo")
     write_json(layout.root / "demo.json", {"pipeline": "demo", "size": name,
                                            "preset": asdict(preset), "seed": seed,
                                            "run": asdict(run)})

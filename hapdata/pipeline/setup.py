@@ -235,6 +235,19 @@ def part_files(dataset_dir: Path, split: str, part: str) -> list[Path]:
     return [dataset_dir / files[e] for e in sorted(ids)]
 
 
+def check_models(options: RunOptions) -> None:
+    """Refuse, before the first step, a model option that does not name a model of the kind
+    it needs: the FCN's ``init_from`` (a path prediction) and medirl's ``medirl_init_from``
+    (a path prediction or a cost map). Torch-free (:mod:`hapdata.model.reference`)."""
+    from hapdata.model.reference import resolve_model
+
+    if options.init_from:
+        resolve_model(options.init_from, kinds=("path-prediction",), what="--init-from")
+    if options.medirl_init_from:
+        resolve_model(options.medirl_init_from, kinds=("path-prediction", "cost-map"),
+                      what="--medirl-init-from")
+
+
 def init_digest(spec: str) -> str:
     """The identity of the weights a training starts from: its weights' SHA-256, as the
     model reference gives it (a run's checkpoint tensors, a published file)."""

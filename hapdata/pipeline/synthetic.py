@@ -18,12 +18,13 @@ from typing import Any
 from hapdata.config import check_fields
 from hapdata.errors import ConfigError, ConfigFieldError
 from hapdata.files import write_json
+from hapdata.manifest import claim_folder
 from hapdata.pipeline.data import default_recipe, file_digest, index_step
 from hapdata.pipeline.eval_step import eval_step
 from hapdata.pipeline.experiment import run_set
 from hapdata.pipeline.medirl import MEDIRL_APPROACH
 from hapdata.pipeline.outcome import PipelineResult
-from hapdata.pipeline.setup import PAPER_APPROACHES, Layout, RunOptions
+from hapdata.pipeline.setup import PAPER_APPROACHES, Layout, RunOptions, check_models
 from hapdata.pipeline.steps import Steps
 
 RECIPE = "synthetic_paper.toml"
@@ -72,8 +73,9 @@ def reproduce_synthetic(options: SyntheticOptions, *,
     if not recipe.split_name:
         raise ConfigError(f"{recipe_path}: the recipe has no [split]; reproduce needs one")
     config = with_overrides(recipe.config, expert=options.expert)
+    check_models(run)  # every model option, before the first step
     steps = Steps(layout.steps, say=say)
-    layout.root.mkdir(parents=True, exist_ok=True)
+    claim_folder(layout.root, "reproduce", command="hapdata reproduce")
     write_json(layout.root / "reproduce.json", options.to_dict())
 
     def synth() -> dict[str, Any]:

@@ -27,6 +27,7 @@ from typing import Any
 from hapdata.config import check_fields
 from hapdata.errors import ConfigError, ConfigFieldError
 from hapdata.files import write_json
+from hapdata.manifest import claim_folder
 from hapdata.pipeline.data import default_recipe, index_step, recipe_split_step
 from hapdata.pipeline.eval_step import eval_step
 from hapdata.pipeline.experiment import run_set
@@ -41,6 +42,7 @@ from hapdata.pipeline.setup import (
     REAL_TRAINING,
     Layout,
     RunOptions,
+    check_models,
 )
 from hapdata.pipeline.steps import Steps
 
@@ -128,8 +130,15 @@ def reproduce_upo_real(options: UpoRealOptions, *,
     layout = Layout(options.out)
     run = options.run
     recipe = default_recipe(RECIPE, options.recipe)
+    check_models(run)  # every model option, before the first step
+    for name in options.sets:
+        published = published_model(options.published, name)
+        if published is not None:
+            from hapdata.model.reference import resolve_model
+
+            resolve_model(published, kinds=("path-prediction",), what="--published")
     steps = Steps(layout.steps, say=say)
-    layout.root.mkdir(parents=True, exist_ok=True)
+    claim_folder(layout.root, "reproduce", command="hapdata reproduce")
     write_json(layout.root / "reproduce.json", options.to_dict())
 
     def ingest() -> dict[str, Any]:

@@ -407,11 +407,11 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
     improvement record likewise. A root is placed at the start on the first call.
     Returns :data:`CHUNK_DONE`, :data:`TIME_UP` or :data:`CONVERGED`.
 
-    Per iteration: sample (:func:`_sample`), steer from the nearest node by at most
-    ``step`` (:func:`_steer`), keep the new node if that edge is free, choose the cheapest
+    Per iteration: sample (``_sample``), steer from the nearest node by at most
+    ``step`` (``_steer``), keep the new node if that edge is free, choose the cheapest
     free parent among the nodes within ``r = min(r_cap, r_rrt sqrt(log n / n))``
-    (:func:`_choose_parent`), then rewire each near node through the new one when that is
-    strictly cheaper (:func:`_rewire`). Edges whose cost bound (``lb_per_m`` x length)
+    (``_choose_parent``), then rewire each near node through the new one when that is
+    strictly cheaper (``_rewire``). Edges whose cost bound (``lb_per_m`` x length)
     already loses are not traversed. Each step is its own function; numba compiles them
     into this one (the plan benchmark measures the same speed as one function body).
     """

@@ -3,20 +3,15 @@
 :class:`TrainConfig` is everything ``hapdata train`` was asked to do, grouped by what each
 part is for, so that each helper takes only its part:
 
-==================  =====================  ==============================================
-field               class                  what it holds
-==================  =====================  ==============================================
-``data``            :class:`DataConfig`    the episodes, the split and its parts, the
-                                           grid store, the training-time symmetries
-``optim``           :class:`OptimConfig`   epochs, batches, learning rate, loss, patience,
-                                           the seed
-``runtime``         :class:`RuntimeConfig` the device, precision, memory format, threads
-``parallel``        :class:`ParallelConfig` data-parallel ranks and their data order
-``selection``       :class:`SelectionConfig` which epoch is ``best`` (loss, or μ through
-                                           the planner)
-``logging``         :class:`LogConfig`     a Rerun recording of the run
-``medirl``          :class:`MedirlConfig`  the planner in the loop of the medirl objective
-==================  =====================  ==============================================
+- ``data`` (:class:`DataConfig`): the episodes, the split and its parts, the grid store,
+  the training-time symmetries;
+- ``optim`` (:class:`OptimConfig`): epochs, batches, learning rate, loss, patience, the seed;
+- ``runtime`` (:class:`RuntimeConfig`): the device, precision, memory format, threads;
+- ``parallel`` (:class:`ParallelConfig`): data-parallel ranks and their data order;
+- ``selection`` (:class:`SelectionConfig`): which epoch is ``best`` (loss, or μ through the
+  planner);
+- ``logging`` (:class:`LogConfig`): a Rerun recording of the run;
+- ``medirl`` (:class:`MedirlConfig`): the planner in the loop of the medirl objective;
 
 and, at the top, what the run is: its folder, its ``objective``, the network (``model``, a
 :class:`~hapdata.model.config.ModelConfig`) and its input ``encoding``, the weights it starts
@@ -79,8 +74,9 @@ SCALES = ("raw", "max")
 """``hapdata.plan.PREDICTION_SCALES`` (the plan stage is above train: named again here)."""
 
 
-class _Part:
-    """``to_dict`` / ``from_dict`` of a concern's dataclass."""
+class ConfigPart:
+    """What every concern's dataclass shares: checked when built, ``to_dict`` /
+    ``from_dict``."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -95,7 +91,7 @@ class _Part:
 
 
 @dataclass(frozen=True)
-class DataConfig(_Part):
+class DataConfig(ConfigPart):
     """What the run learns from, and how the grids reach the network."""
 
     dataset_dir: str
@@ -130,7 +126,7 @@ class DataConfig(_Part):
 
 
 @dataclass(frozen=True)
-class OptimConfig(_Part):
+class OptimConfig(ConfigPart):
     """How the weights are fitted."""
 
     epochs: PositiveInt = 80
@@ -151,7 +147,7 @@ class OptimConfig(_Part):
 
 
 @dataclass(frozen=True)
-class RuntimeConfig(_Part):
+class RuntimeConfig(ConfigPart):
     """Where and how the run computes (:mod:`hapdata.model.runtime`)."""
 
     device: DeviceChoice = "auto"
@@ -168,7 +164,7 @@ class RuntimeConfig(_Part):
 
 
 @dataclass(frozen=True)
-class ParallelConfig(_Part):
+class ParallelConfig(ConfigPart):
     """Data-parallel training on this machine (docs/distributed-training.md)."""
 
     nproc: PositiveInt = 1
@@ -181,7 +177,7 @@ class ParallelConfig(_Part):
 
 
 @dataclass(frozen=True)
-class SelectionConfig(_Part):
+class SelectionConfig(ConfigPart):
     """How a run picks its ``best`` checkpoint. The planner settings matter only with ``by =
     'mu'``; they should be those the model will be planned with (defaults: ``hapdata
     plan``'s, but an iteration budget, so that validation is reproducible;
@@ -203,7 +199,7 @@ class SelectionConfig(_Part):
 
 
 @dataclass(frozen=True)
-class LogConfig(_Part):
+class LogConfig(ConfigPart):
     """What the run logs besides its own files."""
 
     rerun: str = ""
@@ -213,7 +209,7 @@ class LogConfig(_Part):
 
 
 @dataclass(frozen=True)
-class MedirlConfig(_Part):
+class MedirlConfig(ConfigPart):
     """How the planner in the loop of the medirl objective plans (the network is
     ``TrainConfig.model``, with a cost head; docs/medirl.md says why the defaults are what
     they are)."""
@@ -247,7 +243,7 @@ class MedirlConfig(_Part):
     :func:`hapdata.train.medirl.trainer.surrogate_loss` says what each does)."""
 
 
-GROUPS: dict[str, type[_Part]] = {
+GROUPS: dict[str, type[ConfigPart]] = {
     "data": DataConfig, "optim": OptimConfig, "runtime": RuntimeConfig,
     "parallel": ParallelConfig, "selection": SelectionConfig, "logging": LogConfig,
     "medirl": MedirlConfig,

@@ -31,7 +31,7 @@ from torch import nn
 
 from hapdata.errors import ConfigError, TrainingDivergedError
 from hapdata.executor import default_workers
-from hapdata.model.checkpoint import load_checkpoint, save_checkpoint
+from hapdata.model.checkpoint import load_checkpoint, load_resume_point, save_checkpoint
 from hapdata.model.cpu import configure_process
 from hapdata.model.encoding import GridEncoder, encoding_channels
 from hapdata.model.loading import load_weights
@@ -258,6 +258,9 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
     initial = _initial_weights(config) if config.init_from and fresh else None
     if resume:
         load_config(config.run_dir)
+        if holds_checkpoints(Path(config.run_dir)):
+            # (here, once, before ranks start: a damaged run is one line, not one per rank)
+            load_resume_point(config.run_dir)
     job = _RankJob(config, parts, files, resume, progress, initial is not None)
     if env_world is not None and torchrun:
         return _torchrun_rank(job, env_world, on_epoch)

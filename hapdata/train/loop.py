@@ -32,11 +32,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hapdata.errors import ConfigError
+from hapdata.errors import CheckpointError, ConfigError
 from hapdata.files import folder_lock, make_folder
 from hapdata.history import Row, plot_panels
 from hapdata.manifest import FolderKind, check_claim, claim_folder
-from hapdata.model.checkpoint import Checkpoint, load_resume_point
+from hapdata.model.checkpoint import Checkpoint, load_checkpoint, load_resume_point
 from hapdata.model.record import checkpoint_paths
 from hapdata.train.config import (
     PATH_FIELDS,
@@ -99,10 +99,11 @@ def check_resume(saved: TrainConfig, asked: TrainConfig) -> TrainConfig:
 @contextlib.contextmanager
 def run_folder_lock(run_dir: str | os.PathLike[str], kind: FolderKind = "fcn-run"
                     ) -> Iterator[Path]:
-    """Create the run folder if needed, declared ``kind`` (:func:`hapdata.manifest.
-    claim_folder`: a folder of another kind, or of files hapdata did not write, is refused
-    before anything is written), and hold its lock while the block runs: a second process
-    that trains, resumes or evaluates into the same folder is refused at once
+    """Create the run folder if needed, declared ``kind``
+    (:func:`hapdata.manifest.claim_folder`: a folder of another kind, or of files hapdata did
+    not write, is refused before anything is written), and hold its lock while the block
+    runs: a second process that trains, resumes or evaluates into the same folder is refused
+    at once
     (:func:`hapdata.files.folder_lock`), rather than mixing its files with this one's."""
     check_claim(run_dir, kind, command="hapdata train")  # (refused before anything is made)
     folder = make_folder(run_dir, what="the run folder")
@@ -154,6 +155,16 @@ def start(run_dir: Path, *, resume: bool, patience: int, history: RunHistory
     if not (resume and holds_checkpoints(run_dir)):
         return None, state
     ckpt, note = load_resume_point(run_dir)
+    if note is None:  # (resuming from last: the best checkpoint must be whole too)
+        try:
+            load_checkpoint(run_dir, "best")
+        except CheckpointError as exc:
+            # Without its best checkpoint a run cannot be finished from here (a finished
+            # one would train nothing more and never write it again): it starts over, and
+            # the same seed trains the same weights (module docstring).
+            state.notes = (f"{exc}; the run starts again from its first epoch (the same "
+                           f"seed gives the same weights)",)
+            return None, state
     state.start = ckpt.epoch
     state.progress.update(ckpt.progress)
     if state.progress.get("best_val_loss") is None:

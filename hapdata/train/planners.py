@@ -73,8 +73,9 @@ class VisitationPlanner(Protocol):
 
 
 class EpochLog(Protocol):
-    """What logs a run's epochs elsewhere (``--rerun``: :class:`hapdata.inspect.training_log.
-    RerunLog`, which the caller hands in; train does not import the viewer's layer)."""
+    """What logs a run's epochs elsewhere (``--rerun``:
+    :class:`hapdata.inspect.training_log.RerunLog`, which the caller hands in; train does not
+    import the viewer's layer)."""
 
     def epoch(self, epoch: int, row: dict[str, float], grid: npt.NDArray[np.uint8],
               label: npt.NDArray[np.uint8], prediction: npt.NDArray[np.float32]) -> None: ...

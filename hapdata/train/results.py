@@ -46,7 +46,7 @@ class EvalResult:
 
 @dataclass(frozen=True)
 class EpochRecord:
-    """What :func:`train` reports after each epoch (to its ``on_epoch`` callback)."""
+    """What :func:`hapdata.train.train` reports after each epoch (to its ``on_epoch`` callback)."""
 
     row: Row
     """The epoch's ``metrics.csv`` row."""

@@ -7,7 +7,7 @@ all its samples, as one process with batch ``B`` would. Two orders (``TrainConfi
 
 ``global`` (the default)
     Every epoch draws the permutation of the whole training part that a single-process
-    run draws (:func:`hapdata.train.data.batch_order`, seeded by the epoch), cut into
+    run draws (:func:`hapdata.train.data.dataset.batch_order`, seeded by the epoch), cut into
     global batches of ``B``; rank ``r`` takes positions ``r, r + N, ...`` of each global
     batch, i.e. ``perm[r::N]`` of the epoch. Each step's global batch is therefore the same
     set of samples as the single-process step's: the design behind the equivalence check

@@ -1,4 +1,4 @@
-"""The training loop of the ``medirl`` objective: :func:`train_medirl`.
+"""The medirl objective (``train_medirl``): a cost map learned through RRT* plans in its loop.
 
 Maximum-entropy deep IRL through RRT* (after Mier, Pérez-Higueras, Caballero, Merino, IROS
 2018; docs/medirl.md). The network (MSFCN8 with the ``cost`` head) maps an input grid to
