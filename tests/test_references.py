@@ -94,7 +94,7 @@ def test_no_record_holds_an_absolute_path(study: Path) -> None:
     assert result.metadata.model == "../../../runs/m"
     assert len(result.metadata.episode_sha256) == 64
     config = json.loads((study / "runs" / "m" / "config.json").read_text())
-    assert (config["version"], config["config"]["dataset_dir"]) == (2, "../../episodes")
+    assert (config["version"], config["config"]["data"]["dataset_dir"]) == (3, "../../episodes")
     plan = json.loads((study / "results" / "all" / "fcn" / "plan.json").read_text())
     assert plan["model"] == "../../../runs/m"
 

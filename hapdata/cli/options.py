@@ -56,3 +56,10 @@ def named_by_options(flags: Mapping[str, str], owners: Collection[str]) -> Itera
         if flag is None or exc.owner not in owners:
             raise
         raise ConfigError(f"{flag}: {exc.reason}") from exc
+
+
+def shipped_models() -> str:
+    """The shipped models' names, for help texts (``pretrained:NAME, ...``)."""
+    from hapdata.model.pretrained import PRETRAINED_PREFIX, pretrained_names
+
+    return ", ".join(PRETRAINED_PREFIX + n for n in pretrained_names()) or "none"

@@ -6,7 +6,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from hapdata.cli.options import add_parallel_options, named_by_options, progress_mode
+from hapdata.cli.options import (
+    add_parallel_options,
+    named_by_options,
+    progress_mode,
+    shipped_models,
+)
 from hapdata.cli.output import emit
 from hapdata.results import COST_KINDS
 
@@ -26,10 +31,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                     "uniform RRT* on --cost social|length (the paper's baselines).")
     parser.add_argument("episodes", nargs="+", type=Path, metavar="EPISODES")
     parser.add_argument("-o", "--out", required=True, type=Path, metavar="OUT_DIR")
-    parser.add_argument("--model", type=Path, default=None, metavar="RUN_DIR",
-                        help="a `hapdata train` run directory (its best checkpoint), or a "
-                             "`hapdata irl fit` run (its learned social cost, uniform "
-                             "sampling)")
+    parser.add_argument("--model", default=None, metavar="MODEL",
+                        help="a model; its kind says how it plans: a `hapdata train` run, "
+                             "an ensemble, a published .h5 or shipped weights (a path "
+                             "prediction: the cost and 70 %% of the samples), a `--objective "
+                             "medirl` run (a cost map), an `irl fit` run (learned social-cost "
+                             f"weights, uniform sampling); shipped: {shipped_models()}; "
+                             f"`hapdata info MODEL` says what one is")
     parser.add_argument("--bias", type=float, default=None,
                         help="share of samples from the prediction (default 0.7 with a model, "
                              "0 without)")

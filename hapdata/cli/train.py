@@ -12,7 +12,12 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hapdata.cli.options import add_progress_option, named_by_options, progress_mode
+from hapdata.cli.options import (
+    add_progress_option,
+    named_by_options,
+    progress_mode,
+    shipped_models,
+)
 from hapdata.cli.output import emit, say
 
 if TYPE_CHECKING:
@@ -62,10 +67,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     g.add_argument("--augment", choices=("none", "rot90", "dihedral"), default=None,
                    help="training symmetries: none (default, the paper), rot90 (a random "
                         "quarter turn per sample and epoch) or dihedral (turns and mirrors)")
-    g.add_argument("--init-from", default=None, metavar="RUN_DIR|MODEL.h5",
-                   help="start from the best weights of another run, or of one of the "
-                        "authors' published Keras models (fine-tuning; the network follows "
-                        "that model's unless model options say otherwise)")
+    g.add_argument("--init-from", default=None, metavar="MODEL",
+                   help="start from the weights of a network: another run's best, one of "
+                        "the authors' published Keras models (.h5), or shipped weights "
+                        f"({shipped_models()}) (fine-tuning; the network follows that "
+                        "model's unless model options say otherwise)")
     s = parser.add_argument_group("checkpoint selection (hapdata.train.planners)")
     s.add_argument("--select-by", choices=("loss", "mu"), default=None,
                    help="which epoch is best: loss (default, the paper: the lowest validation "

@@ -41,7 +41,8 @@ from hapdata.inspect.palette import (
 )
 from hapdata.inspect.placement import Logged, Placement, Sender
 from hapdata.inspect.result import prediction_legend
-from hapdata.references import resolve_entry
+from hapdata.manifest import read_manifest
+from hapdata.train import TrainConfig, load_config
 
 CHARTS: tuple[tuple[str, str], ...] = (("loss", "loss"), ("mse", "MSE"))
 """The per-epoch charts: metric (``train_X``/``val_X`` columns) and its axis label."""
@@ -63,10 +64,19 @@ BEST_FILE = "best.json"
 
 
 def is_run_dir(path: Path) -> bool:
-    """Whether ``path`` looks like a training run directory (``config.json`` and
-    ``metrics.csv``, or a medirl run's ``history.csv``, in it)."""
-    return ((path / METRICS_FILE).is_file() or (path / HISTORY_FILE).is_file()) \
-        and (path / CONFIG_FILE).is_file()
+    """Whether ``path`` is a training run folder: its manifest says so (an FCN or a medirl
+    run, :mod:`hapdata.manifest`)."""
+    try:
+        manifest = read_manifest(path) if path.is_dir() else None
+    except FileError:
+        return False
+    return manifest is not None and manifest.kind in ("fcn-run", "medirl-run")
+
+
+def is_medirl_run(path: Path) -> bool:
+    """Whether ``path`` is a medirl run (its manifest's kind; its table is ``history.csv``)."""
+    manifest = read_manifest(path)
+    return manifest is not None and manifest.kind == "medirl-run"
 
 
 @dataclass(frozen=True)
@@ -89,7 +99,7 @@ class RunCurves:
 
 def read_curves(run_dir: Path) -> RunCurves:
     """The per-epoch table of a run (``FileError`` naming the file if unreadable)."""
-    medirl = not (run_dir / METRICS_FILE).is_file() and (run_dir / HISTORY_FILE).is_file()
+    medirl = is_medirl_run(run_dir)
     path = run_dir / (HISTORY_FILE if medirl else METRICS_FILE)
     try:
         with path.open(encoding="utf-8", newline="") as f:
@@ -126,10 +136,11 @@ def curve_entity(column: str) -> str:
     return ent.path_part(column)
 
 
-def run_config(run_dir: Path) -> dict[str, Any]:
-    """The ``config`` object of ``config.json`` (``{}`` when absent)."""
-    config = _read_json(run_dir / CONFIG_FILE).get("config", {})
-    return config if isinstance(config, dict) else {}
+def run_config(run_dir: Path) -> TrainConfig | None:
+    """The run's configuration (None when it has none yet)."""
+    if not (run_dir / CONFIG_FILE).is_file():
+        return None
+    return load_config(run_dir)
 
 
 def sample_files(run_dir: Path, count: int) -> list[tuple[str, Path]]:
@@ -141,21 +152,19 @@ def sample_files(run_dir: Path, count: int) -> list[tuple[str, Path]]:
     if count <= 0:
         return []
     config = run_config(run_dir)
-    # (version 2 records the dataset relative to the run folder; version 1 as it was given)
-    relative = _read_json(run_dir / CONFIG_FILE).get("version") != 1
-    dataset = Path(resolve_entry(str(config.get("dataset_dir", "")), run_dir,
-                                 relative_to_record=relative))
-    split = str(config.get("split", ""))
+    if config is None:
+        raise FileError(run_dir / CONFIG_FILE, "no run config: the run has not started")
+    data = config.data
+    dataset = Path(data.dataset_dir)  # (load_config resolved it against the run folder)
+    split = data.split
     if not split or not dataset.is_dir():
         raise FileError(run_dir / CONFIG_FILE, f"the run's dataset folder {str(dataset)!r} "
                                                "is not there")
     from hapdata.dataset import load_index, load_split  # pandas and torch: only now
     from hapdata.dataset.parts import resolve_parts
-    parts = resolve_parts(load_split(dataset, split),
-                          train_part=str(config.get("train_part", "")),
-                          val_part=str(config.get("val_part", "")),
-                          test_part=str(config.get("test_part", "")),
-                          val_fraction=float(config.get("val_fraction", 0.1)))
+    parts = resolve_parts(load_split(dataset, split), train_part=data.train_part,
+                          val_part=data.val_part, test_part=data.test_part,
+                          val_fraction=data.val_fraction)
     ids = sorted(parts.test or parts.val)[:count]
     table = load_index(dataset)
     files = dict(zip(table["episode_id"].astype(str), table["file"].astype(str), strict=True))
@@ -166,9 +175,12 @@ def _summary(run_dir: Path, curves: RunCurves, samples: list[str], note: str) ->
     config = run_config(run_dir)
     best = _read_json(run_dir / BEST_FILE)
     rows = [("run", f"`{run_dir}`"), ("epochs", str(len(curves.epochs)))]
-    keys = ("dataset_dir", "split", "encoding", "loss", "lr", "batch_size", "seed")
-    rows.extend((key, f"{config[key]}") for key in keys
-                if key in config and not (curves.medirl and key == "loss"))
+    if config is not None:
+        shown = {"dataset_dir": config.data.dataset_dir, "split": config.data.split,
+                 "encoding": config.encoding, "loss": config.optim.loss, "lr": config.optim.lr,
+                 "batch_size": config.optim.batch_size, "seed": config.optim.seed}
+        rows.extend((key, f"{value}") for key, value in shown.items()
+                    if not (curves.medirl and key == "loss"))
     if "epoch" in best:
         rows.append(("best epoch", str(best["epoch"])))
     if curves.medirl:

@@ -40,7 +40,7 @@ from hapdata.model.config import COST_HEADS
 from hapdata.model.pretrained import PRETRAINED_PREFIX, is_pretrained, resolve_pretrained
 from hapdata.model.record import checkpoint_paths, read_record
 from hapdata.model.social import social_model_path
-from hapdata.references import resolve_entry, sha256_file
+from hapdata.references import relative_reference, resolve_entry, sha256_file
 
 ModelKind = Literal["path-prediction", "cost-map", "social-cost"]
 """What a model gives the planner: a predicted path grid (FCN: the cost and the sampling
@@ -112,9 +112,13 @@ class ModelRef:
         extra = f", encoding {self.encoding}" if self.encoding else ""
         return f"{words} ({where} {self.spec}{extra})"
 
-    def to_dict(self) -> dict[str, Any]:
-        """The reference as JSON (``plan.json``, ``hapdata info --json``)."""
-        out: dict[str, Any] = {"spec": self.spec, "kind": self.kind, "source": self.source}
+    def to_dict(self, *, relative_to: str | os.PathLike[str] | None = None
+                ) -> dict[str, Any]:
+        """The reference as JSON (``plan.json``, ``hapdata info --json``); with
+        ``relative_to``, its paths relative to that folder (a record that moves with it,
+        :mod:`hapdata.references`)."""
+        spec = self.spec if relative_to is None else relative_reference(self.spec, relative_to)
+        out: dict[str, Any] = {"spec": spec, "kind": self.kind, "source": self.source}
         if self.encoding:
             out["encoding"] = self.encoding
         if self.weights_sha256:
@@ -122,7 +126,7 @@ class ModelRef:
         if self.sampling_bias is not None:
             out["sampling_bias"] = self.sampling_bias
         if self.members:
-            out["members"] = [m.to_dict() for m in self.members]
+            out["members"] = [m.to_dict(relative_to=relative_to) for m in self.members]
         return out
 
 

@@ -128,7 +128,8 @@ class PlanOptions:
         model = None if self.model is None else relative_reference(self.model.spec,
                                                                    self.out_dir)
         out = {"out_dir": ".", "config": self.config.to_dict(), "model": model,
-               "model_ref": None if self.model is None else self.model.to_dict(),
+               "model_ref": None if self.model is None
+               else self.model.to_dict(relative_to=self.out_dir),
                "seed": self.seed, "device": self.device,
                "social_cost": None if self.social is None else self.social.to_dict(),
                "cost_map": self.cost_map, "hapdata_version": __version__}

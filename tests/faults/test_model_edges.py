@@ -39,13 +39,18 @@ def test_a_run_whose_best_checkpoint_was_lost_is_trained_again(
     """A finished run without its best checkpoint used to fail on every re-run (``reproduce``
     expects ``best.json``) and never repair it: resuming it trains it again, to the same
     weights."""
-    before = (trained_run_copy / "best.safetensors").read_bytes()
+    from hapdata.model.checkpoint import load_checkpoint
+
+    before = load_checkpoint(trained_run_copy, "best")
     for name in ("best.json", "best.safetensors"):
         (trained_run_copy / name).unlink()
     assert main(["train", str(tiny_dataset), "--split", "tiny", "-o", str(trained_run_copy),
                  "--resume", "--no-progress"]) == 0
     assert "the run starts again from its first epoch" in capsys.readouterr().err
-    assert (trained_run_copy / "best.safetensors").read_bytes() == before
+    after = load_checkpoint(trained_run_copy, "best")
+    assert after.epoch == before.epoch
+    for name, tensor in before.model_state.items():  # the same weights, bit for bit
+        assert after.model_state[name].equal(tensor), name
 
 
 def test_reproduce_checks_its_models_before_the_first_step(

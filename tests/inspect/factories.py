@@ -62,8 +62,11 @@ METRICS_COLUMNS = ("epoch", "train_loss", "train_mse", "val_loss", "val_mse", "l
 
 
 def write_run_dir(folder: Path, epochs: int = 4, *, dataset_dir: str = "/nonexistent") -> Path:
-    """A run directory with ``metrics.csv`` and ``config.json`` only (no checkpoint)."""
-    folder.mkdir(parents=True, exist_ok=True)
+    """A run directory with its manifest, ``metrics.csv`` and a version-1 ``config.json``
+    only (no checkpoint)."""
+    from hapdata.manifest import claim_folder
+
+    claim_folder(folder, "fcn-run")
     with (folder / "metrics.csv").open("w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(METRICS_COLUMNS)

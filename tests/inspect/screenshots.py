@@ -575,8 +575,8 @@ def demo_shots(demo: Path, shared: Path | None = None) -> list[Shot]:
                           len(fcn)))
     config = json.loads((model / "config.json").read_text())
     # A run records its dataset relative to the run folder (hapdata.references).
-    dataset = Path(resolve_entry(config["config"]["dataset_dir"], model))
-    samples = min(3, len(_test_ids(dataset, config["config"]["split"])))
+    dataset = Path(resolve_entry(config["config"]["data"]["dataset_dir"], model))
+    samples = min(3, len(_test_ids(dataset, config["config"]["data"]["split"])))
     shots.append(Shot("training-run", (model,), samples=samples))
     return shots
 

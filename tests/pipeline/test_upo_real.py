@@ -112,7 +112,7 @@ def test_reproduce_cli_quick_run(bags: Path, tmp_path: Path,
     # The real data's default: the FCN starts from the shipped synthetic pretraining.
     config = json.loads((out / "models" / "set1" / "config.json").read_text(encoding="utf-8"))
     assert config["config"]["init_from"] == "pretrained:synthetic-paper-10k"
-    assert config["config"]["patience"] == 8
+    assert config["config"]["optim"]["patience"] == 8
     # and keeps the epoch whose predictions plan closest to the validation demonstration,
     # planned as the test plans are (the run's iterations, bias, scale and α)
     assert config["config"]["selection"] == {"by": "mu", "iterations": 300, "bias": 0.7,
