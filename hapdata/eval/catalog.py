@@ -70,6 +70,9 @@ PAIRED_METRICS = ("mu_m", "feature_diff_m", "path_length_m", "intimate_share",
                   "personal_share", "social_cost")
 """Metrics compared episode by episode against a baseline (``--baseline``)."""
 
+INTERVAL_METRICS = ("mu_m", "feature_diff_m")
+"""Metrics whose mean and median per approach get bootstrap intervals (``intervals.csv``)."""
+
 MARKDOWN_METRICS = tuple(m.name for m in SUMMARY_METRICS
                          if m.name not in FEATURE_DIFF_COLUMNS)
 """The metrics of the Markdown tables (the per-feature differences stay in the CSV)."""

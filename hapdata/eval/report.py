@@ -9,12 +9,17 @@ stops the others: it is reported in one line naming the file), summarises
 ``metrics.csv``            one row per result: set, approach, episode, every metric,
                            the demonstration's own path metrics (``demo_*``)
 ``summary.csv``            one row per set, approach and metric: n, mean, se, median
-``paired.csv``             with a baseline: per-episode differences to it, summarised
+``paired.csv``             with a baseline: per-episode differences to it, summarised, with
+                           their bootstrap intervals and Wilcoxon signed-rank p-values
+``intervals.csv``          bootstrap intervals of each approach's mean and median μ and
+                           ‖F − F_demo‖₁
 ``summary.md``             the tables per set, the paired comparison, the figures
 ``cdf_mu.png``             CDF of μ per approach, one panel per set (the paper's Fig. CDF_mu)
 ``cdf_feature_diff.png``   CDF of the feature-count difference
 ``bar_mu.png``             mean μ ± standard error per approach and set (the paper's Fig. metric)
-``report.json``            what was evaluated: inputs, options, counts, failures
+``report.json``            what was evaluated: inputs, options (the baseline, the bootstrap's
+                           seed and resamples), counts, failures, the paired comparisons of
+                           μ and ‖F − F_demo‖₁
 =========================  ======================================================================
 """
 
@@ -34,12 +39,19 @@ import pandas as pd
 from hapdata import __version__
 from hapdata.episode import Episode
 from hapdata.errors import ConfigError, FileError
-from hapdata.eval.catalog import DEMONSTRATION, FEATURE_COUNT_COLUMNS, SUMMARY_METRICS
+from hapdata.eval.bootstrap import BootstrapOptions
+from hapdata.eval.catalog import (
+    DEMONSTRATION,
+    FEATURE_COUNT_COLUMNS,
+    INTERVAL_METRICS,
+    SUMMARY_METRICS,
+)
 from hapdata.eval.collect import ResultsDir, SetSource, SplitFilter, locate_episode, results_dirs
-from hapdata.eval.markdown import render
+from hapdata.eval.markdown import p_value, percent, render, span
 from hapdata.eval.measure import DEFAULT_OPTIONS, MeasureOptions, measure_result
 from hapdata.eval.plots import bar_figure, cdf_figure, save_figure
-from hapdata.eval.summary import paired, summarize
+from hapdata.eval.summary import intervals, paired, summarize
+from hapdata.eval.wilcoxon import EXACT_MAX_N
 from hapdata.executor import ExecutorKind, run_batch
 from hapdata.files import make_folder, write_json, write_text
 from hapdata.mcapio import read_episode, read_result
@@ -62,7 +74,8 @@ class EvalOptions:
     out_dir: Path
     """Folder of the report (created if missing)."""
     baseline: str | None = None
-    """Approach every other is compared with episode by episode (None: no comparison)."""
+    """Approach every other is compared with episode by episode (None: no comparison).
+    Named by the caller (``--baseline``); eval never picks one itself."""
     sets: SetSource = "parent"
     """Test-set labels: the results directory's parent folder name, or ``none`` (one set)."""
     split: SplitFilter | None = None
@@ -76,6 +89,8 @@ class EvalOptions:
     notes: str = ""
     """Markdown put under the title of ``summary.md`` (what the report is for, what to look
     at; '' : none)."""
+    bootstrap: BootstrapOptions = field(default_factory=BootstrapOptions)
+    """Resamples, seed, level and method of the bootstrap intervals."""
 
     def to_dict(self) -> dict[str, Any]:
         return {"out_dir": str(self.out_dir), "baseline": self.baseline, "sets": self.sets,
@@ -85,7 +100,7 @@ class EvalOptions:
                 "episodes_dir": None if self.episodes_dir is None else str(self.episodes_dir),
                 "spacing_m": self.measure.spacing_m, "intimate_m": self.measure.intimate_m,
                 "personal_m": self.measure.personal_m, "title": self.title,
-                "notes": self.notes}
+                "notes": self.notes, "bootstrap": self.bootstrap.to_dict()}
 
 
 @dataclass(frozen=True)
@@ -176,6 +191,8 @@ class EvalReport:
     skipped: int
     """Results left out by the split filter."""
     wall_s: float
+    intervals: pd.DataFrame = field(default_factory=pd.DataFrame)
+    """``intervals.csv`` (last, with a default: the fields before it are positional)."""
 
     @property
     def ok(self) -> bool:
@@ -192,6 +209,12 @@ class EvalReport:
         mu = self.summary[(self.summary["metric"] == "mu_m") & (self.summary["n"] > 0)]
         lines += [f"  {r['test_set']}  {r['approach']}: μ {r['mean']:.3f} m "
                   f"(median {r['median']:.3f}, {r['n']} solved)" for r in mu.to_dict("records")]
+        if self.paired is not None:
+            pairs = self.paired[(self.paired["metric"] == "mu_m") & (self.paired["n"] > 0)]
+            lines += [f"  {r['test_set']}  {r['approach']} vs {r['baseline']}: μ better on "
+                      f"{percent(r['better_share'])} of {r['n']} episodes "
+                      f"(CI {span(r['better_share_lo'], r['better_share_hi'], percent)}), "
+                      f"Wilcoxon p {p_value(r['p_value'])}" for r in pairs.to_dict("records")]
         lines.append(f"report: {self.files[0]}")
         return lines
 
@@ -228,9 +251,13 @@ def evaluate_results(paths: Sequence[str | os.PathLike[str]], options: EvalOptio
         names = ", ".join(dict.fromkeys(table["approach"]))
         raise ConfigError(f"--baseline {options.baseline!r}: no such approach ({names})")
     summary = summarize(table, baseline=options.baseline)
-    pairs = paired(table, options.baseline) if options.baseline is not None else None
+    pairs = (paired(table, options.baseline, bootstrap=options.bootstrap)
+             if options.baseline is not None else None)
+    spread = intervals(table[table["approach"] != DEMONSTRATION], baseline=options.baseline,
+                       bootstrap=options.bootstrap)
     lines = [f.error for f in failures]
-    written = write_report(table, summary, pairs, dirs=dirs, options=options, failures=lines)
+    written = write_report(table, summary, pairs, spread, dirs=dirs, options=options,
+                           failures=lines)
     skipped = len(batch.done) - len(rows)
     write_json(options.out_dir / "report.json", {
         "format": REPORT_FORMAT, "version": 1, "hapdata_version": __version__,
@@ -238,10 +265,42 @@ def evaluate_results(paths: Sequence[str | os.PathLike[str]], options: EvalOptio
         "inputs": [{"path": str(d.path), "approach": d.approach, "test_set": d.test_set,
                     "description": d.description, "results": len(d.files)} for d in dirs],
         "evaluated": len(rows), "skipped_by_split": skipped, "failures": lines,
-        "files": [p.name for p in written]})
+        "files": [p.name for p in written],
+        "statistics": statistics_record(options),
+        "comparisons": comparison_records(pairs)})
     return EvalReport(options.out_dir, table, summary, pairs, tuple(dirs),
                       (*written, options.out_dir / "report.json"), tuple(failures), skipped,
-                      time.perf_counter() - t0)
+                      time.perf_counter() - t0, spread)
+
+
+def statistics_record(options: EvalOptions) -> dict[str, Any]:
+    """How the report's intervals and tests were computed (``report.json``'s
+    ``statistics``)."""
+    b = options.bootstrap
+    return {
+        "baseline": options.baseline,
+        "baseline_chosen_by": "the caller (--baseline / EvalOptions.baseline)",
+        "paired_over": "per set, the episodes both the approach and the baseline solved",
+        "bootstrap": {**b.to_dict(), "statistics": ["mean", "median"],
+                      "generator": f"numpy.random.default_rng({b.seed}), fresh per interval",
+                      "paired": "the per-episode differences resampled"},
+        "share_interval": "Wilson score",
+        "wilcoxon": {"alternative": "two-sided", "zero_method": "wilcox (zeros dropped)",
+                     "exact_max_n": EXACT_MAX_N,
+                     "exact_when": f"n <= {EXACT_MAX_N}, no ties, no zeros",
+                     "otherwise": "normal approximation, tie-corrected variance, "
+                                  "continuity correction 0.5"},
+        "multiple_comparisons": "p_holm: Holm over the approaches of one set and metric; "
+                                "p_value uncorrected"}
+
+
+def comparison_records(pairs: pd.DataFrame | None) -> list[dict[str, Any]]:
+    """The paired rows of :data:`INTERVAL_METRICS` as records (``write_json`` writes NaN as
+    null)."""
+    if pairs is None:
+        return []
+    part = pairs[pairs["metric"].isin(INTERVAL_METRICS)]
+    return [{str(k): v for k, v in r.items()} for r in part.to_dict("records")]
 
 
 def write_csv(path: Path, table: pd.DataFrame) -> Path:
@@ -261,8 +320,8 @@ def approach_descriptions(dirs: Sequence[ResultsDir]) -> dict[str, str]:
             for a, sets in by.items()}
 
 
-def write_report(table: pd.DataFrame, summary: pd.DataFrame, pairs: pd.DataFrame | None, *,
-                 dirs: list[ResultsDir], options: EvalOptions,
+def write_report(table: pd.DataFrame, summary: pd.DataFrame, pairs: pd.DataFrame | None,
+                 spread: pd.DataFrame, *, dirs: list[ResultsDir], options: EvalOptions,
                  failures: list[str]) -> list[Path]:
     """Write the tables, figures and ``summary.md``; return the paths (``summary.md``
     first)."""
@@ -272,6 +331,7 @@ def write_report(table: pd.DataFrame, summary: pd.DataFrame, pairs: pd.DataFrame
     files = [write_csv(out / "metrics.csv", table), write_csv(out / "summary.csv", summary)]
     if pairs is not None:
         files.append(write_csv(out / "paired.csv", pairs))
+    files.append(write_csv(out / "intervals.csv", spread))
     planned = table[table["approach"] != DEMONSTRATION]
     figures = (cdf_figure(planned, "mu_m", "μ to the demonstration (m)", baseline=base),
                cdf_figure(planned, "feature_diff_m", "feature-count difference ‖F − F_demo‖₁ "
@@ -283,5 +343,5 @@ def write_report(table: pd.DataFrame, summary: pd.DataFrame, pairs: pd.DataFrame
     descriptions = approach_descriptions(dirs)
     md = render(summary, pairs, baseline=base, descriptions=descriptions,
                 figures=FIGURES, failures=failures, title=options.title,
-                notes=options.notes)
+                notes=options.notes, intervals=spread, bootstrap=options.bootstrap)
     return [write_text(out / "summary.md", md), *files]
