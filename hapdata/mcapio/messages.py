@@ -358,6 +358,24 @@ def float64_table(rows: list[FloatArray], labels: tuple[str, str]) -> Any:
     return _new(topics.FLOAT64_MULTI_ARRAY, layout=layout, data=data)
 
 
+def curve_point(cost: float, time_s: float) -> Any:
+    """One point of a cost curve as a ``std_msgs/Float64MultiArray`` ``[cost, time_s]`` (one
+    dimension, labelled :data:`~hapdata.mcapio.topics.COST_CURVE_POINT_LABEL`)."""
+    dim = _new("std_msgs/msg/MultiArrayDimension", label=topics.COST_CURVE_POINT_LABEL,
+               size=2, stride=2)
+    layout = _new("std_msgs/msg/MultiArrayLayout", dim=[dim], data_offset=0)
+    return _new(topics.FLOAT64_MULTI_ARRAY, layout=layout,
+                data=np.array([cost, time_s], dtype="<f8"))
+
+
+def curve_point_of(msg: Any) -> tuple[float, float]:
+    """``(cost, time_s)`` of a :func:`curve_point` message."""
+    data = np.asarray(msg.data, dtype=np.float64)
+    if len(msg.layout.dim) != 1 or data.size != 2:
+        raise ValueError(f"expected a Float64MultiArray [cost, time_s], got {data.size} values")
+    return float(data[0]), float(data[1])
+
+
 def float64_table_of(msg: Any, series: int) -> FloatArray:
     """The ``(series, N)`` float64 table of :func:`float64_table`."""
     dims = msg.layout.dim

@@ -128,6 +128,9 @@ def episode_of_record(
 class ResultContents:
     has_path: bool
     has_prediction: bool
+    curve_points: int | None = None
+    """Messages on ``/result/cost_curve``, one per point; None in results written before
+    the curve was a series (one 2 x N table)."""
 
 
 _STATS_FLOATS = ("planning_time_s", "time_to_first_solution_s", "final_cost", "path_length_m")
@@ -153,6 +156,7 @@ def result_record(result: PlanResult) -> Record:
         "iterations": str(s.iterations),
         "has_path": "true" if result.path is not None else "false",
         "has_prediction": "true" if result.prediction is not None else "false",
+        "cost_curve_points": str(len(s.cost_curve_time_s)),
     }
     record.update({k: repr(float(getattr(s, k))) for k in _STATS_FLOATS})
     if result.prediction is not None:
@@ -186,8 +190,12 @@ def result_of_record(record: Record) -> tuple[ResultMetadata, dict[str, Any], Re
     stats: dict[str, Any] = {k: _float(record[k]) for k in _STATS_FLOATS}
     stats["success"] = _bool(record["success"])
     stats["iterations"] = _int(record["iterations"])
+    points = record.get("cost_curve_points")
     contents = ResultContents(has_path=_bool(record["has_path"]),
-                              has_prediction=_bool(record["has_prediction"]))
+                              has_prediction=_bool(record["has_prediction"]),
+                              curve_points=None if points is None else _int(points))
+    if contents.curve_points is not None and contents.curve_points < 0:
+        raise ValueError(f"cost_curve_points {contents.curve_points} is negative")
     grid = GridSpec.from_dict(_json_dict(record["grid"])) if "grid" in record else None
     if contents.has_prediction and grid is None:
         raise ValueError("has_prediction is true but there is no grid entry")

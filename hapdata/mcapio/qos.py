@@ -10,8 +10,10 @@ hash) as rosbag2 records it since Jazzy. The profiles:
 - ``/tf_static``: reliable, **transient local**, keep last 1 (tf2_ros' static broadcaster),
   so a late subscriber of a replay still gets the transform;
 - ``/tf``: reliable, volatile, keep last 100 (tf2_ros' dynamic broadcaster);
-- the per-frame topics (``/frames/...``): reliable, volatile, keep last 10 (rclcpp's default);
-- the topics of one message per file (the grids, the scene, the paths, every results topic):
+- the per-frame topics (``/frames/...``) and the cost curve (``/result/cost_curve``, one
+  message per point): reliable, volatile, keep last 10 (rclcpp's default);
+- the topics of one message per file (the grids, the scene, the paths, the other results
+  topics):
   reliable, **transient local**, keep last 1, like map_server's ``/map``: a replay's late
   subscriber still gets the scene.
 
@@ -47,11 +49,12 @@ def profile(*, durability: str, depth: int) -> dict[str, Any]:
 LATCHED: Final = profile(durability="transient_local", depth=1)
 """One message per file, kept for late subscribers (``/tf_static``, the scene, results)."""
 STREAM: Final = profile(durability="volatile", depth=10)
-"""One message per frame."""
+"""One message per frame (or per point of the cost curve)."""
 TF_STREAM: Final = profile(durability="volatile", depth=100)
 """``/tf``, as tf2_ros' dynamic broadcaster offers it."""
 
-_STREAMS: Final = frozenset((*topics.FRAME_TOPICS, topics.FRAME_PEOPLE_POINTS))
+_STREAMS: Final = frozenset((*topics.FRAME_TOPICS, topics.FRAME_PEOPLE_POINTS,
+                             topics.RESULT_COST_CURVE))
 
 
 def profile_of(topic: str) -> dict[str, Any]:

@@ -17,6 +17,8 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any, BinaryIO, Literal
 
+import numpy as np
+import numpy.typing as npt
 import zstandard
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
@@ -47,6 +49,8 @@ from hapdata.mcapio.metadata import (
 )
 from hapdata.results import PlanResult, PredictionGrid, Tree
 from hapdata.scene import IDENTITY, Frame, Pose2D, Scene
+
+FloatArray = npt.NDArray[np.float64]
 
 MAGIC = b"\x89MCAP0\r\n"
 MIN_MCAP_SIZE = 8 + 17 + 29 + 8
@@ -359,18 +363,23 @@ def result_from(file: McapFile, tree: bool = True) -> PlanResult:
         metadata, scalars, contents, grid = result_of_record(file.record)
     except (KeyError, ValueError, TypeError) as exc:
         raise file.fail(f"malformed '{topics.RESULT_RECORD}' record", exc) from exc
-    single = [topics.RESULT_TREE, topics.RESULT_COST_CURVE]
+    single = [topics.RESULT_TREE]
+    points = contents.curve_points
+    if points is None or points > 0:  # (an empty curve of a new result has no message)
+        single.append(topics.RESULT_COST_CURVE)
     if contents.has_path:
         single.append(topics.RESULT_PATH)
     if contents.has_prediction:
         single.append(topics.RESULT_PREDICTION)
     file.require({t: topics.RESULT_TOPICS[t] for t in single}, "required for a result")
-    got = file.collect(dict.fromkeys([t for t in single if tree or t != topics.RESULT_TREE], 1))
+    wanted = dict.fromkeys([t for t in single if tree or t != topics.RESULT_TREE], 1)
+    if points is not None and points > 0:
+        wanted[topics.RESULT_COST_CURVE] = points
+    got = file.collect(wanted)
     topic = ""
     try:
         topic = topics.RESULT_COST_CURVE
-        curve = msgs.float64_table_of(got[topic][0], 2)
-        stats = stats_of(scalars, curve[0], curve[1])
+        stats = stats_of(scalars, *_cost_curve(got.get(topic, []), points))
         topic = topics.RESULT_TREE
         search_tree = Tree(msgs.segments_of(got[topic][0])) if tree else Tree()
         path = None
@@ -385,6 +394,17 @@ def result_from(file: McapFile, tree: bool = True) -> PlanResult:
                           prediction=prediction)
     except ValueError as exc:
         raise file.fail(topic, exc) from exc
+
+
+def _cost_curve(messages: list[Any], points: int | None) -> tuple[FloatArray, FloatArray]:
+    """``(time_s, cost)`` of the ``/result/cost_curve`` messages: one ``[cost, time_s]`` per
+    point, or (``points`` None: results written before) one 2 x N table."""
+    if points is None:
+        table = msgs.float64_table_of(messages[0], 2)
+        return table[0], table[1]
+    pairs = [msgs.curve_point_of(m) for m in messages]
+    return (np.array([t for _, t in pairs], np.float64),
+            np.array([c for c, _ in pairs], np.float64))
 
 
 def read_result(path: str | os.PathLike[str], tree: bool = True) -> PlanResult:

@@ -105,6 +105,8 @@ RESULT_PREDICTION: Final = "/result/prediction"
 RESULT_PATH: Final = "/result/path"
 RESULT_TREE: Final = "/result/tree"
 RESULT_COST_CURVE: Final = "/result/cost_curve"
+"""One message per point of the cost curve, ``[cost, time_s]``, logged at the result's stamp
+plus ``time_s`` (results written before: one 2 x N table at the stamp)."""
 RESULT_PATH_POINTS: Final = "/result/path_points"
 """The planned path's points, for Rerun (as ``/demonstration/path_points``)."""
 
@@ -122,7 +124,10 @@ RESULT_TOPICS: Final[dict[str, str]] = {
 PEOPLE_IDS_LABEL: Final = "person"
 """``MultiArrayDimension.label`` of the people-id arrays."""
 COST_CURVE_LABELS: Final = ("series", "sample")
-"""Dimensions of the cost curve array: 2 series (time_s, cost) x N samples."""
+"""Dimensions of the cost curve array of results written before the curve was a series
+(one message: 2 series (time_s, cost) x N samples); read, no longer written."""
+COST_CURVE_POINT_LABEL: Final = "cost,time_s"
+"""``MultiArrayDimension.label`` of a cost-curve point (one message per point)."""
 TREE_NAMESPACE: Final = "tree"
 """``Marker.ns`` of the planner tree."""
 PREDICTION_ENCODING: Final = "32FC1"

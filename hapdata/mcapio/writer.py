@@ -23,6 +23,7 @@ from hapdata.files import WRITE_ERRORS, atomic_output
 from hapdata.mcapio import messages as msgs
 from hapdata.mcapio import qos, topics
 from hapdata.mcapio.metadata import Record, episode_record, result_record
+from hapdata.mcapio.timeline import curve_log_time, frame_log_times
 from hapdata.results import PlanResult
 
 COMPRESSION = CompressionType.ZSTD
@@ -113,25 +114,29 @@ def write_episode_to(out: McapOut, episode: Episode) -> None:
 
     # One field layout for the whole channel (FLOAT32 only if every frame allows it).
     frames_float32 = all(msgs.float32_exact(f.obstacles_xy_m) for f in episode.frames)
-    for i, frame in enumerate(episode.frames):
-        t = msgs.check_stamp(frame.stamp_ns, f"frame {i}")
-        out.write(topics.FRAME_ROBOT, topics.POSE_STAMPED, msgs.pose_stamped(frame.robot, t), t)
-        out.write(topics.FRAME_PEOPLE, topics.POSE_ARRAY, msgs.pose_array(frame.people, t), t)
+    stamps = [msgs.check_stamp(f.stamp_ns, f"frame {i}") for i, f in enumerate(episode.frames)]
+    # Headers keep the source's stamps; log times step through frames that share one.
+    for frame, t, log in zip(episode.frames, stamps, frame_log_times(stamps), strict=True):
+        out.write(topics.FRAME_ROBOT, topics.POSE_STAMPED, msgs.pose_stamped(frame.robot, t),
+                  log)
+        out.write(topics.FRAME_PEOPLE, topics.POSE_ARRAY, msgs.pose_array(frame.people, t), log)
         out.write(topics.FRAME_PEOPLE_IDS, topics.INT64_MULTI_ARRAY,
-                  msgs.id_array(frame.people.ids), t)
+                  msgs.id_array(frame.people.ids), log)
         out.write(topics.FRAME_OBSTACLES, topics.POINT_CLOUD2,
-                  msgs.point_cloud(frame.obstacles_xy_m, t, float32=frames_float32), t)
+                  msgs.point_cloud(frame.obstacles_xy_m, t, float32=frames_float32), log)
         out.write(topics.FRAME_PEOPLE_POINTS, topics.POINT_CLOUD2,
-                  msgs.view_points(frame.people.xy_m, t), t)
+                  msgs.view_points(frame.people.xy_m, t), log)
         out.write(topics.TF, topics.TF_MESSAGE,
-                  msgs.tf_message([(topics.SCENE_FRAME, topics.ROBOT_FRAME, frame.robot)], t), t)
+                  msgs.tf_message([(topics.SCENE_FRAME, topics.ROBOT_FRAME, frame.robot)], t),
+                  log)
 
 
 def write_result_to(out: McapOut, result: PlanResult) -> None:
     """Write all records and messages of ``result`` (the caller finishes ``out``).
 
     Every message is logged and stamped at ``result.metadata.stamp_ns`` (the episode's first
-    stamp), the planned path's poses too: a result is one moment of its episode's timeline.
+    stamp), the planned path's poses too: a result is one moment of its episode's timeline;
+    only the cost curve's points are logged at that stamp plus their planning time.
     """
     t0 = msgs.check_stamp(result.metadata.stamp_ns, "result")
     out.metadata(topics.RESULT_RECORD, result_record(result))
@@ -147,9 +152,11 @@ def write_result_to(out: McapOut, result: PlanResult) -> None:
     out.write(topics.RESULT_TREE, topics.MARKER, msgs.line_list(result.tree.segments_xy_m, t0),
               t0)
     stats = result.stats
-    out.write(topics.RESULT_COST_CURVE, topics.FLOAT64_MULTI_ARRAY,
-              msgs.float64_table([stats.cost_curve_time_s, stats.cost_curve_cost],
-                                 topics.COST_CURVE_LABELS), t0)
+    # One message per improvement, at its planning time: a series any plot panel draws.
+    for time_s, cost in zip(stats.cost_curve_time_s.tolist(), stats.cost_curve_cost.tolist(),
+                            strict=True):
+        out.write(topics.RESULT_COST_CURVE, topics.FLOAT64_MULTI_ARRAY,
+                  msgs.curve_point(cost, time_s), curve_log_time(t0, time_s))
 
 
 def write_episode(episode: Episode, path: str | os.PathLike[str]) -> Path:

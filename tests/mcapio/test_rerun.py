@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from hapdata.mcapio import read_result, write_episode
 from hapdata.mcapio import topics as t
-from hapdata.mcapio import write_episode
 from tests.mcapio.factories import random_episode
 
 
@@ -83,4 +83,9 @@ def test_rerun_puts_a_result_on_its_episodes_timeline(tmp_path: Path) -> None:
     episode_times = _log_times(episode.with_suffix(".rrd"))
     result_times = _log_times(result.with_suffix(".rrd"))
     assert (min(episode_times), max(episode_times)) == (T0_NS, T0_NS + 4 * FRAME_NS)
-    assert result_times == {T0_NS}
+    # at the episode's first stamp, but for the cost curve's points: within the plan's time
+    planned = read_result(result)
+    assert min(result_times) == T0_NS
+    assert max(result_times) <= T0_NS + round(planned.stats.planning_time_s * 1e9)
+    assert result_times - {T0_NS} == {
+        T0_NS + round(t * 1e9) for t in planned.stats.cost_curve_time_s if t > 0}

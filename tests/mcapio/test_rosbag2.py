@@ -59,10 +59,15 @@ def test_episode_channels_offer_qos_as_rosbag2_records_it(tmp_path: Path) -> Non
 
 
 def test_result_channels_are_latched_and_name_their_type_hash(tmp_path: Path) -> None:
-    path = write_result(random_result(3), tmp_path / "r.mcap")
+    result = random_result(3)
+    path = write_result(result, tmp_path / "r.mcap")
     found = _read(path)
     assert set(found) <= set(t.RESULT_TOPICS)
-    for _, profiles, count in found.values():
+    for topic, (_, profiles, count) in found.items():
+        if topic == t.RESULT_COST_CURVE:  # one message per point, a stream
+            assert count == len(result.stats.cost_curve_time_s) > 1
+            assert profiles[0].durability == QosDurability.VOLATILE
+            continue
         assert count == 1
         assert profiles[0].durability == QosDurability.TRANSIENT_LOCAL
     with path.open("rb") as f:
