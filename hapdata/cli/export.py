@@ -67,6 +67,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                                                        "none)")
     lr.add_argument("--data-mb", type=float, default=100, metavar="MB",
                     help="largest data file, MiB (default 100, LeRobot's)")
+    lr.add_argument("--people-slots", type=int, default=None, metavar="N",
+                    help="people slots of observation.environment_state (default: the most "
+                         "people of an episode); exports to be merged need the same N, at "
+                         "least the most people of any of them")
     lr.set_defaults(handler=run_lerobot)
 
 
@@ -131,7 +135,10 @@ def run_lerobot(args: argparse.Namespace) -> int:
     extra = [] if args.fps is None else ["--fps", str(args.fps)]
     if args.robot_type is not None:
         extra += ["--robot-type", args.robot_type]
+    if args.people_slots is not None:
+        extra += ["--people-slots", str(args.people_slots)]
     return _finish(args, export_lerobot(args.dataset, args.out, split=args.split, fps=args.fps,
                                   robot_type=args.robot_type, data_mb=args.data_mb,
+                                  people_slots=args.people_slots,
                                   workers=args.workers, progress=progress_mode(args),
                                   overwrite=args.overwrite, command=_command(args, extra)))

@@ -12,6 +12,12 @@ rounded (10 for the authors' bags, whose header stamps are quantised to 0.1 s an
 which is why they are kept in ``stamp_ns`` rather than used as the time). An episode
 recorded at a rate more than :data:`RATE_TOLERANCE` away from ``fps`` fails, as do episodes
 without frames (grid-only and synthetic ones).
+
+The people slots are the most people of any exported episode, or ``people_slots`` when
+given: a fixed width, so that exports of different dataset folders have the same features
+and LeRobot merges them (``lerobot-edit-dataset merge`` requires equal ``features``). An
+episode with more people than ``people_slots`` refuses the whole export (a dataset is
+written with one width or not at all).
 """
 
 from __future__ import annotations
@@ -164,6 +170,11 @@ class LeRobotExportReport:
     """LeRobot's ``splits``: part name to ``"from:to"`` episode indices."""
     failures: tuple[Failure, ...] = ()
     left_out: int = 0
+    people_slots: int = 1
+    """The people slots of ``observation.environment_state``."""
+    people_max: int = 0
+    """The most people of an exported episode (``--people-slots`` for a merge: the largest
+    of this number over the exports to merge)."""
 
     @property
     def ok(self) -> bool:
@@ -172,7 +183,8 @@ class LeRobotExportReport:
     def summary_lines(self) -> list[str]:
         parts = ", ".join(f"{k} {v}" for k, v in self.splits.items()) or "none"
         return [f"wrote {self.out_dir}: {self.episodes} episodes, {self.frames} frames at "
-                f"{self.fps} fps (episodes {parts}), {len(self.failures)} failed",
+                f"{self.fps} fps (episodes {parts}), {self.people_slots} people slots (most "
+                f"people in an episode: {self.people_max}), {len(self.failures)} failed",
                 *left_out_lines(self.left_out)]
 
 
@@ -192,6 +204,9 @@ class _Plan:
     rates: list[float]
     """The scanned episodes' own rates, Hz."""
     slots: int
+    slots_given: bool
+    most_people: int
+    """The most people of any kept episode (at most :attr:`slots`)."""
     shape: tuple[int, int]
 
 
@@ -254,10 +269,11 @@ def _no_episode(root: Path, failures: list[Failure]) -> ConfigError:
     return ConfigError(f"{root}: no episode to export ({len(failures)} failed){first}")
 
 
-def _scan(selection: Selection, fps: int | None, failures: list[Failure], *,
-          workers: int | None, executor: ExecutorKind, progress: ProgressMode) -> _Plan:
+def _scan(selection: Selection, fps: int | None, people_slots: int | None,
+          failures: list[Failure], *, workers: int | None, executor: ExecutorKind,
+          progress: ProgressMode) -> _Plan:
     """Read every selected episode once: which can be written, at what rate, how many
-    people slots they need."""
+    people slots they need (``ConfigError`` if one needs more than ``people_slots``)."""
     order = [(name, p) for name, positions in selection.parts.items() for p in positions]
     items = [str(selection.path(p)) for _, p in order]
     scans: dict[int, EpisodeScan] = {}
@@ -284,22 +300,33 @@ def _scan(selection: Selection, fps: int | None, failures: list[Failure], *,
             keep.append(i)
     if not keep:
         raise _no_episode(selection.root, failures)
-    slots = max([scans[i].n_people for i in keep] + [1])
+    most = max(keep, key=lambda i: scans[i].n_people)
+    needed = max(scans[most].n_people, 1)
+    if people_slots is not None and needed > people_slots:
+        crowded = sum(scans[i].n_people > people_slots for i in keep)
+        others = f" (and {crowded - 1} more episodes)" if crowded > 1 else ""
+        raise ConfigError(f"{items[most]}: {scans[most].n_people} people, more than "
+                          f"--people-slots {people_slots}{others}; export with "
+                          f"--people-slots {needed} or more")
+    slots = needed if people_slots is None else people_slots
     return _Plan(selection, order, items, keep, rate, fps is not None, rates, slots,
-                 _grid_shape(selection))
+                 people_slots is not None, scans[most].n_people, _grid_shape(selection))
 
 
 def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str | None = None,
                    fps: int | None = None, robot_type: str | None = None,
                    data_mb: float = DEFAULT_DATA_FILE_SIZE_IN_MB,
-                   chunks_size: int = DEFAULT_CHUNK_SIZE, workers: int | None = 1,
+                   chunks_size: int = DEFAULT_CHUNK_SIZE, people_slots: int | None = None,
+                   workers: int | None = 1,
                    executor: ExecutorKind = "local", progress: ProgressMode = "auto",
                    overwrite: bool = False, command: str | None = None) -> LeRobotExportReport:
     """Write the episodes of ``dataset_dir`` (all, or the parts of ``split``, one after the
     other, each a LeRobot split) to ``out_dir`` as a LeRobot v3.0 dataset (module doc).
 
     ``fps``: the dataset's rate (default: the recording's, estimated). Data files hold at
-    most ``data_mb`` MiB, ``chunks_size`` files a chunk folder. A bad episode is a failure
+    most ``data_mb`` MiB, ``chunks_size`` files a chunk folder. ``people_slots``: the width
+    of ``observation.environment_state`` in people (default: the most of any episode; give
+    the same value to exports that are to be merged). A bad episode is a failure
     in the report and the export goes on; ``out_dir`` appears only when it is complete (see
     :mod:`hapdata.exports.staging`), and must not exist or be empty unless ``overwrite``.
     ``command`` is recorded in the card (default: the equivalent command line).
@@ -308,9 +335,11 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
     if chunks_size < 1 or not data_mb > 0 or (fps is not None and fps < 1):
         raise ConfigError(f"invalid export options: chunks_size {chunks_size}, data_mb "
                           f"{data_mb}, fps {fps}")
+    if people_slots is not None and people_slots < 1:
+        raise ConfigError(f"--people-slots {people_slots}: must be at least 1")
     selection = select(root, split)
     failures: list[Failure] = list(selection.missing)
-    plan = _scan(selection, fps, failures, workers=workers, executor=executor,
+    plan = _scan(selection, fps, people_slots, failures, workers=workers, executor=executor,
                  progress=progress)
     features = features_of(*plan.shape, plan.slots)
     bound = max(int(data_mb * MIB), 1)
@@ -345,7 +374,8 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
         write_json(tmp / PROVENANCE_PATH, _provenance(plan, command, w))
         write_text(tmp / CARD_FILE, _card(plan, info, command, w))
     return LeRobotExportReport(out, w.n_episodes, w.frames, plan.fps, dict(w.splits),
-                               tuple(failures), selection.left_out)
+                               tuple(failures), selection.left_out, plan.slots,
+                               plan.most_people)
 
 
 def _grid_shape(selection: Selection) -> tuple[int, int]:
@@ -408,6 +438,9 @@ def _provenance(plan: _Plan, command: str, w: _Writing) -> dict[str, Any]:
         "timestamp": "frame_index / fps; the source's stamps are in stamp_ns",
         "action": ACTION_SOURCE,
         "people_slots": plan.slots,
+        "people_slots_source": ("given" if plan.slots_given
+                                else "the most people of an exported episode"),
+        "people_max": plan.most_people,
         "frames": "scene frame: the robot's pose at the episode's first frame",
         "image": "the frame's robot-centred raster in the authors' grey levels, the three "
                  "channels equal",
@@ -447,8 +480,11 @@ the people.
 {card.markdown_table(("name", "dtype", "shape", "names"), feature_rows)}
 
 Frames: the scene frame is the robot's pose at the episode's first frame (robot at the
-origin facing +x). `observation.environment_state` holds
-{plan.slots} people slots of (x, y, yaw, present). `observation.images.raster` is the robot-centred
+origin facing +x). `observation.environment_state` holds {plan.slots} people slots of (x, y,
+yaw, present) (the most people in one episode here: {plan.most_people}); to merge this
+dataset with another hapdata export (`lerobot-edit-dataset merge` requires equal features,
+fps and robot type), export both with the same `--people-slots` (at least the larger
+`people_max` of their `meta/hapdata.json`). `observation.images.raster` is the robot-centred
 10 m x 10 m raster of the frame in the authors' grey levels (free 0, goal 63, person 102,
 person front 153, obstacle 204; the three channels equal).
 
