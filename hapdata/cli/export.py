@@ -59,7 +59,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                     "in LeRobot's dataset format v3.0: per frame the robot's pose, the "
                     "frame's robot-centred raster, the people, and the velocity to the next "
                     "frame (derived from the poses) as the action; the goal is the task. "
-                    "Each part of --split is a LeRobot split.")
+                    "Each part of --split is a range of episodes (info.json's splits), or with "
+                    "--dataset-per-part a dataset of its own.")
     _dataset_arguments(lr)
     lr.add_argument("--fps", type=int, default=None,
                     help="the dataset's frame rate (default: the recording's, estimated)")
@@ -71,6 +72,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                     help="people slots of observation.environment_state (default: the most "
                          "people of an episode); exports to be merged need the same N, at "
                          "least the most people of any of them")
+    lr.add_argument("--dataset-per-part", action="store_true",
+                    help="with --split: write each part as a LeRobot dataset of its own, "
+                         "OUT_DIR/PART (as lerobot-edit-dataset split does); without it the "
+                         "parts are one dataset's episode ranges (info.json's splits)")
     lr.set_defaults(handler=run_lerobot)
 
 
@@ -137,8 +142,11 @@ def run_lerobot(args: argparse.Namespace) -> int:
         extra += ["--robot-type", args.robot_type]
     if args.people_slots is not None:
         extra += ["--people-slots", str(args.people_slots)]
+    if args.dataset_per_part:
+        extra += ["--dataset-per-part"]
     return _finish(args, export_lerobot(args.dataset, args.out, split=args.split, fps=args.fps,
                                   robot_type=args.robot_type, data_mb=args.data_mb,
                                   people_slots=args.people_slots,
+                                  dataset_per_part=args.dataset_per_part,
                                   workers=args.workers, progress=progress_mode(args),
                                   overwrite=args.overwrite, command=_command(args, extra)))

@@ -175,15 +175,21 @@ class LeRobotExportReport:
     people_max: int = 0
     """The most people of an exported episode (``--people-slots`` for a merge: the largest
     of this number over the exports to merge)."""
+    datasets: tuple[str, ...] = ()
+    """With ``dataset_per_part``: the parts written, each a dataset in ``out_dir/PART``
+    (:attr:`splits` then says ``"PART/ 0:N"``)."""
 
     @property
     def ok(self) -> bool:
         return not self.failures
 
     def summary_lines(self) -> list[str]:
-        parts = ", ".join(f"{k} {v}" for k, v in self.splits.items()) or "none"
+        where = "episodes " + (", ".join(f"{k} {v}" for k, v in self.splits.items())
+                               or "none")
+        if self.datasets:
+            where = "datasets " + ", ".join(self.splits[d] for d in self.datasets)
         return [f"wrote {self.out_dir}: {self.episodes} episodes, {self.frames} frames at "
-                f"{self.fps} fps (episodes {parts}), {self.people_slots} people slots (most "
+                f"{self.fps} fps ({where}), {self.people_slots} people slots (most "
                 f"people in an episode: {self.people_max}), {len(self.failures)} failed",
                 *left_out_lines(self.left_out)]
 
@@ -317,7 +323,7 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
                    fps: int | None = None, robot_type: str | None = None,
                    data_mb: float = DEFAULT_DATA_FILE_SIZE_IN_MB,
                    chunks_size: int = DEFAULT_CHUNK_SIZE, people_slots: int | None = None,
-                   workers: int | None = 1,
+                   dataset_per_part: bool = False, workers: int | None = 1,
                    executor: ExecutorKind = "local", progress: ProgressMode = "auto",
                    overwrite: bool = False, command: str | None = None) -> LeRobotExportReport:
     """Write the episodes of ``dataset_dir`` (all, or the parts of ``split``, one after the
@@ -326,10 +332,13 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
     ``fps``: the dataset's rate (default: the recording's, estimated). Data files hold at
     most ``data_mb`` MiB, ``chunks_size`` files a chunk folder. ``people_slots``: the width
     of ``observation.environment_state`` in people (default: the most of any episode; give
-    the same value to exports that are to be merged). A bad episode is a failure
-    in the report and the export goes on; ``out_dir`` appears only when it is complete (see
-    :mod:`hapdata.exports.staging`), and must not exist or be empty unless ``overwrite``.
-    ``command`` is recorded in the card (default: the equivalent command line).
+    the same value to exports that are to be merged). ``dataset_per_part``: write each part
+    of ``split`` as a dataset of its own, ``out_dir/PART`` (what ``lerobot-edit-dataset
+    split`` makes), all with the same features, rate and people slots. A bad episode is a
+    failure in the report and the export goes on; ``out_dir`` appears only when it is
+    complete (see :mod:`hapdata.exports.staging`), and must not exist or be empty unless
+    ``overwrite``. ``command`` is recorded in the card (default: the equivalent command
+    line).
     """
     root, out = Path(dataset_dir), Path(out_dir)
     if chunks_size < 1 or not data_mb > 0 or (fps is not None and fps < 1):
@@ -337,45 +346,86 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
                           f"{data_mb}, fps {fps}")
     if people_slots is not None and people_slots < 1:
         raise ConfigError(f"--people-slots {people_slots}: must be at least 1")
+    if dataset_per_part and split is None:
+        raise ConfigError("--dataset-per-part needs --split (the parts to write)")
     selection = select(root, split)
     failures: list[Failure] = list(selection.missing)
     plan = _scan(selection, fps, people_slots, failures, workers=workers, executor=executor,
                  progress=progress)
-    features = features_of(*plan.shape, plan.slots)
-    bound = max(int(data_mb * MIB), 1)
+    command = command or card.export_command(
+        "lerobot", root, out, split=split,
+        extra=("--dataset-per-part",) if dataset_per_part else ())
+    options = _Options(robot_type, data_mb, chunks_size, command)
+    parts = {None: plan.keep} if not dataset_per_part else {
+        name: [i for i in plan.keep if plan.order[i][0] == name] for name in selection.parts}
+    written: dict[str | None, _Writing] = {}
     with staged_folder(out, source=root, overwrite=overwrite) as tmp:
-        w = _Writing(
-            ShardWriter(tmp, data_schema(features), lambda i: file_path(DATA_PATH, i, chunks_size),
-                        max_bytes=bound),
-            ShardWriter(tmp, None, lambda i: file_path(EPISODES_PATH, i, chunks_size),
-                        max_bytes=bound),
-            chunks_size)
-        _write_all(w, plan, failures, workers=workers, executor=executor, progress=progress)
-        if w.n_episodes == 0:
+        for part, keep in parts.items():
+            folder = tmp if part is None else tmp / part
+            w = _write_dataset(folder, plan, keep, part, options, failures=failures,
+                               workers=workers, executor=executor, progress=progress)
+            if w is not None:
+                written[part] = w
+        if not written:
             raise _no_episode(root, failures)
-        w.data.close()
-        w.episodes.close()
-        tasks = pd.DataFrame({"task_index": list(w.tasks.values())},
-                             index=pd.Index(list(w.tasks), name="task"))
-        (tmp / TASKS_PATH).parent.mkdir(parents=True, exist_ok=True)
-        tasks.to_parquet(tmp / TASKS_PATH)
-        info = {
-            "codebase_version": CODEBASE_VERSION, "robot_type": robot_type,
-            "total_episodes": w.n_episodes, "total_frames": w.frames,
-            "total_tasks": len(w.tasks), "chunks_size": chunks_size,
-            "data_files_size_in_mb": int(data_mb) if data_mb == int(data_mb) else data_mb,
-            "video_files_size_in_mb": DEFAULT_VIDEO_FILE_SIZE_IN_MB, "fps": plan.fps,
-            "splits": w.splits, "data_path": DATA_PATH, "video_path": None,
-            "features": features,
-        }
-        write_json(tmp / INFO_PATH, info)
-        write_json(tmp / STATS_PATH, st.stats_json(w.stats))
-        command = command or card.export_command("lerobot", root, out, split=split)
-        write_json(tmp / PROVENANCE_PATH, _provenance(plan, command, w))
-        write_text(tmp / CARD_FILE, _card(plan, info, command, w))
-    return LeRobotExportReport(out, w.n_episodes, w.frames, plan.fps, dict(w.splits),
-                               tuple(failures), selection.left_out, plan.slots,
-                               plan.most_people)
+    ws = list(written.values())
+    splits = (dict(ws[0].splits) if not dataset_per_part else
+              {str(part): f"{part}/ 0:{w.n_episodes}" for part, w in written.items()})
+    return LeRobotExportReport(out, sum(w.n_episodes for w in ws), sum(w.frames for w in ws),
+                               plan.fps, splits, tuple(failures), selection.left_out,
+                               plan.slots, plan.most_people,
+                               tuple(str(p) for p in written if p is not None))
+
+
+@dataclass(frozen=True)
+class _Options:
+    """The export's options that every dataset it writes shares."""
+
+    robot_type: str | None
+    data_mb: float
+    chunks_size: int
+    command: str
+
+
+def _write_dataset(folder: Path, plan: _Plan, keep: list[int], part: str | None,
+                   options: _Options, *, failures: list[Failure], workers: int | None,
+                   executor: ExecutorKind, progress: ProgressMode) -> _Writing | None:
+    """Write the episodes ``keep`` (positions in ``plan.order``) as one LeRobot dataset in
+    ``folder``, the export's ``part`` (None: every part); None if none could be written."""
+    features = features_of(*plan.shape, plan.slots)
+    bound = max(int(options.data_mb * MIB), 1)
+    chunks_size = options.chunks_size
+    w = _Writing(
+        ShardWriter(folder, data_schema(features),
+                    lambda i: file_path(DATA_PATH, i, chunks_size), max_bytes=bound),
+        ShardWriter(folder, None, lambda i: file_path(EPISODES_PATH, i, chunks_size),
+                    max_bytes=bound),
+        chunks_size)
+    _write_all(w, plan, keep, failures, workers=workers, executor=executor,
+               progress=progress)
+    w.data.close()
+    w.episodes.close()
+    if w.n_episodes == 0:
+        return None
+    tasks = pd.DataFrame({"task_index": list(w.tasks.values())},
+                         index=pd.Index(list(w.tasks), name="task"))
+    (folder / TASKS_PATH).parent.mkdir(parents=True, exist_ok=True)
+    tasks.to_parquet(folder / TASKS_PATH)
+    data_mb = options.data_mb
+    info = {
+        "codebase_version": CODEBASE_VERSION, "robot_type": options.robot_type,
+        "total_episodes": w.n_episodes, "total_frames": w.frames,
+        "total_tasks": len(w.tasks), "chunks_size": chunks_size,
+        "data_files_size_in_mb": int(data_mb) if data_mb == int(data_mb) else data_mb,
+        "video_files_size_in_mb": DEFAULT_VIDEO_FILE_SIZE_IN_MB, "fps": plan.fps,
+        "splits": w.splits, "data_path": DATA_PATH, "video_path": None,
+        "features": features,
+    }
+    write_json(folder / INFO_PATH, info)
+    write_json(folder / STATS_PATH, st.stats_json(w.stats))
+    write_json(folder / PROVENANCE_PATH, _provenance(plan, options.command, w, part))
+    write_text(folder / CARD_FILE, _card(plan, info, options.command, w, part))
+    return w
 
 
 def _grid_shape(selection: Selection) -> tuple[int, int]:
@@ -386,19 +436,20 @@ def _grid_shape(selection: Selection) -> tuple[int, int]:
     return shapes.most_common(1)[0][0] if shapes else (200, 200)
 
 
-def _write_all(w: _Writing, plan: _Plan, failures: list[Failure], *, workers: int | None,
-               executor: ExecutorKind, progress: ProgressMode) -> None:
-    """Write the kept episodes' frames and metadata rows, in order."""
+def _write_all(w: _Writing, plan: _Plan, keep: list[int], failures: list[Failure], *,
+               workers: int | None, executor: ExecutorKind, progress: ProgressMode) -> None:
+    """Write the episodes ``keep`` (positions in ``plan.order``, scanned and kept): their
+    frames and metadata rows, in order."""
     fn = functools.partial(episode_frames, fps=float(plan.fps), slots=plan.slots,
                            shape=plan.shape)
     index = plan.selection.index
     bounds: dict[str, tuple[int, int]] = {}
-    for outcome in iter_batch(fn, [plan.items[i] for i in plan.keep], workers=workers,
+    for outcome in iter_batch(fn, [plan.items[i] for i in keep], workers=workers,
                               executor=executor, desc="export lerobot", progress=progress):
         if not isinstance(outcome, Done):
             failures.append(outcome.failure())
             continue
-        part, position = plan.order[plan.keep[outcome.index]]
+        part, position = plan.order[keep[outcome.index]]
         ep: EpisodeFrames = outcome.value
         task_index = w.tasks.setdefault(ep.task, len(w.tasks))
         table, stats = _episode_table(ep, w.n_episodes, task_index, w.frames, plan.fps)
@@ -425,12 +476,13 @@ def _write_all(w: _Writing, plan: _Plan, failures: list[Failure], *, workers: in
     w.splits = {part: f"{a}:{b}" for part, (a, b) in bounds.items()}
 
 
-def _provenance(plan: _Plan, command: str, w: _Writing) -> dict[str, Any]:
+def _provenance(plan: _Plan, command: str, w: _Writing, part: str | None) -> dict[str, Any]:
     rates = plan.rates
     return {
         "format": "hapdata.lerobot-export", "version": 1, "hapdata_version": __version__,
         "command": command, "dataset": plan.selection.root.name,
         "split": plan.selection.split.name if plan.selection.split else None,
+        "part": part,
         "fps": plan.fps,
         "fps_source": "given" if plan.fps_given else "the median of the episodes' rates",
         "recording_rate_hz": ({"median": statistics.median(rates), "min": min(rates),
@@ -456,8 +508,47 @@ def _names(names: list[str] | None) -> str:
     return ", ".join(names)
 
 
-def _card(plan: _Plan, info: dict[str, Any], command: str, w: _Writing) -> str:
+def _repo_id(plan: _Plan, part: str | None) -> str:
+    """The repository id the card's examples load the dataset as (LeRobot names a dataset
+    by it; with ``root`` given it needs no Hub)."""
+    name = plan.selection.root.name or "dataset"
+    return f"hapdata/{name}" if part is None else f"hapdata/{name}_{part}"
+
+
+def _loading_parts(plan: _Plan, info: dict[str, Any], part: str | None) -> str:
+    """The card's lines on loading one part: the ``episodes=`` recipe (LeRobot ignores
+    ``splits``), or which part of which split this dataset is."""
+    split = plan.selection.split
+    if part is not None and split is not None:
+        others = ", ".join(f"`../{p}`" for p in plan.selection.parts if p != part)
+        return (f"This dataset is the part `{part}` of the split `{split.name}`; the other "
+                f"parts are datasets of their own beside it ({others}), with the same "
+                f"features, so `lerobot-edit-dataset merge` joins them again.")
+    if len(info["splits"]) < 2:
+        return ""
+    first = next((k for k in info["splits"] if k != "train"), next(iter(info["splits"])))
+    a, b = (int(x) for x in info["splits"][first].split(":"))
+    return f"""LeRobot loads every episode whatever `info.json`'s `splits` say: load one part by its
+episodes (`meta/info.json`'s `splits`: {", ".join(f"`{k}` {v}" for k, v in
+info["splits"].items())}; every episode row also has its `split`):
+
+```python
+import json
+from pathlib import Path
+
+splits = json.loads(Path("path/to/this/folder/meta/info.json").read_text())["splits"]
+a, b = map(int, splits["{first}"].split(":"))    # {a}, {b}
+part = LeRobotDataset("{_repo_id(plan, None)}", root="path/to/this/folder",
+                      episodes=list(range(a, b)))
+```
+
+(`lerobot-train --dataset.episodes="[{a}, ..., {b - 1}]"` does the same.)"""
+
+
+def _card(plan: _Plan, info: dict[str, Any], command: str, w: _Writing,
+          part: str | None) -> str:
     selection = plan.selection
+    repo_id = _repo_id(plan, part)
     front = {
         "license": card.hub_licence(w.licences),
         "task_categories": ["robotics"],
@@ -468,7 +559,7 @@ def _card(plan: _Plan, info: dict[str, Any], command: str, w: _Writing) -> str:
                     for k, v in info["features"].items()]
     splits = ", ".join(f"{k} (episodes {v})" for k, v in info["splits"].items())
     body = f"""
-# hapdata {selection.root.name}: demonstrations as a LeRobot dataset
+# hapdata {selection.root.name}{f" ({part})" if part else ""}: demonstrations as a LeRobot dataset
 
 Demonstrations of human-aware robot navigation, exported by hapdata in LeRobot's dataset
 format {CODEBASE_VERSION}: {info['total_episodes']} episodes, {info['total_frames']} frames
@@ -505,14 +596,16 @@ person front 153, obstacle 204; the three channels equal).
 ```python
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-ds = LeRobotDataset("hapdata/{selection.root.name}", root="path/to/this/folder")
+ds = LeRobotDataset("{repo_id}", root="path/to/this/folder")
 frame = ds[0]  # observation.state, action, task, observation.images.raster: (3, H, W)
 ```
+
+{_loading_parts(plan, info, part)}
 
 Without LeRobot, `datasets.load_dataset("path/to/this/folder")` reads the frames (this
 card's `configs`), and the parquet files read with pandas or pyarrow.
 
-View an episode in Rerun: `lerobot-dataset-viz --repo-id hapdata/{selection.root.name}
+View an episode in Rerun: `lerobot-dataset-viz --repo-id {repo_id}
 --root path/to/this/folder --episode-index 0`.
 
 ## Sharing it on the Hub

@@ -3,9 +3,9 @@
 
 The checks mirror lerobot 0.4.4's merge (``lerobot-edit-dataset merge`` ->
 ``lerobot/datasets/dataset_tools.py: merge_datasets`` -> ``lerobot/datasets/aggregate.py``):
-``validate_all_metadata`` requires every dataset's ``fps``, ``robot_type`` and
-``features`` (``info.json``'s, as ``LeRobotDatasetMetadata`` loads them: ``load_info``
-turns shapes into tuples) to equal the first one's ("Same features is expected");
+``validate_all_metadata`` (:mod:`tests.exports.lerobot_checks`) requires every dataset's
+``fps``, ``robot_type`` and ``features`` to equal the first one's ("Same features is
+expected");
 ``aggregate_data`` / ``update_data_df`` then concatenate the frames, shifting
 ``episode_index`` and ``index`` by the totals so far and mapping ``task_index`` through the
 union of the tasks; ``aggregate_metadata`` concatenates the episode rows, shifting the same
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -33,6 +32,7 @@ from hapdata.mcapio import write_episode
 from hapdata.scene import Pose2D
 from tests.episodes import make_episode
 from tests.exports.datasets import FRAMES, PEOPLE, write_dataset
+from tests.exports.lerobot_checks import load_info, validate_all_metadata
 
 DATA = "data/chunk-000/file-000.parquet"
 EPISODES = "meta/episodes/chunk-000/file-000.parquet"
@@ -49,28 +49,6 @@ def _other_dataset(folder: Path) -> Path:
                       folder / f"{eid}.mcap")
     index_dataset(folder, progress="never")
     return folder
-
-
-def _load_info(out: Path) -> dict[str, Any]:
-    """``info.json`` as lerobot's ``load_info`` returns it (feature shapes as tuples)."""
-    info: dict[str, Any] = json.loads((out / "meta" / "info.json").read_text())
-    for ft in info["features"].values():
-        ft["shape"] = tuple(ft["shape"])
-    return info
-
-
-def _validate_all_metadata(outs: list[Path]) -> None:
-    """lerobot's ``aggregate.validate_all_metadata``: the same checks, the same messages."""
-    first = _load_info(outs[0])
-    for out in outs[1:]:
-        info = _load_info(out)
-        if info["fps"] != first["fps"]:
-            raise ValueError(f"Same fps is expected, but got fps={info['fps']} instead of "
-                             f"{first['fps']}.")
-        if info["robot_type"] != first["robot_type"]:
-            raise ValueError("Same robot_type is expected")
-        if info["features"] != first["features"]:
-            raise ValueError("Same features is expected")
 
 
 def _merge(outs: list[Path]) -> tuple[pa.Table, pd.DataFrame, pd.DataFrame]:
@@ -100,7 +78,7 @@ def _merge(outs: list[Path]) -> tuple[pa.Table, pd.DataFrame, pd.DataFrame]:
         for col in ("dataset_from_index", "dataset_to_index"):
             rows[col] += total_frames
         episodes.append(rows)
-        info = _load_info(out)
+        info = load_info(out)
         total_episodes += info["total_episodes"]
         total_frames += info["total_frames"]
     return pa.concat_tables(frames), pd.concat(episodes, ignore_index=True), merged_tasks
@@ -118,10 +96,10 @@ def test_without_people_slots_the_features_differ(folders: tuple[Path, Path, Pat
     a = export_lerobot(ds, root / "a0", progress="never")
     b = export_lerobot(other, root / "b0", progress="never")
     assert (a.people_slots, b.people_slots) == (MOST, 1)
-    assert _load_info(root / "a0")["features"]["observation.environment_state"]["shape"] == (
+    assert load_info(root / "a0")["features"]["observation.environment_state"]["shape"] == (
         4 * MOST,)
     with pytest.raises(ValueError, match="Same features is expected"):
-        _validate_all_metadata([root / "a0", root / "b0"])
+        validate_all_metadata([root / "a0", root / "b0"])
 
 
 def test_with_one_people_slots_they_merge(folders: tuple[Path, Path, Path]) -> None:
@@ -130,7 +108,7 @@ def test_with_one_people_slots_they_merge(folders: tuple[Path, Path, Path]) -> N
     b = export_lerobot(other, root / "b", people_slots=MOST, progress="never")
     assert (a.people_slots, a.people_max, b.people_slots, b.people_max) == (MOST, MOST, MOST, 1)
     outs = [root / "a", root / "b"]
-    _validate_all_metadata(outs)
+    validate_all_metadata(outs)
     assert pq.read_schema(root / "a" / DATA).equals(pq.read_schema(root / "b" / DATA),
                                                     check_metadata=True)
     frames, episodes, tasks = _merge(outs)
@@ -177,7 +155,7 @@ def test_the_cli_records_the_slots(folders: tuple[Path, Path, Path],
     assert main(["export", "lerobot", str(other), "-o", str(out), "--people-slots", "4",
                  "--no-progress"]) == 0
     assert "4 people slots (most people in an episode: 1)" in capsys.readouterr().out
-    assert _load_info(out)["features"]["observation.environment_state"]["shape"] == (16,)
+    assert load_info(out)["features"]["observation.environment_state"]["shape"] == (16,)
     assert "--people-slots 4" in (out / "README.md").read_text()
 
 
