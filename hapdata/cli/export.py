@@ -52,6 +52,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                     help="largest shard, MiB of examples (default 256)")
     hf.add_argument("--shard-rows", type=int, default=None, metavar="N",
                     help="most examples in a shard (default: no bound)")
+    hf.add_argument("--with-episodes", action="store_true",
+                    help="copy the episodes' MCAP files into OUT_DIR/episodes/ (each at its "
+                         "'file' path; default: not included, 'file' is relative to "
+                         "DATASET_DIR)")
     hf.set_defaults(handler=run_hf)
     lr = kinds.add_parser(
         "lerobot", help="a LeRobot dataset (format v3.0) of the demonstrations' frames",
@@ -128,8 +132,11 @@ def run_hf(args: argparse.Namespace) -> int:
     extra = [] if args.shard_rows is None else ["--shard-rows", str(args.shard_rows)]
     if args.shard_mb != 256:
         extra += ["--shard-mb", f"{args.shard_mb:g}"]
+    if args.with_episodes:
+        extra += ["--with-episodes"]
     return _finish(args, export_hf(args.dataset, args.out, split=args.split, shard_mb=args.shard_mb,
-                             shard_rows=args.shard_rows, workers=args.workers,
+                             shard_rows=args.shard_rows, with_episodes=args.with_episodes,
+                             workers=args.workers,
                              progress=progress_mode(args), overwrite=args.overwrite,
                              command=_command(args, extra)))
 

@@ -8,9 +8,14 @@
 
 which ``datasets.load_dataset(OUT)`` loads as it is, one dataset split per part (``train``
 without ``--split``), as does ``load_dataset("parquet", data_dir=OUT/"data")`` (the file
-names carry the splits). An example holds the episode's ``input_grid`` and ``label_grid``
-as PNG images (8-bit grey, lossless: the authors' grey levels exactly) and every column of
-the folder's index (``hapdata.dataset.rows.COLUMNS``).
+names carry the splits). It is a Hub-style folder of parquet files, not what
+``Dataset.save_to_disk`` writes, so ``datasets.load_from_disk(OUT)`` refuses it; the card
+says so and how to make one (``load_dataset(OUT).save_to_disk(DIR)``). The ``file`` column
+names each episode's MCAP file relative to the source dataset folder; with
+``with_episodes`` the export holds them too, at ``OUT/episodes/<file>``. An example holds
+the episode's ``input_grid`` and ``label_grid`` as PNG images (8-bit grey, lossless: the
+authors' grey levels exactly) and every column of the folder's index
+(``hapdata.dataset.rows.COLUMNS``).
 
 Why images and not ``Array2D``: on disk both are small (measured on 49 of the authors'
 episodes: a grid is ~0.6 kB as PNG, ~0.45 kB as snappy-compressed uint8 parquet), but
@@ -25,6 +30,7 @@ from __future__ import annotations
 
 import functools
 import io
+import shutil
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -38,7 +44,7 @@ from PIL import Image
 
 from hapdata import __version__
 from hapdata.dataset.rows import COLUMNS
-from hapdata.errors import ConfigError
+from hapdata.errors import ConfigError, FileError
 from hapdata.executor import Done, ExecutorKind, iter_batch
 from hapdata.exports import card
 from hapdata.exports.selection import Selection, left_out_lines, select, stale
@@ -56,6 +62,8 @@ from hapdata.progress import ProgressMode
 from hapdata.reports import Failure
 
 DATA_DIR = "data"
+EPISODES_DIR = "episodes"
+"""Where ``with_episodes`` copies the episode files (``EPISODES_DIR/<file>``)."""
 CARD_FILE = "README.md"
 IMAGE_COLUMNS = ("input_grid", "label_grid")
 BLOCK_ROWS = 100
@@ -89,7 +97,8 @@ COLUMN_DOCS = {
     "style": "the raster's grey levels and shape sizes, JSON",
     "licence": "licence of the source data",
     "hapdata_version": "hapdata version that wrote the episode",
-    "file": "the episode's MCAP file, relative to the dataset folder",
+    "file": "the episode's MCAP file, relative to the source dataset folder (in this export "
+            "under episodes/ only if it was made with --with-episodes)",
 }
 
 
@@ -116,6 +125,19 @@ class HfExportReport:
         return [f"wrote {self.out_dir}: {sum(self.splits.values())} examples ({parts}) in "
                 f"{len(self.shards)} parquet shards, {len(self.failures)} failed",
                 *left_out_lines(self.left_out)]
+
+
+def _episodes_text(selection: Selection, with_episodes: bool) -> str:
+    """The card's paragraph on the episode files the ``file`` column names."""
+    name = selection.root.name or "dataset"
+    if with_episodes:
+        return (f"The episodes' MCAP files are in `{EPISODES_DIR}/`, each at its `file` "
+                f"path (`{EPISODES_DIR}/<file>`): the episode with its scene, frames and "
+                f"demonstration, which `hapdata.mcapio.read_episode` reads and Foxglove or "
+                f"Rerun open.")
+    return (f"The MCAP files themselves are not part of this export: `file` is relative to "
+            f"the source dataset folder `{name}`. Export with `--with-episodes` to include "
+            f"them (`{EPISODES_DIR}/<file>`).")
 
 
 def png_bytes(grid: npt.NDArray[np.uint8]) -> bytes:
@@ -223,15 +245,17 @@ def export_hf(dataset_dir: str | Path, out_dir: str | Path, *, split: str | None
               shard_mb: float = DEFAULT_SHARD_MB, shard_rows: int | None = None,
               workers: int | None = 1, executor: ExecutorKind = "local",
               progress: ProgressMode = "auto", overwrite: bool = False,
-              command: str | None = None) -> HfExportReport:
+              with_episodes: bool = False, command: str | None = None) -> HfExportReport:
     """Write the episodes of ``dataset_dir`` (all, or the parts of ``split``) to ``out_dir``
     as a Hugging Face dataset (module docstring).
 
     Shards hold at most ``shard_mb`` MiB of examples (and ``shard_rows`` examples, if
     given). A bad episode is a failure in the report and the export goes on; ``out_dir``
     appears only when the export is complete (see :mod:`hapdata.exports.staging`), and must
-    not exist or be empty unless ``overwrite``. ``command`` is recorded in the card (default:
-    the equivalent ``hapdata export hf`` command line, with the folders' names).
+    not exist or be empty unless ``overwrite``. ``with_episodes``: copy the exported
+    episodes' MCAP files into ``out_dir/episodes``, each at its ``file`` path. ``command`` is
+    recorded in the card (default: the equivalent ``hapdata export hf`` command line, with
+    the folders' names).
     """
     root, out = Path(dataset_dir), Path(out_dir)
     selection = select(root, split)
@@ -256,6 +280,8 @@ def export_hf(dataset_dir: str | Path, out_dir: str | Path, *, split: str | None
             for block in _blocks(outcomes, positions, index, failures=failures,
                                  licences=licences, block_rows=block_rows):
                 writer.write(block)
+                if with_episodes:
+                    _copy_episodes(root, tmp / EPISODES_DIR, block.column("file").to_pylist())
                 part.rows += block.num_rows
                 part.num_bytes += block.nbytes
             part.shards = writer.close()
@@ -265,11 +291,25 @@ def export_hf(dataset_dir: str | Path, out_dir: str | Path, *, split: str | None
             first = f": {failures[0]}" if failures else ""
             raise ConfigError(f"{root}: no episode to export ({len(failures)} failed){first}")
         shard_names = _name_shards(tmp, written)
-        command = command or card.export_command("hf", root, out, split=split)
+        command = command or card.export_command(
+            "hf", root, out, split=split, extra=("--with-episodes",) if with_episodes else ())
         write_text(tmp / CARD_FILE, _card(selection, written, yaml_features,
-                                          licences=licences, command=command))
+                                          licences=licences, command=command,
+                                          with_episodes=with_episodes))
     return HfExportReport(out, {p.name: p.rows for p in written}, tuple(shard_names),
                           tuple(failures), selection.left_out)
+
+
+def _copy_episodes(root: Path, into: Path, files: list[str]) -> None:
+    """Copy the episode files ``files`` (relative to ``root``) to the same paths in ``into``
+    (the staged export: no atomic write needed)."""
+    for name in files:
+        src, dst = root / name, into / name
+        try:
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, dst)
+        except OSError as exc:
+            raise FileError(src, f"cannot copy into the export: {exc.strerror or exc}") from exc
 
 
 def _partial_name(part: str, index: int) -> str:
@@ -293,7 +333,7 @@ def _name_shards(tmp: Path, parts: list[_Part]) -> list[str]:
 
 
 def _card(selection: Selection, parts: list[_Part], features: list[dict[str, Any]], *,
-          licences: Counter[str], command: str) -> str:
+          licences: Counter[str], command: str, with_episodes: bool) -> str:
     n = sum(p.rows for p in parts)
     split_info = [{"name": p.name, "num_bytes": p.num_bytes, "num_examples": p.rows}
                   for p in parts]
@@ -360,6 +400,8 @@ The licences in the episodes' metadata:
 dataset folder), writes its two grids as PNG and copies its row of the folder's index
 (`index.parquet`).
 
+{_episodes_text(selection, with_episodes)}
+
 ## Loading
 
 ```python
@@ -372,7 +414,11 @@ arrays = ds["{parts[0].name}"].with_format("numpy")  # uint8 (200, 200) arrays
 ```
 
 Without the card: `load_dataset("parquet", data_dir="path/to/this/folder/data")` (the
-file names give the splits).
+file names give the splits). This is a folder of parquet files as the Hub holds them, not
+what `Dataset.save_to_disk` writes: `datasets.load_from_disk("path/to/this/folder")`
+refuses it ("neither a Dataset directory nor a DatasetDict directory"); `load_dataset` is
+the way, and `load_dataset("path/to/this/folder").save_to_disk("DIR")` makes a folder that
+`load_from_disk("DIR")` reads.
 
 ## Sharing it on the Hub
 
