@@ -149,3 +149,19 @@ def test_rerun_reads_the_curve_as_a_series(tmp_path: Path) -> None:
     assert [r["Scalars:scalars"] for r in rows] == [[c, t] for c, t in zip(COSTS, TIMES_S,
                                                                              strict=True)]
 
+
+
+def test_mcap_ros2_support_decodes_the_curve(tmp_path: Path) -> None:
+    """Foxglove's Python decoder (``mcap-ros2-support``) reads the same series, where it is
+    installed (not a dependency of hapdata)."""
+    decoder = pytest.importorskip("mcap_ros2.decoder")
+    result = _result()
+    path = write_result(result, tmp_path / "r.mcap")
+    with path.open("rb") as f:
+        reader = make_reader(f, decoder_factories=[decoder.DecoderFactory()])
+        got = [(m.log_time, list(ros.data), ros.layout.dim[0].label)
+               for _, _, m, ros in reader.iter_decoded_messages(
+                   topics=[topics.RESULT_COST_CURVE])]
+    stamp = result.metadata.stamp_ns
+    assert got == [(stamp + round(t * 1e9), [c, t], "cost,time_s")
+                   for c, t in zip(COSTS, TIMES_S, strict=True)]
