@@ -177,7 +177,7 @@ class LeRobotExportReport:
     of this number over the exports to merge)."""
     datasets: tuple[str, ...] = ()
     """With ``dataset_per_part``: the parts written, each a dataset in ``out_dir/PART``
-    (:attr:`splits` then says ``"PART/ 0:N"``)."""
+    (``splits`` then says ``"PART/ 0:N"``)."""
 
     @property
     def ok(self) -> bool:
