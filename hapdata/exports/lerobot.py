@@ -528,6 +528,7 @@ def _loading_parts(plan: _Plan, info: dict[str, Any], part: str | None) -> str:
         return ""
     first = next((k for k in info["splits"] if k != "train"), next(iter(info["splits"])))
     a, b = (int(x) for x in info["splits"][first].split(":"))
+    listed = ", ".join(map(str, range(a, b))) if b - a <= 4 else f"{a}, {a + 1}, ..., {b - 1}"
     return f"""LeRobot loads every episode whatever `info.json`'s `splits` say: load one part by its
 episodes (`meta/info.json`'s `splits`: {", ".join(f"`{k}` {v}" for k, v in
 info["splits"].items())}; every episode row also has its `split`):
@@ -542,7 +543,7 @@ part = LeRobotDataset("{_repo_id(plan, None)}", root="path/to/this/folder",
                       episodes=list(range(a, b)))
 ```
 
-(`lerobot-train --dataset.episodes="[{a}, ..., {b - 1}]"` does the same.)"""
+(`lerobot-train --dataset.episodes="[{listed}]"` does the same.)"""
 
 
 def _card(plan: _Plan, info: dict[str, Any], command: str, w: _Writing,
