@@ -52,6 +52,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                     help="largest shard, MiB of examples (default 256)")
     hf.add_argument("--shard-rows", type=int, default=None, metavar="N",
                     help="most examples in a shard (default: no bound)")
+    hf.add_argument("--with-episodes", action="store_true",
+                    help="copy the episodes' MCAP files into OUT_DIR/episodes/ (each at its "
+                         "'file' path; default: not included, 'file' is relative to "
+                         "DATASET_DIR)")
     hf.set_defaults(handler=run_hf)
     lr = kinds.add_parser(
         "lerobot", help="a LeRobot dataset (format v3.0) of the demonstrations' frames",
@@ -59,7 +63,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                     "in LeRobot's dataset format v3.0: per frame the robot's pose, the "
                     "frame's robot-centred raster, the people, and the velocity to the next "
                     "frame (derived from the poses) as the action; the goal is the task. "
-                    "Each part of --split is a LeRobot split.")
+                    "Each part of --split is a range of episodes (info.json's splits), or with "
+                    "--dataset-per-part a dataset of its own.")
     _dataset_arguments(lr)
     lr.add_argument("--fps", type=int, default=None,
                     help="the dataset's frame rate (default: the recording's, estimated)")
@@ -67,6 +72,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                                                        "none)")
     lr.add_argument("--data-mb", type=float, default=100, metavar="MB",
                     help="largest data file, MiB (default 100, LeRobot's)")
+    lr.add_argument("--people-slots", type=int, default=None, metavar="N",
+                    help="people slots of observation.environment_state (default: the most "
+                         "people of an episode); exports to be merged need the same N, at "
+                         "least the most people of any of them")
+    lr.add_argument("--dataset-per-part", action="store_true",
+                    help="with --split: write each part as a LeRobot dataset of its own, "
+                         "OUT_DIR/PART (as lerobot-edit-dataset split does); without it the "
+                         "parts are one dataset's episode ranges (info.json's splits)")
     lr.set_defaults(handler=run_lerobot)
 
 
@@ -119,8 +132,11 @@ def run_hf(args: argparse.Namespace) -> int:
     extra = [] if args.shard_rows is None else ["--shard-rows", str(args.shard_rows)]
     if args.shard_mb != 256:
         extra += ["--shard-mb", f"{args.shard_mb:g}"]
+    if args.with_episodes:
+        extra += ["--with-episodes"]
     return _finish(args, export_hf(args.dataset, args.out, split=args.split, shard_mb=args.shard_mb,
-                             shard_rows=args.shard_rows, workers=args.workers,
+                             shard_rows=args.shard_rows, with_episodes=args.with_episodes,
+                             workers=args.workers,
                              progress=progress_mode(args), overwrite=args.overwrite,
                              command=_command(args, extra)))
 
@@ -131,7 +147,13 @@ def run_lerobot(args: argparse.Namespace) -> int:
     extra = [] if args.fps is None else ["--fps", str(args.fps)]
     if args.robot_type is not None:
         extra += ["--robot-type", args.robot_type]
+    if args.people_slots is not None:
+        extra += ["--people-slots", str(args.people_slots)]
+    if args.dataset_per_part:
+        extra += ["--dataset-per-part"]
     return _finish(args, export_lerobot(args.dataset, args.out, split=args.split, fps=args.fps,
                                   robot_type=args.robot_type, data_mb=args.data_mb,
+                                  people_slots=args.people_slots,
+                                  dataset_per_part=args.dataset_per_part,
                                   workers=args.workers, progress=progress_mode(args),
                                   overwrite=args.overwrite, command=_command(args, extra)))
