@@ -1,6 +1,7 @@
 """A demonstration as the learners see it: the planning problem, the features, the path.
 
-Read from an episode file in the worker that plans on it (:func:`load_demonstration`):
+Read from an episode file in the worker that plans on it (:func:`load_demonstration`,
+through the one cached reader of the learners, :func:`hapdata.eval.demonstrations.load_problem`):
 
 - the planning problem is ``hapdata plan``'s (:func:`hapdata.plan.problem_from_episode`:
   the input raster's obstacles and people, the scene's goal moved onto the window's edge
@@ -18,7 +19,6 @@ an :class:`IRLError` naming the file, as is an episode without a demonstrated pa
 
 from __future__ import annotations
 
-import functools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.errors import ConfigError, FileError
-from hapdata.eval.measure import MeasureOptions, demonstration_path, path_feature_count
+from hapdata.errors import FileError, PlanError
+from hapdata.eval.demonstrations import load_problem
+from hapdata.eval.measure import MeasureOptions, path_feature_count
 from hapdata.grid import GridSpec
-from hapdata.mcapio import read_episode
-from hapdata.plan import PlanningProblem, problem_from_episode
+from hapdata.plan import PlanningProblem
 from hapdata.scene import Scene
 from hapdata.social import DEFAULT_SHAPE, SocialShape, grid_features
 
@@ -59,57 +59,31 @@ class Demonstration:
     """``F`` of the demonstrated path, ``(5,)``."""
 
 
-@dataclass(frozen=True)
-class _Parts:
-    """What :func:`load_demonstration` reads from the file (kept per worker process)."""
-
-    episode_id: str
-    scene: Scene
-    grid: GridSpec
-    problem: PlanningProblem
-    path_xy_m: FloatArray
-
-
 def load_demonstration(episode_file: str | os.PathLike[str],
                        shape: SocialShape = DEFAULT_SHAPE) -> Demonstration:
     """Read one episode as a demonstration (module docstring); :class:`IRLError` when it
     cannot be learned from.
 
-    The parts read from the file (scene, problem, path: ~0.1 MB) are kept per process,
-    keyed by the file's path, size and modification time: a learner's workers plan on the
-    same demonstrations every update, and reading an episode costs more than a third of a
-    6000-iteration plan. The feature grid (1.6 MB) is computed again each time (~10 ms).
+    The parts read from the file (scene, problem, path: ~0.1 MB) are kept per process
+    (:func:`hapdata.eval.demonstrations.load_problem`, the one reader of every learner that
+    plans in its loop): a learner's workers plan on the same demonstrations every update.
+    The feature grid (1.6 MB) is computed again each time (~10 ms).
     """
     path = Path(episode_file)
     try:
-        st = path.stat()
-    except OSError:
-        parts = _read(str(path), -1, -1)  # reading it says what is wrong, on one line
-    else:
-        parts = _read(str(path), st.st_size, st.st_mtime_ns)
-    return Demonstration(
-        episode_id=parts.episode_id, file=path, scene=parts.scene, grid=parts.grid,
-        problem=parts.problem, features=grid_features(parts.scene, parts.grid, shape),
-        path_xy_m=parts.path_xy_m,
-        feature_count=path_feature_count(parts.path_xy_m, parts.scene,
-                                         MeasureOptions(shape=shape)),
-    )
-
-
-@functools.lru_cache(maxsize=1024)
-def _read(file: str, size: int, mtime_ns: int) -> _Parts:  # noqa: ARG001 (the cache's key)
-    path = Path(file)
-    episode = read_episode(path, frames=False)
-    scene = episode.scene
-    if scene is None:
+        demo = load_problem(path)
+    except PlanError as exc:
+        raise IRLError(path, exc.reason) from exc
+    if demo.scene is None:
         raise IRLError(path, "grid-only episode (an imported image pair, no scene): the IRL "
                              "learners need its people, goal and obstacles to compute the "
                              "features; learn from ingested bags or synthetic episodes")
-    demo = demonstration_path(episode)
-    if demo is None or len(demo) < 2:
+    if demo.demo_xy_m is None or len(demo.demo_xy_m) < 2:
         raise IRLError(path, "no demonstrated path inside the window to learn from")
-    try:
-        problem = problem_from_episode(episode)
-    except (ConfigError, ValueError) as exc:
-        raise IRLError(path, f"cannot build the planning problem: {exc}") from exc
-    return _Parts(episode.episode_id, scene, episode.grid, problem, demo)
+    return Demonstration(
+        episode_id=demo.episode_id, file=path, scene=demo.scene, grid=demo.grid,
+        problem=demo.problem, features=grid_features(demo.scene, demo.grid, shape),
+        path_xy_m=demo.demo_xy_m,
+        feature_count=path_feature_count(demo.demo_xy_m, demo.scene,
+                                         MeasureOptions(shape=shape)),
+    )
