@@ -41,7 +41,7 @@ import types
 import typing
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
-from typing import Annotated, Any, Literal, TypeVar, Union
+from typing import Annotated, Any, Literal, Self, TypeVar, Union
 
 from hapdata.errors import ConfigError, ConfigFieldError
 
@@ -502,3 +502,21 @@ def to_mapping(obj: Any) -> Any:
     if isinstance(obj, Path):
         return str(obj)
     return obj
+
+
+class Checked:
+    """What a configuration dataclass shares: checked by its annotations when built
+    (:func:`check_fields`), ``to_dict`` (:func:`to_mapping`) and ``from_dict``
+    (:func:`from_mapping`, an error naming the bad field). Subclass it with
+    ``@dataclass(frozen=True)``."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = to_mapping(self)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: object) -> Self:
+        return from_mapping(cls, data)

@@ -10,15 +10,13 @@ the constants that bound a cost map. Torch-free: the model reference reads it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal, get_args
+from typing import Annotated, Literal, get_args
 
 from hapdata.config import (
+    Checked,
     PositiveInt,
-    check_fields,
-    from_mapping,
     in_range,
     one_of,
-    to_mapping,
 )
 
 Head = Literal["relu", "sigmoid", "cost", "logcost"]
@@ -50,7 +48,7 @@ end, which ``1 + 10 sigmoid(·)`` with its mean cell at 6 reaches only by satura
 
 
 @dataclass(frozen=True)
-class ModelConfig:
+class ModelConfig(Checked):
     """The network. Defaults are the authors' MSFCN8 (108,161 parameters)."""
 
     in_channels: PositiveInt = 1
@@ -73,13 +71,3 @@ class ModelConfig:
     cells 2i, 2i+1) or -1 (Keras-Theano 'same' pooling: cells 2i-1, 2i; use it to run weights
     trained with Keras on Theano, such as the authors' published models)."""
 
-    def __post_init__(self) -> None:
-        check_fields(self)
-
-    def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = to_mapping(self)
-        return out
-
-    @classmethod
-    def from_dict(cls, data: object) -> ModelConfig:
-        return from_mapping(cls, data)

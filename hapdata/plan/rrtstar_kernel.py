@@ -167,79 +167,60 @@ def _now() -> float:
     return t  # noqa: RET504 (objmode hands values out only through assigned names)
 
 
-@numba.njit(cache=True)
-def _sample(uk: F64, search: Search, has_cdf: bool, p_pred: float) -> tuple[float, float]:
+# The steps of an iteration, each its own function, take the arrays they use (not the
+# named tuples they come in): an array taken out of a tuple inside a function called every
+# iteration costs a reference count each time (measured: 25-30 % of the iteration rate when
+# the steps took the tuples, even inlined); arrays passed in cost nothing once inlined.
+
+
+@numba.njit(cache=True, inline="always")
+def _sample(uk: F64, cdf: F64, has_cdf: bool, p_pred: float, goal_bias: float,  # noqa: PLR0917
+            goal_x: float, goal_y: float, half_w: float, half_h: float, res: float,
+            rows: int, cols: int) -> tuple[float, float]:
     """The point of one iteration: the goal (``u0 < goal_bias``), a cell drawn from the
     prediction by inverse CDF (``u1``; ``u2, u3`` place the point in it), or a uniform point
     of the window (``u2, u3``)."""
-    rows, cols = search.blocked.shape
-    res = search.res
-    if uk[0] < search.goal_bias:
-        return search.goal_x, search.goal_y
+    if uk[0] < goal_bias:
+        return goal_x, goal_y
     if uk[0] < p_pred and has_cdf:
-        cell = np.searchsorted(search.cdf, uk[1], side="right")
+        cell = np.searchsorted(cdf, uk[1], side="right")
         cell = min(cell, rows * cols - 1)
         row = cell // cols
         col = cell - row * cols
-        return -search.half_w + (col + uk[2]) * res, search.half_h - (row + uk[3]) * res
-    return (-search.half_w + uk[2] * 2.0 * search.half_w,
-            -search.half_h + uk[3] * 2.0 * search.half_h)
+        return -half_w + (col + uk[2]) * res, half_h - (row + uk[3]) * res
+    return -half_w + uk[2] * 2.0 * half_w, -half_h + uk[3] * 2.0 * half_h
 
 
-@numba.njit(cache=True)
-def _steer(sx: float, sy: float, nn: int, search: Search, tree: TreeArrays
+@numba.njit(cache=True, inline="always")
+def _steer(sx: float, sy: float, ax: float, ay: float, step: float, blocked: Arr,  # noqa: PLR0917
+           cost: F64, use_cost: bool, half_w: float, half_h: float, res: float
            ) -> tuple[bool, float, float, float]:
-    """From node ``nn`` towards the sample by at most ``step``: ``(ok, qx, qy, cost)``, ok
-    when the sample is not the node itself and the edge is free."""
-    nx, ny = tree.nx, tree.ny
-    ddx = sx - nx[nn]
-    ddy = sy - ny[nn]
+    """From the node at ``(ax, ay)`` towards the sample by at most ``step``: ``(ok, qx, qy,
+    cost)``, ok when the sample is not the node itself and the edge is free."""
+    ddx = sx - ax
+    ddy = sy - ay
     d = math.sqrt(ddx * ddx + ddy * ddy)
     if d == 0.0:
         return False, 0.0, 0.0, 0.0
-    if d > search.step:
-        qx = nx[nn] + ddx * (search.step / d)
-        qy = ny[nn] + ddy * (search.step / d)
+    if d > step:
+        qx = ax + ddx * (step / d)
+        qy = ay + ddy * (step / d)
     else:
         qx = sx
         qy = sy
-    ok, c = segment(nx[nn], ny[nn], qx, qy, search.blocked, search.cost, search.use_cost,
-                    search.half_w, search.half_h, search.res)
+    ok, c = segment(ax, ay, qx, qy, blocked, cost, use_cost, half_w, half_h, res)
     return ok, qx, qy, c
 
 
-@numba.njit(cache=True)
-def _refine_buckets(n_nodes: int, radius: float, search: Search, tree: TreeArrays,  # noqa: PLR0917
-                    buckets: Buckets, ist: I64, fst: F64) -> None:
-    """Halve the buckets as the tree fills them (about one node per bucket) and the radius
-    shrinks (edge down to r/4..r/2, measured best): a query then scans a few small buckets
-    instead of a fixed area that fills up with nodes, and a sparse young tree is not
-    searched through thousands of empty buckets."""
-    bsize = fst[F_BSIZE]
-    nbx, nby = ist[I_NBX], ist[I_NBY]
-    if not (bsize > 0.5 * radius and n_nodes >= nbx * nby
-            and 4 * nbx * nby <= buckets.bhead.shape[0]):
-        return
-    bsize *= 0.5
-    nbx = math.ceil(2.0 * search.half_w / bsize)
-    nby = math.ceil(2.0 * search.half_h / bsize)
-    bucket_rebuild(n_nodes, tree.nx, tree.ny, buckets.bhead, buckets.bnext, buckets.ccount,
-                   -search.half_w, -search.half_h, bsize, nbx, nby)
-    fst[F_BSIZE] = bsize
-    ist[I_NBX] = nbx
-    ist[I_NBY] = nby
-
-
-@numba.njit(cache=True)
-def _choose_parent(qx: float, qy: float, nn: int, c_nn: float, m: int, search: Search,  # noqa: PLR0917
-                   tree: TreeArrays, scratch: Scratch) -> tuple[int, float]:
+@numba.njit(cache=True, inline="always")
+def _choose_parent(qx: float, qy: float, nn: int, c_nn: float, m: int,  # noqa: PLR0917
+                   nx: F64, ny: F64, cc: F64, near_idx: I64, near_state: I8, near_c: F64,
+                   near_lb: F64, lb_per_m: float, blocked: Arr, cost: F64, use_cost: bool,
+                   half_w: float, half_h: float, res: float) -> tuple[int, float]:
     """The cheapest free parent of the new point among the ``m`` near nodes (the nearest
     one, ``nn``, is always a candidate): ``(parent, cost from the root)``. On a tie the
     nearest node wins, then the lowest index: a rule that does not depend on the order of
     the near set. Fills the near set's edge states, costs and lower bounds for the rewiring."""
-    nx, ny, cc = tree.nx, tree.ny, tree.cc
-    near_idx, near_state, near_c, near_lb = (scratch.near_idx, scratch.near_state,
-                                             scratch.near_c, scratch.near_lb)
     best_p = nn
     best_c = cc[nn] + c_nn
     for a in range(m):
@@ -250,14 +231,13 @@ def _choose_parent(qx: float, qy: float, nn: int, c_nn: float, m: int, search: S
             continue
         ddx = qx - nx[j]
         ddy = qy - ny[j]
-        near_lb[a] = math.sqrt(ddx * ddx + ddy * ddy) * search.lb_per_m
+        near_lb[a] = math.sqrt(ddx * ddx + ddy * ddy) * lb_per_m
         near_state[a] = _UNKNOWN
         # An edge costs at least its lower bound: skip the traversal when even that
         # loses (float addition is monotone, so the bound never loses wrongly).
         if cc[j] + near_lb[a] > best_c:
             continue
-        okj, cj = segment(nx[j], ny[j], qx, qy, search.blocked, search.cost, search.use_cost,
-                          search.half_w, search.half_h, search.res)
+        okj, cj = segment(nx[j], ny[j], qx, qy, blocked, cost, use_cost, half_w, half_h, res)
         near_state[a] = _FREE if okj else _BLOCKED
         near_c[a] = cj
         if okj:
@@ -268,41 +248,25 @@ def _choose_parent(qx: float, qy: float, nn: int, c_nn: float, m: int, search: S
     return best_p, best_c
 
 
-@numba.njit(cache=True)
-def _add_node(q: int, qx: float, qy: float, p: int, c: float, tree: TreeArrays,  # noqa: PLR0917
-              buckets: Buckets, fst: F64, ist: I64, search: Search) -> None:
-    """Node ``q`` at ``(qx, qy)`` under ``p`` at cost ``c``: the arrays, its parent's child
-    list, the bucket grid, its goal flag."""
-    tree.nx[q] = qx
-    tree.ny[q] = qy
-    tree.parent[q] = p
-    tree.cc[q] = c
-    tree.inc[q] = c - tree.cc[p] if p >= 0 else 0.0
-    tree.first_child[q] = -1
-    tree.prev_sib[q] = -1
-    if p >= 0:
-        tree.next_sib[q] = tree.first_child[p]
-        if tree.first_child[p] >= 0:
-            tree.prev_sib[tree.first_child[p]] = q
-        tree.first_child[p] = q
-    else:
-        tree.next_sib[q] = -1
-    bucket_insert(q, qx, qy, buckets.bhead, buckets.bnext, buckets.ccount, -search.half_w,
-                  -search.half_h, fst[F_BSIZE], ist[I_NBX], ist[I_NBY])
-    ddx = qx - search.goal_x
-    ddy = qy - search.goal_y
-    tree.is_goal[q] = ddx * ddx + ddy * ddy <= search.goal_r * search.goal_r
+@numba.njit(cache=True, inline="always")
+def _link(q: int, p: int, parent: I64, first_child: I64, next_sib: I64,  # noqa: PLR0917
+          prev_sib: I64) -> None:
+    """Node ``q`` first in ``p``'s child list."""
+    parent[q] = p
+    prev_sib[q] = -1
+    next_sib[q] = first_child[p]
+    if first_child[p] >= 0:
+        prev_sib[first_child[p]] = q
+    first_child[p] = q
 
 
-@numba.njit(cache=True)
-def _reparent(j: int, q: int, edge: float, tree: TreeArrays, scratch: Scratch, best: int,  # noqa: PLR0917
-              best_cost: float) -> tuple[int, float]:
+@numba.njit(cache=True, inline="always")
+def _reparent(j: int, q: int, edge: float, parent: I64, cc: F64, inc: F64,  # noqa: PLR0917
+              first_child: I64, next_sib: I64, prev_sib: I64, is_goal: I8, stack: I64,
+              best: int, best_cost: float) -> tuple[int, float]:
     """Move node ``j`` under ``q`` (edge cost ``edge``) and recompute the costs below it from
     their parents (no drift from deltas); the best goal node after it (only goal nodes met
     here can become the best one: all costs only fall)."""
-    parent, cc, inc = tree.parent, tree.cc, tree.inc
-    first_child, next_sib, prev_sib = tree.first_child, tree.next_sib, tree.prev_sib
-    # Detach j from its parent's child list, attach it under q.
     pj = parent[j]
     if prev_sib[j] >= 0:
         next_sib[prev_sib[j]] = next_sib[j]
@@ -310,15 +274,9 @@ def _reparent(j: int, q: int, edge: float, tree: TreeArrays, scratch: Scratch, b
         first_child[pj] = next_sib[j]
     if next_sib[j] >= 0:
         prev_sib[next_sib[j]] = prev_sib[j]
-    parent[j] = q
+    _link(j, q, parent, first_child, next_sib, prev_sib)
     inc[j] = edge
     cc[j] = cc[q] + edge
-    prev_sib[j] = -1
-    next_sib[j] = first_child[q]
-    if first_child[q] >= 0:
-        prev_sib[first_child[q]] = j
-    first_child[q] = j
-    stack = scratch.stack
     stack[0] = j
     top = 1
     while top > 0:
@@ -326,7 +284,7 @@ def _reparent(j: int, q: int, edge: float, tree: TreeArrays, scratch: Scratch, b
         v = stack[top]
         if v != j:
             cc[v] = cc[parent[v]] + inc[v]
-        if tree.is_goal[v] and (cc[v] < best_cost or (cc[v] == best_cost and v < best)):
+        if is_goal[v] and (cc[v] < best_cost or (cc[v] == best_cost and v < best)):
             best = v
             best_cost = cc[v]
         ch = first_child[v]
@@ -337,17 +295,16 @@ def _reparent(j: int, q: int, edge: float, tree: TreeArrays, scratch: Scratch, b
     return best, best_cost
 
 
-@numba.njit(cache=True)
-def _rewire(q: int, best_p: int, m: int, search: Search, tree: TreeArrays, scratch: Scratch,  # noqa: PLR0917
-            best: int, best_cost: float) -> tuple[int, float]:
-    """Rewire each near node through the new node ``q`` when that is strictly cheaper; the
-    best goal node after it. Costs only fall during the loop, so a near node whose bound
-    fails now never rewires: keep the others, and visit them in index order (rewiring one can
-    lower another's cost, so the order matters; index order is the reference's)."""
-    nx, ny, cc = tree.nx, tree.ny, tree.cc
-    near_idx, near_state, near_c, near_lb, cand = (scratch.near_idx, scratch.near_state,
-                                                   scratch.near_c, scratch.near_lb,
-                                                   scratch.cand)
+@numba.njit(cache=True, inline="always")
+def _rewire(q: int, best_p: int, m: int, nx: F64, ny: F64, cc: F64,  # noqa: PLR0917
+            near_idx: I64, near_state: I8, near_c: F64, near_lb: F64, cand: I64,
+            blocked: Arr, cost: F64, use_cost: bool, half_w: float, half_h: float,
+            res: float) -> int:
+    """The near nodes that rewiring through the new node ``q`` may make cheaper, in index
+    order, into ``cand`` (``node << 31 | slot``); their count. Costs only fall during the
+    rewiring, so a near node whose bound fails now never rewires: keep the others, and visit
+    them in index order (rewiring one can lower another's cost, so the order matters; index
+    order is the reference's). Edges not traversed yet are traversed here, when needed."""
     qx, qy = nx[q], ny[q]
     mc = 0
     for a in range(m):
@@ -362,40 +319,20 @@ def _rewire(q: int, best_p: int, m: int, search: Search, tree: TreeArrays, scrat
         cand[mc] = (j << 31) | a
         mc += 1
     cand[:mc].sort()
+    kept = 0
     for e in range(mc):
         j = cand[e] >> 31
         a = cand[e] & 0x7FFFFFFF
         if near_state[a] == _UNKNOWN:
-            okj, cj = segment(nx[j], ny[j], qx, qy, search.blocked, search.cost,
-                              search.use_cost, search.half_w, search.half_h, search.res)
+            okj, cj = segment(nx[j], ny[j], qx, qy, blocked, cost, use_cost, half_w, half_h,
+                              res)
             near_state[a] = _FREE if okj else _BLOCKED
             near_c[a] = cj
             if not okj:
                 continue
-        if cc[q] + near_c[a] < cc[j]:
-            best, best_cost = _reparent(j, q, near_c[a], tree, scratch, best, best_cost)
-    return best, best_cost
-
-
-@numba.njit(cache=True)
-def _record_best(it: int, best: int, best_cost: float, search: Search, record: Record,  # noqa: PLR0917
-                 ist: I64, fst: F64) -> None:
-    """Keep the best goal node after iteration ``it``; record an improvement of its cost and
-    the progress that convergence counts."""
-    if best_cost < fst[F_BEST]:
-        ist[I_BEST] = best
-        fst[F_BEST] = best_cost
-        e = ist[I_IMPROVED]
-        record.imp_iter[e] = it + 1
-        record.imp_time[e] = _now() - fst[F_T0]
-        record.imp_cost[e] = best_cost
-        ist[I_IMPROVED] = e + 1
-        if best_cost < fst[F_PROGRESS_COST] * (1.0 - search.conv_tol) or \
-                fst[F_PROGRESS_COST] == math.inf:
-            fst[F_PROGRESS_COST] = best_cost
-            ist[I_LAST_PROGRESS] = it + 1
-    elif best != ist[I_BEST]:
-        ist[I_BEST] = best  # an equally cheap goal node with a lower index
+        cand[kept] = cand[e]
+        kept += 1
+    return kept
 
 
 @numba.njit(cache=True)
@@ -407,24 +344,62 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
     improvement record likewise. A root is placed at the start on the first call.
     Returns :data:`CHUNK_DONE`, :data:`TIME_UP` or :data:`CONVERGED`.
 
-    Per iteration: sample (``_sample``), steer from the nearest node by at most
-    ``step`` (``_steer``), keep the new node if that edge is free, choose the cheapest
-    free parent among the nodes within ``r = min(r_cap, r_rrt sqrt(log n / n))``
-    (``_choose_parent``), then rewire each near node through the new one when that is
-    strictly cheaper (``_rewire``). Edges whose cost bound (``lb_per_m`` x length)
-    already loses are not traversed. Each step is its own function; numba compiles them
-    into this one (the plan benchmark measures the same speed as one function body).
+    Per iteration: sample (``_sample``), steer from the nearest node by at most ``step``
+    (``_steer``), keep the new node if that edge is free, choose the cheapest free parent
+    among the nodes within ``r = min(r_cap, r_rrt sqrt(log n / n))`` (``_choose_parent``),
+    then rewire each near node through the new one when that is strictly cheaper
+    (``_rewire``, ``_reparent``). Edges whose cost bound (``lb_per_m`` x length) already
+    loses are not traversed. Each step is its own function, inlined into this one
+    (``inline="always"``; the plan benchmark measures the rate of the one-body loop it
+    replaced, BENCHMARKS.md).
     """
-    has_cdf = search.cdf.shape[0] > 0
-    p_pred = search.goal_bias + (1.0 - search.goal_bias) * search.bias
+    blocked, cost, use_cost, lb_per_m, cdf = (search.blocked, search.cost, search.use_cost,
+                                              search.lb_per_m, search.cdf)
+    half_w, half_h, res = search.half_w, search.half_h, search.res
+    goal_x, goal_y, goal_r = search.goal_x, search.goal_y, search.goal_r
+    goal_bias, step = search.goal_bias, search.step
+    r_rrt, r_cap, conv_iters, conv_tol = (search.r_rrt, search.r_cap, search.conv_iters,
+                                          search.conv_tol)
+    nx, ny, parent, cc, inc = tree.nx, tree.ny, tree.parent, tree.cc, tree.inc
+    first_child, next_sib, prev_sib, is_goal = (tree.first_child, tree.next_sib,
+                                                tree.prev_sib, tree.is_goal)
+    bhead, bnext, ccount = buckets.bhead, buckets.bnext, buckets.ccount
+    near_idx, near_state, near_c, near_lb, cand, stack = (
+        scratch.near_idx, scratch.near_state, scratch.near_c, scratch.near_lb, scratch.cand,
+        scratch.stack)
+
+    x0 = -half_w
+    y0 = -half_h
+    width = 2.0 * half_w
+    height = 2.0 * half_h
+    rows, cols = blocked.shape
+    has_cdf = cdf.shape[0] > 0
+    p_pred = goal_bias + (1.0 - goal_bias) * search.bias
+    gr2 = goal_r * goal_r
+
+    bsize = fst[F_BSIZE]
+    nbx = ist[I_NBX]
+    nby = ist[I_NBY]
     if fst[F_T0] < 0.0:
         fst[F_T0] = _now()
-    deadline = fst[F_T0] + search.max_time_s if search.max_time_s > 0.0 else math.inf
+    t0 = fst[F_T0]
+    deadline = t0 + search.max_time_s if search.max_time_s > 0.0 else math.inf
 
     if ist[I_NODES] == 0:
-        _add_node(0, search.start_x, search.start_y, -1, 0.0, tree, buckets, fst, ist, search)
+        nx[0] = search.start_x
+        ny[0] = search.start_y
+        parent[0] = -1
+        cc[0] = 0.0
+        inc[0] = 0.0
+        first_child[0] = -1
+        next_sib[0] = -1
+        prev_sib[0] = -1
+        bucket_insert(0, nx[0], ny[0], bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
         ist[I_NODES] = 1
-        if tree.is_goal[0]:
+        ddx = nx[0] - goal_x
+        ddy = ny[0] - goal_y
+        is_goal[0] = ddx * ddx + ddy * ddy <= gr2
+        if is_goal[0]:
             ist[I_GOALS] = 1
             ist[I_BEST] = 0
             fst[F_BEST] = 0.0
@@ -435,34 +410,84 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
         if it % _TIME_CHECK_EVERY == 0 and _now() >= deadline:
             ist[I_ITER] = it
             return TIME_UP
-        sx, sy = _sample(u[k], search, has_cdf, p_pred)
+
+        sx, sy = _sample(u[k], cdf, has_cdf, p_pred, goal_bias, goal_x, goal_y, half_w,
+                         half_h, res, rows, cols)
         n_nodes = ist[I_NODES]
-        nn = bucket_nearest(sx, sy, tree.nx, tree.ny, buckets.bhead, buckets.bnext,
-                            buckets.ccount, -search.half_w, -search.half_h, fst[F_BSIZE],
-                            ist[I_NBX], ist[I_NBY])
-        ok, qx, qy, c_nn = _steer(sx, sy, nn, search, tree)
+        nn = bucket_nearest(sx, sy, nx, ny, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+        ok, qx, qy, c_nn = _steer(sx, sy, nx[nn], ny[nn], step, blocked, cost, use_cost,
+                                  half_w, half_h, res)
         if not ok:
             continue
+
         card = float(n_nodes + 1)
-        radius = min(search.r_cap, search.r_rrt * math.sqrt(math.log(card) / card))
-        _refine_buckets(n_nodes, radius, search, tree, buckets, ist, fst)
-        m = bucket_near(qx, qy, radius, tree.nx, tree.ny, buckets.bhead, buckets.bnext,
-                        -search.half_w, -search.half_h, fst[F_BSIZE], ist[I_NBX], ist[I_NBY],
-                        scratch.near_idx)
-        best_p, best_c = _choose_parent(qx, qy, nn, c_nn, m, search, tree, scratch)
+        radius = min(r_cap, r_rrt * math.sqrt(math.log(card) / card))
+        if bsize > 0.5 * radius and n_nodes >= nbx * nby and \
+                4 * nbx * nby <= bhead.shape[0]:
+            # Halve the buckets as the tree fills them (about one node per bucket) and the
+            # radius shrinks (edge down to r/4..r/2, measured best): a query then scans a
+            # few small buckets instead of a fixed area that fills up with nodes, and a
+            # sparse young tree is not searched through thousands of empty buckets.
+            bsize *= 0.5
+            nbx = math.ceil(width / bsize)
+            nby = math.ceil(height / bsize)
+            bucket_rebuild(n_nodes, nx, ny, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+            fst[F_BSIZE] = bsize
+            ist[I_NBX] = nbx
+            ist[I_NBY] = nby
+        m = bucket_near(qx, qy, radius, nx, ny, bhead, bnext, x0, y0, bsize, nbx, nby, near_idx)
+        best_p, best_c = _choose_parent(qx, qy, nn, c_nn, m, nx, ny, cc, near_idx, near_state,
+                                        near_c, near_lb, lb_per_m, blocked, cost, use_cost,
+                                        half_w, half_h, res)
+
+        # --- add the node
         q = n_nodes
-        _add_node(q, qx, qy, best_p, best_c, tree, buckets, fst, ist, search)
+        nx[q] = qx
+        ny[q] = qy
+        cc[q] = best_c
+        inc[q] = best_c - cc[best_p]
+        first_child[q] = -1
+        _link(q, best_p, parent, first_child, next_sib, prev_sib)
+        bucket_insert(q, qx, qy, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
         ist[I_NODES] = n_nodes + 1
         best = ist[I_BEST]
         best_cost = fst[F_BEST]
-        if tree.is_goal[q]:
+        ddx = qx - goal_x
+        ddy = qy - goal_y
+        is_goal[q] = ddx * ddx + ddy * ddy <= gr2
+        if is_goal[q]:
             ist[I_GOALS] += 1
-            if tree.cc[q] < best_cost:
+            if cc[q] < best_cost:
                 best = q
-                best_cost = tree.cc[q]
-        best, best_cost = _rewire(q, best_p, m, search, tree, scratch, best, best_cost)
-        _record_best(it, best, best_cost, search, record, ist, fst)
-        if search.conv_iters > 0 and ist[I_BEST] >= 0 and \
-                it + 1 - ist[I_LAST_PROGRESS] >= search.conv_iters:
+                best_cost = cc[q]
+
+        mc = _rewire(q, best_p, m, nx, ny, cc, near_idx, near_state, near_c, near_lb, cand,
+                     blocked, cost, use_cost, half_w, half_h, res)
+        for e in range(mc):
+            j = cand[e] >> 31
+            a = cand[e] & 0x7FFFFFFF
+            if cc[q] + near_c[a] < cc[j]:
+                best, best_cost = _reparent(j, q, near_c[a], parent, cc, inc, first_child,
+                                            next_sib, prev_sib, is_goal, stack, best,
+                                            best_cost)
+
+        # --- best goal node
+        if best_cost < fst[F_BEST]:
+            ist[I_BEST] = best
+            fst[F_BEST] = best_cost
+            e = ist[I_IMPROVED]
+            record.imp_iter[e] = it + 1
+            record.imp_time[e] = _now() - t0
+            record.imp_cost[e] = best_cost
+            ist[I_IMPROVED] = e + 1
+            if best_cost < fst[F_PROGRESS_COST] * (1.0 - conv_tol) or \
+                    fst[F_PROGRESS_COST] == math.inf:
+                fst[F_PROGRESS_COST] = best_cost
+                ist[I_LAST_PROGRESS] = it + 1
+        elif best != ist[I_BEST]:
+            ist[I_BEST] = best  # an equally cheap goal node with a lower index
+
+        if conv_iters > 0 and ist[I_BEST] >= 0 and \
+                it + 1 - ist[I_LAST_PROGRESS] >= conv_iters:
             return CONVERGED
     return CHUNK_DONE

@@ -38,6 +38,7 @@ from typing import Annotated, Any, Literal, get_args
 
 from hapdata import __version__
 from hapdata.config import (
+    Checked,
     Fraction,
     NonNegative,
     NonNegativeInt,
@@ -74,24 +75,8 @@ SCALES = ("raw", "max")
 """``hapdata.plan.PREDICTION_SCALES`` (the plan stage is above train: named again here)."""
 
 
-class ConfigPart:
-    """What every concern's dataclass shares: checked when built, ``to_dict`` /
-    ``from_dict``."""
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-
-    def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = to_mapping(self)
-        return out
-
-    @classmethod
-    def from_dict(cls, data: object) -> Any:
-        return from_mapping(cls, data)
-
-
 @dataclass(frozen=True)
-class DataConfig(ConfigPart):
+class DataConfig(Checked):
     """What the run learns from, and how the grids reach the network."""
 
     dataset_dir: str
@@ -126,7 +111,7 @@ class DataConfig(ConfigPart):
 
 
 @dataclass(frozen=True)
-class OptimConfig(ConfigPart):
+class OptimConfig(Checked):
     """How the weights are fitted."""
 
     epochs: PositiveInt = 80
@@ -147,7 +132,7 @@ class OptimConfig(ConfigPart):
 
 
 @dataclass(frozen=True)
-class RuntimeConfig(ConfigPart):
+class RuntimeConfig(Checked):
     """Where and how the run computes (:mod:`hapdata.model.runtime`)."""
 
     device: DeviceChoice = "auto"
@@ -164,7 +149,7 @@ class RuntimeConfig(ConfigPart):
 
 
 @dataclass(frozen=True)
-class ParallelConfig(ConfigPart):
+class ParallelConfig(Checked):
     """Data-parallel training on this machine (docs/distributed-training.md)."""
 
     nproc: PositiveInt = 1
@@ -177,7 +162,7 @@ class ParallelConfig(ConfigPart):
 
 
 @dataclass(frozen=True)
-class SelectionConfig(ConfigPart):
+class SelectionConfig(Checked):
     """How a run picks its ``best`` checkpoint. The planner settings matter only with ``by =
     'mu'``; they should be those the model will be planned with (defaults: ``hapdata
     plan``'s, but an iteration budget, so that validation is reproducible;
@@ -199,7 +184,7 @@ class SelectionConfig(ConfigPart):
 
 
 @dataclass(frozen=True)
-class LogConfig(ConfigPart):
+class LogConfig(Checked):
     """What the run logs besides its own files."""
 
     rerun: str = ""
@@ -209,7 +194,7 @@ class LogConfig(ConfigPart):
 
 
 @dataclass(frozen=True)
-class MedirlConfig(ConfigPart):
+class MedirlConfig(Checked):
     """How the planner in the loop of the medirl objective plans (the network is
     ``TrainConfig.model``, with a cost head; docs/medirl.md says why the defaults are what
     they are)."""
@@ -243,7 +228,7 @@ class MedirlConfig(ConfigPart):
     :func:`hapdata.train.medirl.trainer.surrogate_loss` says what each does)."""
 
 
-GROUPS: dict[str, type[ConfigPart]] = {
+GROUPS: dict[str, type[Checked]] = {
     "data": DataConfig, "optim": OptimConfig, "runtime": RuntimeConfig,
     "parallel": ParallelConfig, "selection": SelectionConfig, "logging": LogConfig,
     "medirl": MedirlConfig,
