@@ -64,8 +64,8 @@ print(json.dumps(out))
 
 
 def _checkout(base: str, into: Path) -> Path:
-    """``base``'s tree (its ``hapdata`` package) under ``into``."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", base, "hapdata"],
+    """``base``'s tree (its ``hapdata`` package and ``datasets`` recipes) under ``into``."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", base, "hapdata", "datasets"],
                              capture_output=True, check=True).stdout
     subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
     return into
@@ -85,10 +85,15 @@ def _env(tree: Path) -> dict[str, str]:
 
 
 def _run(tree: Path, args: list[str], cwd: Path) -> float:
-    """Seconds of one command on ``tree`` (``python -m hapdata ARGS``)."""
+    """Seconds of one command on ``tree`` (``python -m hapdata ARGS``); its stderr's end
+    printed when it fails."""
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-P", "-m", "hapdata", *args], cwd=cwd, env=_env(tree),
-                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    done = subprocess.run([sys.executable, "-P", "-m", "hapdata", *args], cwd=cwd,
+                          env=_env(tree), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                          text=True, check=False)
+    if done.returncode:
+        raise SystemExit(f"{tree}: hapdata {' '.join(args[:2])} failed: "
+                         f"{done.stderr.strip()[-2000:]}")
     return time.perf_counter() - t
 
 

@@ -11,7 +11,7 @@
 Both hold one :class:`~hapdata.executor.WorkerPool` for the run (local processes, default
 every CPU, or Ray) and hand its planner to the trainer, which sits below plan in the layers
 and takes planners as protocols (:mod:`hapdata.train.planners`). torch is imported when a
-run is trained, not before.
+run is trained, the planner (and numba's kernels) only when the run plans.
 """
 
 from __future__ import annotations
@@ -19,9 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from hapdata.eval.validation import PredictionPlanner
 from hapdata.executor import ExecutorKind, WorkerPool
-from hapdata.irl.medirl import RRTStarVisitations
 from hapdata.progress import ProgressMode
 
 if TYPE_CHECKING:
@@ -37,9 +35,11 @@ def fit(config: TrainConfig, *, resume: bool = False, workers: int | None = None
     selects by μ (``epoch_log``: :func:`hapdata.train.train`'s)."""
     from hapdata.train import train
 
-    if config.selection.by != "mu":
+    if config.selection.by != "mu":  # (the planner, and numba's kernels, not even imported)
         return train(config, resume=resume, progress=progress, on_epoch=on_epoch,
                      epoch_log=epoch_log)
+    from hapdata.eval.validation import PredictionPlanner
+
     with WorkerPool(workers, executor=executor, address=address) as pool:
         return train(config, resume=resume, progress=progress, on_epoch=on_epoch,
                      planner=PredictionPlanner(pool), epoch_log=epoch_log)
@@ -51,6 +51,7 @@ def fit_medirl(config: TrainConfig, *, resume: bool = False, workers: int | None
                on_epoch: Callable[[EpochRecord], None] | None = None) -> TrainResult:
     """Train the medirl run ``config`` describes (``config.objective == 'medirl'``), its plans
     on ``workers``."""
+    from hapdata.irl.medirl import RRTStarVisitations
     from hapdata.train import train_medirl
 
     with WorkerPool(workers, executor=executor, address=address) as pool:
