@@ -38,6 +38,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                              "medirl` run (a cost map), an `irl fit` run (learned social-cost "
                              f"weights, uniform sampling); shipped: {shipped_models()}; "
                              f"`hapdata info MODEL` says what one is")
+    parser.add_argument("--cost-model", default=None, metavar="MODEL",
+                        help="both learned signals in one planner: with a path-predicting "
+                             "--model (the sampling density, bias 0.7), a learned cost map "
+                             "(a medirl run) or learned social-cost weights (an irl fit run) "
+                             "whose output is the cost (docs/plan.md)")
     parser.add_argument("--bias", type=float, default=None,
                         help="share of samples from the prediction (default 0.7 with a model, "
                              "0 without)")
@@ -69,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
              "max_time_s": "--time", "robot_radius_m": "--robot-radius", "seed": "--seed",
              "prediction_scale": "--prediction-scale", "prediction_alpha": "--alpha"}
     with named_by_options(flags, ("RRTStarConfig", "PlanOptions")):
-        options = make_options(args.out, model=args.model, cost=args.cost, bias=args.bias,
+        options = make_options(args.out, model=args.model, cost_model=args.cost_model,
+                               cost=args.cost, bias=args.bias,
                                iterations=args.iterations, time_s=args.time, seed=args.seed,
                                device=args.device, robot_radius_m=args.robot_radius,
                                prediction_scale=args.prediction_scale,

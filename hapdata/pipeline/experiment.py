@@ -110,8 +110,8 @@ def plan_step(steps: Steps, layout: Layout, test_set: str, approach: Approach, *
                 "failed": [f.error for f in report.failures], "incomplete": not report.ok}
 
     bias = options.bias if approach.uses_model else 0.0
-    prediction = {"prediction_scale": options.prediction_scale,
-                  "prediction_alpha": options.alpha}
+    prediction: dict[str, Any] = {"prediction_scale": options.prediction_scale,
+                                  "prediction_alpha": options.alpha}
     params = {"approach": approach.record(), "episodes": [str(p) for p in episodes],
               "model": digest, "upstream": upstream, **options.plan_params(), "bias": bias}
     return steps.run(f"plan-{test_set}-{approach.name}", params, work,

@@ -87,8 +87,12 @@ class PlanOptions:
     """What the approach is, in words, for the evaluation report ('' : its settings say it;
     ``plan.json``'s ``description``)."""
     social: SocialModel | None = None
-    """The learned social cost of ``model`` when it is social-cost weights (an IRL run):
-    the ``social`` cost's weights and shapes (None: the authors' fixed weights)."""
+    """The learned social cost (an IRL run's weights and shapes) of ``model`` or
+    ``cost_model``, when one is social-cost weights (None: the authors' fixed weights)."""
+    cost_model: ModelRef | None = None
+    """Both learned signals in one planner: with a path-predicting ``model`` (the sampling
+    density), the model whose output is the cost instead of the prediction's: a learned
+    cost map (medirl) or learned social-cost weights (IRL); ``cost='social'``."""
 
     @property
     def cost_map(self) -> bool:
@@ -98,6 +102,15 @@ class PlanOptions:
         return self.model is not None and self.model.kind == "cost-map"
 
     @property
+    def cost_source(self) -> ModelRef | None:
+        """The model whose output (or weights) make the cost: ``cost_model``, else
+        ``model`` when it is a cost map or social-cost weights."""
+        if self.cost_model is not None:
+            return self.cost_model
+        return self.model if self.model is not None and \
+            self.model.kind != "path-prediction" else None
+
+    @property
     def network(self) -> bool:
         """Whether planning runs a network (a path prediction or a cost map)."""
         return self.model is not None and self.model.is_network
@@ -105,6 +118,9 @@ class PlanOptions:
     def __post_init__(self) -> None:
         check_fields(self)
         model = self.model
+        if self.cost_model is not None:
+            self._check_two_models()
+            return
         if (model is not None and model.kind == "social-cost") != (self.social is not None):
             raise ConfigError("PlanOptions: social holds the weights of a social-cost model, "
                               "and only of one")
@@ -122,6 +138,23 @@ class PlanOptions:
                               "or a cost map); without one (or with learned social-cost "
                               "weights) use --bias 0")
 
+    def _check_two_models(self) -> None:
+        model, cost_model = self.model, self.cost_model
+        assert cost_model is not None
+        if model is None or model.kind != "path-prediction":
+            raise ConfigError(f"--cost-model {cost_model.spec}: needs a path-predicting "
+                              f"--model (its prediction is the sampling density)")
+        if cost_model.kind == "path-prediction":
+            raise ConfigError(f"--cost-model {cost_model.spec}: is {cost_model.describe()}; "
+                              f"the cost comes from a learned cost map or learned social-cost "
+                              f"weights")
+        if (cost_model.kind == "social-cost") != (self.social is not None):
+            raise ConfigError("PlanOptions: social holds the weights of the social-cost "
+                              "model, and only of one")
+        if self.config.cost != "social":
+            raise ConfigError(f"--cost-model {cost_model.spec}: plans with --cost social (its "
+                              f"own cost), not {self.config.cost}")
+
     def to_dict(self) -> dict[str, Any]:
         """The planning record: paths relative to ``out_dir`` (the record's folder), so that
         it stays true when the folders move together (:mod:`hapdata.references`)."""
@@ -130,6 +163,8 @@ class PlanOptions:
         out = {"out_dir": ".", "config": self.config.to_dict(), "model": model,
                "model_ref": None if self.model is None
                else self.model.to_dict(relative_to=self.out_dir),
+               "cost_model_ref": None if self.cost_model is None
+               else self.cost_model.to_dict(relative_to=self.out_dir),
                "seed": self.seed, "device": self.device,
                "social_cost": None if self.social is None else self.social.to_dict(),
                "cost_map": self.cost_map, "hapdata_version": __version__}
@@ -139,17 +174,27 @@ class PlanOptions:
 
 
 def make_options(out_dir: str | os.PathLike[str], *, model: str | os.PathLike[str] | None = None,
+                 cost_model: str | os.PathLike[str] | None = None,
                  cost: str | None = None, bias: float | None = None,
                  iterations: int = 0, time_s: float | None = None, seed: int = 0,
                  device: str = "cpu", description: str = "", **config: Any) -> PlanOptions:
     """Options with the CLI's defaults, by the model's kind (resolved here, torch-free): with
     a path prediction, the paper's FCN+RRT* (prediction cost, bias 0.7); with a cost map,
     RRT* on it, sampling with the bias it learned with; with social-cost weights, uniform
-    RRT* on them; without a model, uniform RRT* on ``cost`` (default ``length``)."""
+    RRT* on them; without a model, uniform RRT* on ``cost`` (default ``length``). With a
+    ``cost_model`` too (a cost map or social-cost weights), the path prediction is the
+    sampling density (bias 0.7) and the cost model's output the cost."""
     ref = None if model is None else resolve_model(model, what="--model")
     kind = None if ref is None else ref.kind
     social = load_social_model(ref.path) if ref is not None and kind == "social-cost" \
         else None
+    costs = None
+    if cost_model is not None:
+        costs = resolve_model(cost_model, kinds=("cost-map", "social-cost"),
+                              what="--cost-model")
+        social = load_social_model(costs.path) if costs.kind == "social-cost" else None
+        cost = "social" if cost is None else cost
+        bias = PAPER_BIAS if bias is None else bias
     if cost is None:
         cost = {None: "length", "path-prediction": "prediction"}.get(kind, "social")
     if bias is None:
@@ -161,8 +206,11 @@ def make_options(out_dir: str | os.PathLike[str], *, model: str | os.PathLike[st
                         **config)
     if not description and kind == "cost-map":
         description = "learned cost map (medirl)"
+    if not description and costs is not None:
+        what = "learned cost map" if costs.kind == "cost-map" else "learned social cost"
+        description = f"FCN prediction as sampling density, {what} as cost"
     return PlanOptions(out_dir=Path(out_dir), config=cfg, model=ref, seed=seed, device=device,
-                       description=description, social=social)
+                       description=description, social=social, cost_model=costs)
 
 
 def cost_map_problem_inputs(cost: PredictionGrid, bias: float
@@ -215,7 +263,11 @@ def plan_episode(episode_file: str | os.PathLike[str], options: PlanOptions) -> 
             episode.input_grid, episode.grid)
     social: npt.NDArray[np.floating[Any]] | None = None
     density = prediction
-    if options.cost_map and prediction is not None:
+    costs = options.cost_model
+    if costs is not None and costs.kind == "cost-map":  # the FCN samples, the map costs
+        cost_map = predictor(costs, options.device).predict(episode.input_grid, episode.grid)
+        _, social = cost_map_problem_inputs(cost_map, 0.0)
+    elif options.cost_map and prediction is not None:
         density, social = cost_map_problem_inputs(prediction, options.config.bias)
     elif options.config.cost == "social":
         if episode.scene is None:
@@ -246,6 +298,11 @@ def plan_episode(episode_file: str | os.PathLike[str], options: PlanOptions) -> 
     if options.cost_map:  # eval: the prediction is a cost map, not a path grid (no grid MSE)
         result = dataclasses.replace(result, metadata=dataclasses.replace(
             result.metadata, params={**result.metadata.params, "cost_map": True}))
+    if costs is not None:
+        result = dataclasses.replace(result, metadata=dataclasses.replace(
+            result.metadata, params={**result.metadata.params,
+                                     "cost_model": relative_reference(costs.spec,
+                                                                      target.parent)}))
     written = write_result(result, target)
     return PlannedFile(path, written, outcome.stats.success, outcome.stats.final_cost,
                        outcome.stats.iterations)
@@ -280,9 +337,11 @@ def plan_episodes(paths: list[str | os.PathLike[str]], options: PlanOptions, *,
     :func:`hapdata.files.find_mcap_files`); one episode's failure never stops the others."""
     files = find_mcap_files(paths)
     check_outputs(files, paths, options.out_dir)
-    if options.model is not None and options.network:
+    for network in (options.model, options.cost_model):
+        if network is None or not network.is_network:
+            continue
         try:  # fail once, before the batch (and the output folder), on a bad model
-            predictor(options.model, options.device)
+            predictor(network, options.device)
         except HapdataError:
             predictor.cache_clear()
             raise

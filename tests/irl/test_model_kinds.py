@@ -125,3 +125,39 @@ def test_an_ensemble_of_two_kinds_is_refused(medirl_runs: list[Path], tmp_path: 
     assert "an FCN path prediction" in err
     assert "a learned cost map (medirl)" in err
     assert not (tmp_path / "mixed").exists()
+
+
+def test_both_learned_signals_in_one_planner(dataset: Path, medirl_runs: list[Path],
+                                             tmp_path: Path) -> None:
+    """``plan --model FCN --cost-model MEDIRL``: the FCN's prediction is the sampling density
+    (bias 0.7) and the result's prediction, the medirl run's cost map the cost: the planned
+    path's cost is its line integral over that map."""
+    import numpy as np
+
+    from hapdata.mcapio import read_episode
+    from hapdata.model.loading import load_predictor
+    from hapdata.plan.batch import cost_map_problem_inputs
+    from hapdata.plan.cost import path_cost
+
+    out = tmp_path / "both"
+    assert main(["plan", str(sorted(dataset.glob("*.mcap"))[-1]), "-o", str(out), "--model",
+                 "pretrained:synthetic-paper", "--cost-model", str(medirl_runs[0]),
+                 "--iterations", "1500", "--workers", "1", "--no-progress"]) == 0
+    record = json.loads((out / "plan.json").read_text(encoding="utf-8"))
+    assert (record["config"]["cost"], record["config"]["bias"]) == ("social", 0.7)
+    assert record["cost_model_ref"]["kind"] == "cost-map"
+    episode_file = sorted(dataset.glob("*.mcap"))[-1]
+    result = read_result(out / episode_file.name)
+    assert result.metadata.params["cost_model"].endswith("me1")
+    episode = read_episode(episode_file, frames=False)
+    fcn = load_predictor("pretrained:synthetic-paper").predict(episode.input_grid,
+                                                               episode.grid)
+    assert result.prediction is not None
+    np.testing.assert_allclose(result.prediction.values, fcn.values, atol=1e-6)
+    cost_map = load_predictor(medirl_runs[0]).predict(episode.input_grid, episode.grid)
+    _, grid = cost_map_problem_inputs(cost_map, 0.0)
+    assert result.path is not None
+    assert result.stats.final_cost == pytest.approx(
+        path_cost(result.path.xy_m, grid, episode.grid), rel=1e-6)
+    with pytest.raises(Exception, match="needs a path-predicting --model"):
+        make_options(tmp_path / "x", model=medirl_runs[1], cost_model=medirl_runs[0])
