@@ -1,0 +1,135 @@
+"""The docs cite only files in the repository: every number's script is in experiments/.
+
+docs/*.md, BENCHMARKS.md and README.md once cited scratch scripts by absolute paths outside
+the repository (lost since); the scripts that make the published tables now live in
+experiments/ (experiments/README.md). These tests keep it so: every experiment script is
+cited by a doc, every ``experiments/...`` a doc cites exists, no doc cites a path under
+/work/ or /tmp/ (the one /tmp/ path allowed is a lock file commands take, not a script), and
+every script parses (``bash -n``). experiments/parts.py, the one helper the scripts run,
+is tested on a real dataset.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+EXPERIMENTS = REPO / "experiments"
+DOCS = sorted([*(REPO / "docs").glob("*.md"), REPO / "BENCHMARKS.md", REPO / "README.md"])
+"""The pages whose numbers must be re-makeable from the repository."""
+HELPERS = {"lib.sh"}
+"""Sourced by the scripts, not an experiment of its own (so cited by no doc)."""
+CITATION = re.compile(r"experiments/[A-Za-z0-9_-]+(?:\.[A-Za-z0-9]+)*")
+WORK_FOLDER = "experiments/work"
+"""The scripts' default output folder: git-ignored, absent from a fresh clone."""
+OUTSIDE_PATH = re.compile(r"(?<![\w.~])/(?:work|tmp)/[\w.:/-]*")
+ALLOWED_OUTSIDE = {"/tmp/hapdata-cpu.lock"}
+"""``flock /tmp/hapdata-cpu.lock CMD``: the lock the benchmarks' commands take on a shared
+machine (any path would do; flock makes the file) — a runtime path, not a cited script."""
+
+
+def _scripts() -> list[Path]:
+    return sorted(p for p in EXPERIMENTS.glob("*.sh") if p.name not in HELPERS)
+
+
+def _citations(page: Path) -> set[str]:
+    return {c for c in CITATION.findall(page.read_text(encoding="utf-8"))
+            if c != WORK_FOLDER}
+
+
+def test_there_are_experiment_scripts() -> None:
+    assert len(_scripts()) >= 12
+    assert (EXPERIMENTS / "README.md").is_file()
+
+
+def test_every_experiment_script_is_cited_by_a_doc() -> None:
+    cited = set().union(*(_citations(page) for page in DOCS))
+    uncited = [p.name for p in _scripts() if f"experiments/{p.name}" not in cited]
+    assert not uncited, f"experiments/ scripts no doc cites: {uncited}"
+
+
+def test_every_script_is_in_the_experiments_index() -> None:
+    index = (EXPERIMENTS / "README.md").read_text(encoding="utf-8")
+    missing = [p.name for p in _scripts() if f"`{p.name}" not in index]
+    assert not missing, f"experiments/README.md does not list: {missing}"
+
+
+@pytest.mark.parametrize("page", [*DOCS, EXPERIMENTS / "README.md"],
+                         ids=lambda p: str(p.relative_to(REPO)))
+def test_every_cited_experiment_file_exists(page: Path) -> None:
+    missing = sorted(c for c in _citations(page) if not (REPO / c).exists())
+    assert not missing, f"{page.relative_to(REPO)} cites files not in the repository: {missing}"
+
+
+@pytest.mark.parametrize("page", DOCS, ids=lambda p: str(p.relative_to(REPO)))
+def test_no_doc_cites_a_path_outside_the_repository(page: Path) -> None:
+    text = page.read_text(encoding="utf-8")
+    outside = sorted({m.rstrip(".:") for m in OUTSIDE_PATH.findall(text)} - ALLOWED_OUTSIDE)
+    assert not outside, (f"{page.relative_to(REPO)} cites paths outside the repository "
+                         f"(put the script in experiments/ and cite that): {outside}")
+
+
+def test_the_outside_path_check_catches_a_scratch_citation() -> None:
+    text = "measured with `/work/exp/test10.sh` (runs in /work/scratch-h3b; /tmp/x.sh)."
+    found = {m.rstrip(".:") for m in OUTSIDE_PATH.findall(text)} - ALLOWED_OUTSIDE
+    assert found == {"/work/exp/test10.sh", "/work/scratch-h3b", "/tmp/x.sh"}
+    assert OUTSIDE_PATH.findall("from ../work/x and hapdata/work/y") == []
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="no bash")
+@pytest.mark.parametrize("script", sorted(EXPERIMENTS.glob("*.sh")), ids=lambda p: p.name)
+def test_script_parses_and_runs_as_the_docs_say(script: Path) -> None:
+    result = subprocess.run(["bash", "-n", str(script)], capture_output=True, text=True,
+                            check=False)
+    assert result.returncode == 0, f"{script.name}: bash -n: {result.stderr}"
+    if script.name in HELPERS:
+        return
+    text = script.read_text(encoding="utf-8")
+    assert text.startswith("#!/usr/bin/env bash\n"), script.name
+    assert script.stat().st_mode & 0o111, f"{script.name} is not executable"
+    header = text.split("\nset -euo pipefail", 1)[0]
+    assert "Produces:" in header, f"{script.name}: no header block"
+    assert "Usage" in header, f"{script.name}: its header says no usage"
+    assert re.search(r"docs/\w+\.md|BENCHMARKS\.md", header), (
+        f"{script.name}: its header names no doc table")
+    # Smoke mode, the budgets, the data and the WORK folder all come from lib.sh.
+    assert 'source "$(dirname "$0")/lib.sh"' in text, script.name
+    assert "/work/" not in text, script.name
+    assert "/tmp/" not in text, script.name
+
+
+def _parts(dataset: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-P", "experiments/parts.py", str(dataset), *args],
+                          cwd=REPO, capture_output=True, text=True, check=False)
+
+
+def test_parts_lists_the_carved_validation_and_the_test_files(tiny_dataset: Path) -> None:
+    listed = {}
+    for part in ("train", "val", "test"):
+        result = _parts(tiny_dataset, "novalid", part)
+        assert result.returncode == 0, result.stderr
+        listed[part] = [Path(line) for line in result.stdout.splitlines()]
+        assert all(f.is_file() and f.suffix == ".mcap" for f in listed[part]), listed[part]
+    ids = {part: [f.stem for f in files] for part, files in listed.items()}
+    # novalid: 18 learning / 2 test; training carves ceil(0.1 * 18) = 2 to validate on.
+    assert ids["test"] == ["ep018", "ep019"]
+    assert len(ids["val"]) == 2
+    assert len(ids["train"]) == 16
+    assert sorted(ids["train"] + ids["val"]) == [f"ep{i:03d}" for i in range(18)]
+
+
+def test_parts_refuses_a_missing_split_or_part_in_one_line(tiny_dataset: Path) -> None:
+    missing = _parts(tiny_dataset, "nosuch", "val")
+    assert missing.returncode == 1
+    assert missing.stdout == ""
+    assert "nosuch" in missing.stderr
+    assert len(missing.stderr.strip().splitlines()) == 1
+    wrong = _parts(tiny_dataset, "novalid", "learning")
+    assert wrong.returncode == 2
+    assert "usage" in wrong.stderr
