@@ -11,11 +11,13 @@ is tested on a real dataset.
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -104,17 +106,29 @@ def test_script_parses_and_runs_as_the_docs_say(script: Path) -> None:
     assert "/tmp/" not in text, script.name
 
 
-def _parts(dataset: Path, *args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-P", "experiments/parts.py", str(dataset), *args],
-                          cwd=REPO, capture_output=True, text=True, check=False)
+def _load_parts() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("experiments_parts", EXPERIMENTS / "parts.py")
+    assert spec is not None
+    assert spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-def test_parts_lists_the_carved_validation_and_the_test_files(tiny_dataset: Path) -> None:
+def _parts(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    """``experiments/parts.py ARGV`` in this process: (exit code, stdout, stderr)."""
+    code = int(_load_parts().main(list(argv)))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_parts_lists_the_carved_validation_and_the_test_files(
+        tiny_dataset: Path, capsys: pytest.CaptureFixture[str]) -> None:
     listed = {}
     for part in ("train", "val", "test"):
-        result = _parts(tiny_dataset, "novalid", part)
-        assert result.returncode == 0, result.stderr
-        listed[part] = [Path(line) for line in result.stdout.splitlines()]
+        code, out, err = _parts(capsys, str(tiny_dataset), "novalid", part)
+        assert code == 0, err
+        listed[part] = [Path(line) for line in out.splitlines()]
         assert all(f.is_file() and f.suffix == ".mcap" for f in listed[part]), listed[part]
     ids = {part: [f.stem for f in files] for part, files in listed.items()}
     # novalid: 18 learning / 2 test; training carves ceil(0.1 * 18) = 2 to validate on.
@@ -122,14 +136,21 @@ def test_parts_lists_the_carved_validation_and_the_test_files(tiny_dataset: Path
     assert len(ids["val"]) == 2
     assert len(ids["train"]) == 16
     assert sorted(ids["train"] + ids["val"]) == [f"ep{i:03d}" for i in range(18)]
+    # As the scripts run it: python -P experiments/parts.py, from the repository root.
+    result = subprocess.run([sys.executable, "-P", "experiments/parts.py", str(tiny_dataset),
+                             "novalid", "val"], cwd=REPO, capture_output=True, text=True,
+                            check=False)
+    assert result.returncode == 0, result.stderr
+    assert [Path(line) for line in result.stdout.splitlines()] == listed["val"]
 
 
-def test_parts_refuses_a_missing_split_or_part_in_one_line(tiny_dataset: Path) -> None:
-    missing = _parts(tiny_dataset, "nosuch", "val")
-    assert missing.returncode == 1
-    assert missing.stdout == ""
-    assert "nosuch" in missing.stderr
-    assert len(missing.stderr.strip().splitlines()) == 1
-    wrong = _parts(tiny_dataset, "novalid", "learning")
-    assert wrong.returncode == 2
-    assert "usage" in wrong.stderr
+def test_parts_refuses_a_missing_split_or_part_in_one_line(
+        tiny_dataset: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = _parts(capsys, str(tiny_dataset), "nosuch", "val")
+    assert code == 1
+    assert out == ""
+    assert "nosuch" in err
+    assert len(err.strip().splitlines()) == 1
+    code, out, err = _parts(capsys, str(tiny_dataset), "novalid", "learning")
+    assert code == 2
+    assert "usage" in err
