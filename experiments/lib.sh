@@ -51,16 +51,19 @@ mkdir -p "$R" "$V" "$T" "$REP"
 
 # Budgets. The full values are the documented ones; SMOKE=1 keeps every command and option
 # of the full run and shrinks only what sets the run time: few bags (12 learning + 3 test
-# per set), 1-2 epochs, 200-iteration plans. A smoke run shows the script runs as written;
+# per set), 1-2 epochs, 200-iteration plans (2,000 for the validation plans inside training). A smoke run shows the script runs as written;
 # its numbers mean nothing.
 if [ "$SMOKE" = 1 ]; then
   ITER=200              # RRT* iterations of every test and validation plan (full: 30,000)
-  SELECT_ITER=200       # --select-by mu: iterations of each validation plan (full: 30,000)
+  SELECT_ITER=2000      # --select-by mu: iterations of each validation plan (full: 30,000)
   FT_EPOCHS=1           # fine-tuning runs, --epochs (full: 40, with --patience 8)
   SEL_EPOCHS=2          # selmu.sh: epochs planned one by one (full: 12)
   PAPER_EPOCHS=1        # the paper's training from random weights (full: 80)
   MEDIRL_EPOCHS=1       # --objective medirl, --epochs (full: 25)
-  MEDIRL_BUDGET=(--plan-iterations 200 --val-iterations 200)  # (full: the defaults)
+  MEDIRL_BUDGET=(--plan-iterations 200 --val-iterations 2000) # (full: the defaults)
+  # (The validation plans that pick a run's best epoch get 2,000 iterations: at 200 a
+  # smoke run's 2 validation plans may both find no path, and a run with no solved
+  # validation plan has no best checkpoint to plan with.)
   IRL_BUDGET=(--epochs 1 --iterations 200)                     # (full: the defaults)
 else
   ITER=30000

@@ -27,14 +27,17 @@
 # Usage (from the repository root, ../shared present):
 #   experiments/repromu.sh [WORK]            # full: outputs in WORK/full (WORK default experiments/work)
 #   SMOKE=1 experiments/repromu.sh [WORK]    # smoke: 15 of set1's bags, 1 epoch of each learner,
-#                                            # 200-iteration plans instead of 1 s ones
+#                                            # 2,000-iteration plans instead of 1 s ones
 set -euo pipefail
 WORK="${1:-${WORK:-}}"
 source "$(dirname "$0")/lib.sh"
 
 if [ "$SMOKE" = 1 ]; then
   mapfile -t bags < <(smoke_bags | grep -F -f <(sed "s|^|/|" "$BAGS/splits/set1_learning.txt" "$BAGS/splits/set1_test.txt"))
-  budget=(--epochs 1 --irl-epochs 1 --irl-iterations 200 --medirl-epochs 1 --medirl-iterations 200 --iterations 200)
+  # 2,000 iterations per plan: reproduce's validation plans (which pick the FCN's and
+  # medirl's best epochs) take --iterations too, and a run needs one solved to have a best.
+  budget=(--epochs 1 --irl-epochs 1 --irl-iterations 200 --medirl-epochs 1 --medirl-iterations 200
+          --iterations 2000)
 else
   bags=("$BAGS/bags" "$BAGS/bags_lz4")
   budget=()
