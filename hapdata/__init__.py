@@ -20,6 +20,7 @@ other::
     social_model                                       (a learned social cost on disk)
     raster | mcapio | social | executor | naming       (the ground floor)
     kernels | metrics | reports | progress | files | references | results
+    shutdown                                           (how a command stops on a signal)
     episode
     scene | grid                                       (the core types)
     config                                             (configurations checked once)

@@ -75,6 +75,11 @@ class ConfigError(HapdataError, ValueError):
     """
 
 
+class UsageError(ConfigError):
+    """A bad command-line option value, or options that do not go together: the command
+    exits 2, as for argparse's own usage errors, with one line naming the option."""
+
+
 class ConfigFieldError(ConfigError):
     """One field of a configuration holds a bad value (:mod:`hapdata.config` raises it).
 
@@ -95,6 +100,11 @@ class ConfigFieldError(ConfigError):
     def __reduce__(self) -> tuple[type[ConfigFieldError],
                                   tuple[str, str, str, str | Path | None]]:
         return (type(self), (self.field, self.reason, self.owner, self.source))
+
+
+class StdoutError(HapdataError):
+    """The command's report could not be written to stdout (a full disk, a closed
+    descriptor): one line on stderr, exit 1."""
 
 
 class CheckpointError(FileError):

@@ -29,8 +29,10 @@ each unless the environment sets ``OMP_NUM_THREADS`` and co., as Ray does for it
 worker whose parent process is gone (killed by SIGKILL, or by a SIGTERM that nothing
 handled) stops by itself, as if the parent had stopped it: its item unwinds (temporary files
 are removed) and it exits, so no worker, forkserver or resource tracker is left behind
-(``_watch_parent``). The ``hapdata`` command turns SIGTERM into an interrupt, so
-``timeout``, systemd, container stops and cluster schedulers stop a batch as Ctrl-C does. A
+(``_watch_parent``). The ``hapdata`` command turns SIGTERM and Ctrl-C into a stop request
+that the batch acts on before each item and while it waits for its workers
+(:mod:`hapdata.shutdown`), so ``timeout``, systemd, container stops and cluster schedulers
+stop a batch as Ctrl-C does. A
 worker process that dies (a crash in native code, the out-of-memory killer) breaks the pool
 for every item in it: the pool is replaced and those items are rerun one at a time, so that
 only the item that kills its worker fails.
@@ -78,7 +80,7 @@ from pathlib import Path
 from types import FrameType, ModuleType
 from typing import Any, Generic, Literal, Protocol, TypeVar
 
-from hapdata import __version__
+from hapdata import __version__, shutdown
 from hapdata.config import PositiveInt, check_value
 from hapdata.errors import ConfigError, FileError, HapdataError, MissingDependencyError
 from hapdata.progress import Progress, ProgressMode
@@ -671,8 +673,11 @@ class _PoolBackend:
 
     def wait(self, handles: list[object]) -> list[object]:
         futures: list[Future[list[_Record]]] = handles  # type: ignore[assignment]
-        done, _ = wait(futures, return_when=FIRST_COMPLETED)
-        return list(done)
+        while True:  # a check point every POLL_S: a stop request ends the wait
+            done, _ = wait(futures, timeout=shutdown.POLL_S, return_when=FIRST_COMPLETED)
+            if done:
+                return list(done)
+            shutdown.check()
 
     def collect(self, handle: object, n_items: int) -> list[_Record] | None:
         future: Future[list[_Record]] = handle  # type: ignore[assignment]
@@ -776,8 +781,11 @@ class _RayBackend:
             return self._ray.put(failed)
 
     def wait(self, handles: list[object]) -> list[object]:
-        ready, _ = self._ray.wait(handles, num_returns=1)
-        return list(ready)
+        while True:  # a check point every POLL_S: a stop request ends the wait
+            ready, _ = self._ray.wait(handles, num_returns=1, timeout=shutdown.POLL_S)
+            if ready:
+                return list(ready)
+            shutdown.check()
 
     def collect(self, handle: object, n_items: int) -> list[_Record] | None:
         try:
@@ -893,6 +901,7 @@ def _stream(
         completed = False
         try:
             while True:
+                shutdown.check()  # before each chunk (workers=1 runs it at submit)
                 if suspects:  # after a worker died: rerun its pool's items one at a time
                     if not pending:
                         chunk = _Chunk([suspects.popleft()], alone=True)

@@ -32,6 +32,7 @@ import math
 import os
 import re
 import secrets
+import shutil
 import stat
 import struct
 import time
@@ -42,6 +43,7 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
+from hapdata import shutdown
 from hapdata.errors import FileError, HapdataError
 
 MCAP_SUFFIX = ".mcap"
@@ -58,11 +60,43 @@ the target (callers add their format's own errors, e.g. the MCAP and CDR writers
 
 # --- atomic writes ---------------------------------------------------------------------------
 
+_IN_FLIGHT: set[Path] = set()
+"""The temporary paths this process handed out and has not released: what a forced end
+removes (:func:`remove_temporaries_in_flight`)."""
+
+
 def temporary_path(target: Path) -> Path:
     """A fresh hidden name next to ``target``: ``.NAME.tmp-PID-XXXXXXXX`` (the writer's
     process id, so that :func:`stale_temporaries` can tell a live writer's file from a
-    killed one's)."""
-    return target.with_name(f".{target.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}")
+    killed one's). Until :func:`release_temporary`, a forced end of the process (a second
+    SIGTERM, or one that no check point took: :mod:`hapdata.shutdown`) removes what is
+    there, file or folder."""
+    path = target.with_name(f".{target.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}")
+    _IN_FLIGHT.add(path)
+    return path
+
+
+def release_temporary(path: Path) -> None:
+    """``path`` (of :func:`temporary_path`) is renamed onto its target or removed: a forced
+    end has nothing to remove there."""
+    _IN_FLIGHT.discard(path)
+
+
+def remove_temporaries_in_flight() -> None:
+    """Remove every temporary file and folder this process has not released (a forced end;
+    runs in the watchdog thread while the main thread is anywhere). A temporary already
+    renamed onto its target no longer exists under its name and is left alone."""
+    for path in _IN_FLIGHT.copy():  # (a copy is one C call: safe while another thread adds)
+        try:
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                path.unlink()
+        except OSError:
+            pass
+
+
+shutdown.on_forced_exit(remove_temporaries_in_flight)
 
 
 _TEMPORARY_NAME = re.compile(r"^\..+\.tmp-(?:(\d+)-)?[0-9a-f]{8}$")
@@ -71,7 +105,8 @@ STARTED_NS = time.time_ns()
 """About when the running command started (when hapdata's ground floor was imported)."""
 
 
-def _process_alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
+    """Whether a process ``pid`` runs on this machine (a temporary file's writer)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -81,10 +116,13 @@ def _process_alive(pid: int) -> bool:
     return True
 
 
-def stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
+def stale_temporaries(folder: str | os.PathLike[str], *, folders: bool = False
+                      ) -> list[Path]:
     """The temporary files of :func:`atomic_output` in ``folder`` (not below it) that no
     writer will finish: last modified before the running command started, by a process
     that no longer runs (a name without a process id, from an older hapdata: by age alone).
+    ``folders``: the temporary folders instead (an export's staging folder), by the same
+    rule.
 
     A temporary file of a writer that is still running, in this process or another one on
     this machine, is never listed. (Several machines writing one shared folder at once
@@ -95,6 +133,7 @@ def stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
         entries = list(os.scandir(folder))
     except OSError:
         return []
+    wanted = stat.S_ISDIR if folders else stat.S_ISREG
     for entry in entries:
         match = _TEMPORARY_NAME.match(entry.name)
         if match is None:
@@ -103,9 +142,9 @@ def stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
             info = entry.stat(follow_symlinks=False)
         except OSError:
             continue
-        if not stat.S_ISREG(info.st_mode) or info.st_mtime_ns >= STARTED_NS:
+        if not wanted(info.st_mode) or info.st_mtime_ns >= STARTED_NS:
             continue
-        if match.group(1) is not None and _process_alive(int(match.group(1))):
+        if match.group(1) is not None and process_alive(int(match.group(1))):
             continue
         out.append(Path(entry.path))
     return sorted(out)
@@ -176,9 +215,35 @@ def atomic_output(target: str | os.PathLike[str], *, what: str | None = None,
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    finally:
+        release_temporary(tmp)
     # The file is complete and in place; some file systems refuse to fsync a folder.
     with contextlib.suppress(OSError):
         _fsync_directory(path.parent)
+
+
+def write_problem(folder: str | os.PathLike[str], nbytes: int = 1 << 16) -> str | None:
+    """Why a file of ``nbytes`` cannot be written in ``folder`` now ("No space left on
+    device", "File too large" under a file size limit, a read-only file system...), found by
+    writing one (a hidden temporary file, removed at once); None when it can. For a writer
+    that failed without saying why (a library's background thread)."""
+    probe = temporary_path(Path(folder) / "write-probe")
+    try:
+        try:
+            fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        except OSError as exc:
+            return exc.strerror or str(exc)
+        try:
+            with os.fdopen(fd, "wb") as stream:
+                stream.write(b"\0" * nbytes)
+                stream.flush()
+                os.fsync(stream.fileno())
+        except OSError as exc:
+            return exc.strerror or str(exc)
+        return None
+    finally:
+        probe.unlink(missing_ok=True)
+        release_temporary(probe)
 
 
 def write_atomic(target: str | os.PathLike[str], data: bytes, *, what: str = "",

@@ -38,7 +38,13 @@ from typing import Any, Literal, get_args
 
 from hapdata import __version__
 from hapdata.errors import ConfigError, FileError
-from hapdata.files import is_hidden, json_text, make_folder, temporary_path
+from hapdata.files import (
+    is_hidden,
+    json_text,
+    make_folder,
+    release_temporary,
+    temporary_path,
+)
 
 MANIFEST_FILE = "hapdata.json"
 """The manifest's name in its folder."""
@@ -175,6 +181,7 @@ def _create_exclusive(path: Path, manifest: Manifest) -> bool:
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+        release_temporary(tmp)
 
 
 def claim_folder(folder: str | os.PathLike[str], kind: FolderKind, *,

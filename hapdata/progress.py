@@ -1,7 +1,8 @@
 """A progress bar for batches of items, on stderr, with the failure count in its postfix.
 
-A thin wrapper over tqdm so that every stage shows progress the same way and so that a
-batch can be run silently (``mode="never"``), only where someone is watching (``"auto"``:
+A thin wrapper over tqdm so that every stage shows progress the same way (and stops the same
+way: each update is a check point of :mod:`hapdata.shutdown`), and so that a batch can be
+run silently (``mode="never"``), only where someone is watching (``"auto"``:
 when the stream is a terminal), or always (``"always"``: e.g. a log file or a test that
 captures stderr).
 """
@@ -14,6 +15,7 @@ from typing import Literal, TextIO
 
 from tqdm import tqdm
 
+from hapdata import shutdown
 from hapdata.errors import ConfigError
 
 #: When to draw the bar: ``"auto"`` only when the stream is a terminal, ``"always"`` even
@@ -78,6 +80,8 @@ class Progress:
             # refresh=False: the update below redraws (rate-limited by tqdm's mininterval).
             self._bar.set_postfix_str(f"{self.failed} failed", refresh=False)
         self._bar.update(done)
+        # A check point (hapdata.shutdown): every batch and every training step passes here.
+        shutdown.check()
 
     def close(self) -> None:
         """Draw the final state of the bar and release it (idempotent)."""

@@ -16,15 +16,13 @@ The global options ``-v``/``-q`` (hapdata's log on stderr, through ``logging``) 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 import signal
 import sys
-import threading
 from collections.abc import Callable, Iterator, Sequence
-from types import FrameType
+from typing import TextIO, cast
 
-from hapdata import __version__
+from hapdata import __version__, shutdown
 from hapdata.cli import (
     demo,
     ensemble,
@@ -41,8 +39,15 @@ from hapdata.cli import (
     train,
 )
 from hapdata.cli import eval as eval_cmd
-from hapdata.cli.output import add_global_options, logging_to_stderr
-from hapdata.errors import HapdataError
+from hapdata.cli.output import (
+    GuardedStdout,
+    add_global_options,
+    emitted,
+    json_error,
+    logging_to_stderr,
+    wants_json,
+)
+from hapdata.errors import HapdataError, UsageError
 
 Registrar = Callable[["argparse._SubParsersAction[argparse.ArgumentParser]"], None]
 
@@ -87,56 +92,92 @@ def build_parser() -> argparse.ArgumentParser:
         register(sub)
     for command in _commands(parser):
         add_global_options(command, top=False)
+        # The innermost command's default wins (argparse copies a subcommand's namespace
+        # over its parent's): "export hf", not "export".
+        command.set_defaults(command_path=command.prog.removeprefix(parser.prog).strip())
     return parser
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the program is, as Ctrl-C's KeyboardInterrupt is: every
-    ``finally`` block and batch shutdown that handles Ctrl-C handles it too."""
-
-    def __init__(self, signum: int) -> None:
-        self.signum = signum
-        super().__init__(signal.Signals(signum).name)
+def command_path(args: argparse.Namespace) -> str:
+    """The command as typed, subcommands included (``export hf``, ``ingest rosbag``): the
+    prefix of every line the command prints on stderr."""
+    return str(getattr(args, "command_path", None) or getattr(args, "command", "") or "")
 
 
-def _terminate(signum: int, _frame: FrameType | None) -> None:
-    raise Terminated(signum)
+def stopped(signum: int) -> str:
+    """What a command stopped by ``signum`` says."""
+    return "interrupted" if signum == signal.SIGINT else f"stopped by {signal.Signals(signum).name}"
 
 
-@contextlib.contextmanager
-def sigterm_as_interrupt() -> Iterator[None]:
-    """While the block runs (in the main thread), SIGTERM raises :class:`Terminated`."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGTERM, _terminate)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+def _line(command: str, message: str) -> str:
+    return f"hapdata {command}: {message}" if command else f"hapdata: {message}"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; return its exit code (see the module docstring)."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    ran: dict[str, argparse.Namespace] = {}
+
+    def announce(signum: int) -> None:
+        # The watchdog ended the command (hapdata.shutdown): from its thread, no locks.
+        args = ran.get("args")
+        line = _line(command_path(args) if args is not None else "", stopped(signum))
+        os.write(2, (line + "\n").encode("utf-8", "replace"))
+        if args is not None and wants_json(args) and not emitted(args):
+            os.write(1, json_error(args, stopped(signum)).encode("utf-8", "replace"))
+
+    with shutdown.handling_signals(announce):
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        ran["args"] = args
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     handler: Callable[[argparse.Namespace], int] = args.handler
+    name = command_path(args)
+    code: int
+    message: str
     try:
-        with sigterm_as_interrupt(), logging_to_stderr(args):
-            return handler(args)
+        with logging_to_stderr(args, name):
+            code = handler(args)
+            if sys.stdout is not None:  # a full disk or a closed stdout shows here
+                sys.stdout.flush()
+            shutdown.check()  # a request after the last check point: the outputs are whole
+            return code
+    except UsageError as exc:
+        code, message = 2, f"error: {exc}"
     except HapdataError as exc:
-        print(f"hapdata {args.command}: error: {exc}", file=sys.stderr)
-        return 1
-    except Terminated as exc:
-        print(f"hapdata {args.command}: stopped by {exc}", file=sys.stderr)
-        return 128 + exc.signum
-    except KeyboardInterrupt:
-        print(f"hapdata {args.command}: interrupted", file=sys.stderr)
-        return 130
+        code, message = 1, f"error: {exc}"
+    except KeyboardInterrupt:  # Stopped at a check point, or Ctrl-C where nothing handles it
+        code, message = 128 + signal.SIGINT, stopped(signal.SIGINT)
+    signum = shutdown.requested()
+    if signum is not None:  # however it ended, a stopped command says so, and only that
+        code, message = 128 + signum, stopped(signum)
+    print(_line(name, message), file=sys.stderr)
+    if wants_json(args) and not emitted(args):
+        sys.stdout.write(json_error(args, message.removeprefix("error: ")))
+    return code
+
+
+def _guard_stdout() -> None:
+    """``sys.stdout`` as a :class:`~hapdata.cli.output.GuardedStdout`. A closed descriptor 1
+    (``>&-``: Python then sets ``sys.stdout`` to None) is held by ``/dev/null``, so that no
+    file the command opens gets it and receives the report."""
+    stream = sys.stdout
+    try:
+        os.fstat(1)
+    except OSError:
+        fd = os.open(os.devnull, os.O_WRONLY)
+        if fd != 1:
+            os.dup2(fd, 1)
+            os.close(fd)
+        stream = None
+    sys.stdout = cast(TextIO, GuardedStdout(stream))
 
 
 def entrypoint() -> None:
     """Console-script entry point."""
+    _guard_stdout()
     try:
         code = main()
         sys.stdout.flush()  # a closed pipe shows here for output still buffered

@@ -8,7 +8,7 @@ import contextlib
 from collections.abc import Collection, Iterator, Mapping
 from typing import TYPE_CHECKING
 
-from hapdata.errors import ConfigError, ConfigFieldError
+from hapdata.errors import ConfigFieldError, UsageError
 from hapdata.executor import EXECUTORS
 
 if TYPE_CHECKING:
@@ -44,7 +44,8 @@ def add_parallel_options(parser: argparse.ArgumentParser, *, address_help: str =
 def named_by_options(flags: Mapping[str, str], owners: Collection[str]) -> Iterator[None]:
     """Within the block, a bad value of a configuration field that came from an option is
     named by that option (``--epochs: expected an integer ≥ 1, got 0``) rather than by the
-    field (``TrainConfig.epochs: ...``).
+    field (``TrainConfig.epochs: ...``), as a :class:`~hapdata.errors.UsageError` (exit 2,
+    as argparse's own errors).
 
     ``flags`` maps the fields given on the command line to their options; ``owners`` are the
     configuration classes built from them. Other errors pass unchanged.
@@ -55,4 +56,26 @@ def named_by_options(flags: Mapping[str, str], owners: Collection[str]) -> Itera
         flag = flags.get(exc.field)
         if flag is None or exc.owner not in owners:
             raise
-        raise ConfigError(f"{flag}: {exc.reason}") from exc
+        raise UsageError(f"{flag}: {exc.reason}") from exc
+
+
+def positive_int(text: str) -> int:
+    """An argparse ``type``: an integer ≥ 1 (else a usage error naming the option)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer ≥ 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer ≥ 1, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse ``type``: a finite number > 0 (else a usage error naming the option)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return value

@@ -23,10 +23,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import logging
+import os
 import sys
 from collections.abc import Iterator, Sequence
-from typing import Any
+from typing import Any, NoReturn, TextIO
 
+from hapdata.errors import StdoutError
 from hapdata.files import json_text
 from hapdata.reports import Failure, Report
 
@@ -78,14 +80,15 @@ class _Formatter(logging.Formatter):
 
 
 @contextlib.contextmanager
-def logging_to_stderr(args: argparse.Namespace) -> Iterator[None]:
+def logging_to_stderr(args: argparse.Namespace, command: str | None = None) -> Iterator[None]:
     """While the command runs, hapdata's log goes to stderr at the level ``-v``/``-q`` ask
     for (one handler on the ``hapdata`` logger, removed afterwards: ``main`` may run many
-    times in one process)."""
+    times in one process). ``command``: the prefix of its lines (default the command's
+    name)."""
     logger = logging.getLogger(LOGGER)
     level = _LEVELS[max(-2, min(1, verbosity(args)))]
     handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(_Formatter(str(getattr(args, "command", ""))))
+    handler.setFormatter(_Formatter(command or str(getattr(args, "command", ""))))
     previous = (logger.level, logger.propagate)
     logger.addHandler(handler)
     logger.setLevel(level)
@@ -102,6 +105,22 @@ def wants_json(args: argparse.Namespace) -> bool:
     return bool(getattr(args, "json", False))
 
 
+_EMITTED = "emitted_report"  # (set on the namespace once emit has written the report)
+
+
+def emitted(args: argparse.Namespace) -> bool:
+    """Whether :func:`emit` has written the command's report."""
+    return bool(getattr(args, _EMITTED, False))
+
+
+def json_error(args: argparse.Namespace, error: str) -> str:
+    """The JSON object of a command that ended on a fatal error or a signal (``--json``):
+    ``{"command": ..., "ok": false, "error": "...", "summary": [], "failures": []}``, so a
+    script always has one object to read."""
+    return json_text({"command": getattr(args, "command", ""), "ok": False, "error": error,
+                      "summary": [], "failures": []})
+
+
 def emit(args: argparse.Namespace, lines: Sequence[str], *, ok: bool = True,
          failures: Sequence[Failure] = (), **data: Any) -> None:
     """Print a command's report on stdout: ``lines``, or with ``--json`` the JSON object of
@@ -112,6 +131,7 @@ def emit(args: argparse.Namespace, lines: Sequence[str], *, ok: bool = True,
         return
     record = {"command": getattr(args, "command", ""), "ok": ok, "summary": list(lines),
               "failures": [{"item": f.item, "error": f.error} for f in failures], **data}
+    setattr(args, _EMITTED, True)
     sys.stdout.write(json_text(record))
 
 
@@ -128,3 +148,54 @@ def say(args: argparse.Namespace, line: str) -> None:
         logging.getLogger(LOGGER).info(line)
     else:
         print(line, flush=True)  # (seen as it happens, through a pipe too)
+
+
+class GuardedStdout:
+    """``sys.stdout`` of the ``hapdata`` process: a report that cannot be written (``> /dev/full``:
+    no space left; ``>&-``: stdout closed) is a :class:`~hapdata.errors.StdoutError`, one
+    line on stderr and exit 1, instead of a traceback at the interpreter's last flush.
+
+    After the first failure, what is written is dropped and the descriptor points at
+    ``/dev/null``, so that nothing fails again at exit. A reader that went away
+    (``BrokenPipeError``) passes through: :func:`hapdata.cli.main.entrypoint` ends quietly
+    on it."""
+
+    def __init__(self, stream: TextIO | None) -> None:
+        self._stream = stream
+        self._failed = False
+
+    def _fail(self, reason: str) -> NoReturn:
+        self._failed = True
+        if self._stream is not None:
+            with contextlib.suppress(OSError, ValueError):
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, self._stream.fileno())
+                os.close(devnull)
+        raise StdoutError(f"cannot write the report to stdout: {reason}")
+
+    def write(self, text: str) -> int:
+        if self._failed:
+            return len(text)
+        if self._stream is None:
+            self._fail("stdout is closed")
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            self._fail(exc.strerror or str(exc))
+
+    def flush(self) -> None:
+        if self._failed or self._stream is None:
+            return
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            self._fail(exc.strerror or str(exc))
+
+    def __getattr__(self, name: str) -> Any:
+        if self._stream is None:
+            raise AttributeError(name)
+        return getattr(self._stream, name)

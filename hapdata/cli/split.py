@@ -41,12 +41,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _floats(text: str) -> list[float]:
-    from hapdata.errors import ConfigError
+    from hapdata.errors import UsageError
 
     try:
         return [float(v) for v in text.split(",") if v.strip()]
     except ValueError as exc:
-        raise ConfigError(f"--ratios {text!r}: expected numbers like 0.8,0.1,0.1") from exc
+        raise UsageError(f"--ratios {text!r}: expected numbers like 0.8,0.1,0.1") from exc
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,11 +64,11 @@ def run(args: argparse.Namespace) -> int:
         split_lists,
         split_random,
     )
-    from hapdata.errors import ConfigError
+    from hapdata.errors import ConfigError, UsageError
 
     scheme = args.scheme or ("list" if args.recipe or args.list else "random")
     if scheme != "list" and (args.recipe or args.list):
-        raise ConfigError(f"--recipe/--list go with --scheme list, not {scheme}")
+        raise UsageError(f"--recipe/--list go with --scheme list, not {scheme}")
     if not (args.folder / INDEX_FILE).is_file():
         print(f"no {INDEX_FILE} in {args.folder}: indexing it first", file=sys.stderr)
         index_dataset(args.folder, progress="never")
@@ -85,19 +85,19 @@ def run(args: argparse.Namespace) -> int:
                                               group_by=args.group_by, name=args.name)]
     elif args.recipe is not None:
         if args.list:
-            raise ConfigError("give --recipe or --list, not both")
+            raise UsageError("give --recipe or --list, not both")
         made += recipe_splits(table, load_recipe(args.recipe), group_by=args.group_by)
     else:
         if not args.list:
-            raise ConfigError("--scheme list needs --list PART=FILE (repeatable) or --recipe")
+            raise UsageError("--scheme list needs --list PART=FILE (repeatable) or --recipe")
         lists: dict[str, list[str]] = {}
         for spec in args.list:
             part, sep, file = spec.partition("=")
             if not sep or not part or not file:
-                raise ConfigError(f"--list {spec!r}: expected PART=FILE")
+                raise UsageError(f"--list {spec!r}: expected PART=FILE")
             if part in lists:
-                raise ConfigError(f"--list {spec!r}: part {part!r} is given twice; put its "
-                                  f"names in one file")
+                raise UsageError(f"--list {spec!r}: part {part!r} is given twice; put its "
+                                 f"names in one file")
             lists[part] = read_name_list(Path(file))
         made.append(split_lists(table, lists, name=args.name or "list",
                                 params={"lists": {p: f for p, _, f in

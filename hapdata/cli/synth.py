@@ -67,21 +67,21 @@ def run(args: argparse.Namespace) -> int:
 
     Exit 0 when every episode was written, else 1.
     """
-    from hapdata.errors import ConfigError
+    from hapdata.errors import UsageError
     from hapdata.synth import SynthConfig, generate_dataset
     from hapdata.synth.recipe import build_recipe, load_synth_recipe, with_overrides
 
     progress = progress_mode(args)
     maps = tuple(args.map) if args.map else None
     if args.n is not None and args.n < 0:
-        raise ConfigError(f"-n: expected an integer ≥ 0, got {args.n}")
+        raise UsageError(f"-n: expected an integer ≥ 0, got {args.n}")
     if args.preview < 0:
-        raise ConfigError(f"--preview: expected a number of episodes ≥ 0, got {args.preview}")
+        raise UsageError(f"--preview: expected a number of episodes ≥ 0, got {args.preview}")
     split_line = ""
     split_path: Path | None = None
     if args.recipe is not None:
         if args.start:
-            raise ConfigError("--start: not with --recipe (a recipe builds the whole dataset)")
+            raise UsageError("--start: not with --recipe (a recipe builds the whole dataset)")
         recipe = load_synth_recipe(args.recipe)
         config = with_overrides(recipe.config, expert=args.expert, maps=maps,
                                 procedural=args.procedural)
@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
             split_line += "; indexed"
     else:
         if args.n is None:
-            raise ConfigError("-n: the number of episodes is required (or give --recipe)")
+            raise UsageError("-n: the number of episodes is required (or give --recipe)")
         procedural = args.procedural
         if procedural is None:
             procedural = () if maps else PROCEDURAL_KINDS

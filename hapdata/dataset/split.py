@@ -33,7 +33,7 @@ import pandas as pd
 
 from hapdata import __version__
 from hapdata.dataset.index import SPLITS_DIR
-from hapdata.errors import ConfigError, FileError
+from hapdata.errors import ConfigError, FileError, UsageError
 from hapdata.files import make_folder, read_text, write_json
 
 SPLIT_FORMAT = "hapdata.split"
@@ -150,14 +150,14 @@ def split_random(table: pd.DataFrame, ratios: Sequence[float], *, seed: int = 0,
     """Parts of (about, with groups) ``ratios`` of the episodes, drawn with ``seed``."""
     if len(ratios) < 2 or any(not (r >= 0 and math.isfinite(r)) for r in ratios) \
             or math.fsum(ratios) <= 0:
-        raise ConfigError(f"--ratios: expected two or more non-negative numbers, got "
-                          f"{list(ratios)}")
+        raise UsageError(f"--ratios: expected two or more non-negative numbers, got "
+                         f"{list(ratios)}")
     names = tuple(part_names) if part_names else default_part_names(len(ratios))
     if twice := sorted({n for n in names if names.count(n) > 1}):
-        raise ConfigError(f"--parts {','.join(names)}: part {twice[0]!r} is named twice")
+        raise UsageError(f"--parts {','.join(names)}: part {twice[0]!r} is named twice")
     if len(names) != len(ratios):
-        raise ConfigError(f"--parts {','.join(names)}: {len(names)} names for "
-                          f"{len(ratios)} --ratios {list(ratios)}")
+        raise UsageError(f"--parts {','.join(names)}: {len(names)} names for "
+                         f"{len(ratios)} --ratios {list(ratios)}")
     groups = groups_of(table, group_by)
     targets = _targets(len(table), ratios)
     parts = _assign(groups, _shuffled(list(groups), seed), targets)

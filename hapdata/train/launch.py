@@ -9,12 +9,12 @@ Rank 0's ``send`` passes messages (the epoch records) to this process, which han
 
 Stopping, as the executor's workers stop (``hapdata.executor``): the ranks ignore Ctrl-C
 (the terminal sends it to the whole process group; this process decides) and unwind on
-SIGTERM. When this process is interrupted (Ctrl-C, or SIGTERM, which the ``hapdata``
-command turns into an interrupt), when a rank fails or when a rank dies, the other ranks
-get SIGTERM and, ``GRACE_S`` later, SIGKILL — a rank blocked in a collective that waits
-for a dead peer does not run Python code again, so it is killed. A rank whose parent is
-gone (this process killed outright) stops itself the same way (``_watch_parent``). No rank
-outlives the run.
+SIGTERM. When this process is interrupted (Ctrl-C or SIGTERM: the ``hapdata`` command's
+stop request, which the wait for the ranks looks at, :mod:`hapdata.shutdown`), when a rank
+fails or when a rank dies, the other ranks get SIGTERM and, ``GRACE_S`` later, SIGKILL — a
+rank blocked in a collective that waits for a dead peer does not run Python code again, so
+it is killed. A rank whose parent is gone (this process killed outright) stops itself the
+same way (``_watch_parent``). No rank outlives the run.
 
 A rank's :class:`~hapdata.errors.HapdataError` (a bad option, a damaged file) is raised
 here again as it was, so ``hapdata train --nproc 2`` reports it in the same one line as a
@@ -39,6 +39,7 @@ from multiprocessing.process import BaseProcess
 from types import FrameType
 from typing import Any, TypeVar, cast
 
+from hapdata import shutdown
 from hapdata.errors import HapdataError
 from hapdata.train.distributed import World
 
@@ -90,7 +91,10 @@ def _supervise(procs: list[BaseProcess], conns: list[Connection],
     finished: set[int] = set()
     result: Any = None
     while live:
-        for ready in mp_connection.wait(live):
+        ready_now = mp_connection.wait(live, timeout=shutdown.POLL_S)
+        if not ready_now:
+            shutdown.check()  # (a stop request: the finally of run_ranks stops the ranks)
+        for ready in ready_now:
             conn = cast(Connection, ready)  # (wait returns what it was given)
             rank = rank_of[id(conn)]
             try:

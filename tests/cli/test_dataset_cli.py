@@ -78,9 +78,9 @@ def test_split_cli_recipe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
 
 def test_split_cli_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     d = _dataset(tmp_path)
-    assert main(["split", str(d), "--ratios", "a,b"]) == 1
+    assert main(["split", str(d), "--ratios", "a,b"]) == 2  # usage errors
     assert "--ratios 'a,b'" in capsys.readouterr().err
-    assert main(["split", str(d), "--scheme", "list"]) == 1
+    assert main(["split", str(d), "--scheme", "list"]) == 2
     assert "needs --list" in capsys.readouterr().err
     assert main(["split", str(d), "--group-by", "colour"]) == 1
     assert "not an index column" in capsys.readouterr().err

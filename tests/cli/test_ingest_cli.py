@@ -49,7 +49,7 @@ def test_ingest_rosbag_cli_bad_profile(tmp_path: Path, capsys: pytest.CaptureFix
     bag = write_upo_bag(tmp_path / "a.bag")
     assert main(["ingest", "rosbag", str(bag), "-o", str(tmp_path), "--profile", str(prof)]) == 1
     err = capsys.readouterr().err.strip()
-    assert err == f"hapdata ingest: error: {prof}: name: expected a string, got 1"
+    assert err == f"hapdata ingest rosbag: error: {prof}: name: expected a string, got 1"
 
 
 def test_export_onnx_of_a_missing_run(tmp_path: Path,
@@ -57,7 +57,7 @@ def test_export_onnx_of_a_missing_run(tmp_path: Path,
     run = tmp_path / "no-run"
     assert main(["export", "onnx", str(run), "-o", str(tmp_path / "m.onnx")]) == 1
     err = capsys.readouterr().err.strip()
-    assert err.startswith("hapdata export: error: ")
+    assert err.startswith("hapdata export onnx: error: ")
     assert str(run) in err
     assert "\n" not in err
     assert not (tmp_path / "m.onnx").exists()

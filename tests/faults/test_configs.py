@@ -76,7 +76,7 @@ def test_a_part_given_twice_is_refused(dataset: Path, tmp_path: Path,
     second.write_text("b\n")
     ran = hapdata(capsys, "split", dataset, "--list", f"train={first}", "--list",
                   f"train={second}")
-    ran.refused(f"--list 'train={second}'", "part 'train' is given twice")
+    ran.refused(f"--list 'train={second}'", "part 'train' is given twice", code=2)
     assert not (dataset / "splits").exists()
 
 
@@ -91,37 +91,39 @@ def test_a_split_with_an_empty_part_is_not_written(dataset: Path, tmp_path: Path
     assert not (dataset / "splits" / "s.json").exists()
 
 
+# (a bad option value is a usage error, exit 2; a folder that is not there, exit 1)
 @pytest.mark.parametrize("case", [
     (["split", "{ds}", "--ratios", "0.5,0.5", "--parts", "a,a"], "--parts a,a",
-     "part 'a' is named twice"),
+     "part 'a' is named twice", 2),
     (["split", "{ds}", "--ratios", "0.5,0.5", "--parts", "a,b,c"], "--parts a,b,c",
-     "3 names for 2 --ratios"),
+     "3 names for 2 --ratios", 2),
     (["synth", "-n", "1", "-o", "{tmp}/syn", "--preview", "-3"], "--preview",
-     "expected a number of episodes ≥ 0, got -3"),
+     "expected a number of episodes ≥ 0, got -3", 2),
     (["train", "{tmp}/nowhere", "--split", "r", "-o", "{tmp}/run"], "{tmp}/nowhere",
-     "no such dataset folder"),
+     "no such dataset folder", 1),
     (["train", "{ds}", "--split", "r", "-o", "{tmp}/run", "--lr", "-1"], "--lr",
-     "expected a number > 0, got -1.0"),
+     "expected a number > 0, got -1.0", 2),
     (["plan", "{tmp}/a.mcap", "-o", "{tmp}/syn", "--bias", "2"], "--bias",
-     "expected a number in [0, 1], got 2.0"),
+     "expected a number in [0, 1], got 2.0", 2),
     (["plan", "{tmp}/a.mcap", "-o", "{tmp}/syn", "--seed", "-1"], "--seed",
-     "expected an integer ≥ 0, got -1"),
+     "expected an integer ≥ 0, got -1", 2),
     (["reproduce", "synthetic-paper", "-o", "{tmp}/syn", "--n", "2"], "--n",
-     "expected at least 3 episodes (train, val, test), got 2"),
+     "expected at least 3 episodes (train, val, test), got 2", 2),
     (["reproduce", "synthetic-paper", "-o", "{tmp}/syn", "--bias", "1.5"], "--bias",
-     "expected a number in [0, 1], got 1.5"),
+     "expected a number in [0, 1], got 1.5", 2),
     (["reproduce", "upo-real", "--bags", "{tmp}", "-o", "{tmp}/syn", "--min-learning", "1"],
-     "--min-learning", "expected an integer ≥ 2 (one to learn from, one to validate), got 1"),
+     "--min-learning", "expected an integer ≥ 2 (one to learn from, one to validate), got 1",
+     2),
 ])
 def test_bad_options_are_one_line(dataset: Path, tmp_path: Path,
-                                  case: tuple[list[str], str, str],
+                                  case: tuple[list[str], str, str, int],
                                   capsys: pytest.CaptureFixture[str]) -> None:
-    argv, where, reason = case
+    argv, where, reason, code = case
 
     def fill(text: str) -> str:
         return text.format(ds=dataset, tmp=tmp_path)
 
-    hapdata(capsys, *map(fill, argv)).refused(fill(where), reason)
+    hapdata(capsys, *map(fill, argv)).refused(fill(where), reason, code=code)
     assert not (tmp_path / "syn").exists()
     assert not (tmp_path / "run").exists()
 
@@ -136,7 +138,7 @@ def test_a_zero_image_resolution_is_refused_once(tmp_path: Path,
             Image.new("L", (8, 8)).save(tmp_path / sub / f"sc1-{i}.png")
     ran = hapdata(capsys, "ingest", "images", tmp_path / "in", tmp_path / "labels", "-o",
                   tmp_path / "out", "--resolution", "0", "--no-progress")
-    ran.refused("--resolution", "expected a number > 0, got 0.0")
+    ran.refused("--resolution", "expected a number > 0, got 0.0", code=2)
     assert "GridSpec(" not in ran.err
     assert not (tmp_path / "out").exists()
 

@@ -58,7 +58,7 @@ def test_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert main(["synth", "-n", "2", "-o", str(tmp_path / "o"), "--map", str(bad)]) == 1
     err = capsys.readouterr().err.strip()
     assert err == f"hapdata synth: error: {bad}: missing key 'resolution'"
-    assert main(["synth", "-o", str(tmp_path / "o")]) == 1
+    assert main(["synth", "-o", str(tmp_path / "o")]) == 2  # a usage error
     assert "-n: the number of episodes is required" in capsys.readouterr().err
     assert main(["synth", "-n", "1", "-o", str(tmp_path / "o"), "--procedural", "maze"]) == 1
     assert "expected one of 'rooms', 'corridors', 'open', got 'maze'" in capsys.readouterr().err
