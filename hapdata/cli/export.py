@@ -7,7 +7,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from hapdata.cli.options import add_progress_option, progress_mode
+from hapdata.cli.options import (
+    add_progress_option,
+    positive_float,
+    positive_int,
+    progress_mode,
+)
 from hapdata.cli.output import emit, emit_report
 from hapdata.reports import Report
 
@@ -48,9 +53,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                     "grids (PNG images) and the index's columns, one split per part of "
                     "--split (else one split, train), and a dataset card (README.md).")
     _dataset_arguments(hf)
-    hf.add_argument("--shard-mb", type=float, default=256, metavar="MB",
+    hf.add_argument("--shard-mb", type=positive_float, default=256, metavar="MB",
                     help="largest shard, MiB of examples (default 256)")
-    hf.add_argument("--shard-rows", type=int, default=None, metavar="N",
+    hf.add_argument("--shard-rows", type=positive_int, default=None, metavar="N",
                     help="most examples in a shard (default: no bound)")
     hf.set_defaults(handler=run_hf)
     lr = kinds.add_parser(
@@ -61,11 +66,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                     "frame (derived from the poses) as the action; the goal is the task. "
                     "Each part of --split is a LeRobot split.")
     _dataset_arguments(lr)
-    lr.add_argument("--fps", type=int, default=None,
+    lr.add_argument("--fps", type=positive_int, default=None,
                     help="the dataset's frame rate (default: the recording's, estimated)")
     lr.add_argument("--robot-type", default=None, help="info.json's robot_type (default "
                                                        "none)")
-    lr.add_argument("--data-mb", type=float, default=100, metavar="MB",
+    lr.add_argument("--data-mb", type=positive_float, default=100, metavar="MB",
                     help="largest data file, MiB (default 100, LeRobot's)")
     lr.set_defaults(handler=run_lerobot)
 

@@ -3,7 +3,10 @@
 Each episode becomes ``OUT/input/NAME.png`` (its input grid, in the authors' grey levels as
 stored) and ``OUT/labels/NAME.png`` (its label grid: path 255, else 0), where ``NAME`` is the
 episode's source (``sc1-2017-08-16_12:32:01.bag`` gives ``sc1-2017-08-16_12:32:01.bag.png``,
-the published naming with PNG, which is lossless, for JPEG). Files are written atomically.
+the published naming with PNG, which is lossless, for JPEG). Files are written atomically,
+into a folder that declares itself an image export (``OUT/hapdata.json``,
+:func:`hapdata.manifest.claim_folder`): a re-run writes into it again, a folder of other
+files is refused.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from PIL import Image
 
 from hapdata.executor import ExecutorKind, run_batch
 from hapdata.files import find_mcap_files, make_folder, write_atomic
+from hapdata.manifest import claim_folder
 from hapdata.mcapio import read_episode
 from hapdata.naming import WINDOWS_FORBIDDEN
 from hapdata.progress import ProgressMode
@@ -80,7 +84,7 @@ def export_images(episodes: Iterable[str | Path], out_dir: str | Path, *,
     :func:`hapdata.files.find_mcap_files`) as image pairs."""
     out = Path(out_dir)
     files = find_mcap_files(episodes)
-    make_folder(out)
+    claim_folder(out, "export-images", command="hapdata export images")
     for sub in (INPUT_DIR, LABELS_DIR):
         make_folder(out / sub)
     report = run_batch(functools.partial(export_episode, out_dir=out), files, workers=workers,

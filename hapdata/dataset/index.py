@@ -110,6 +110,10 @@ def load_index(folder: str | Path) -> pd.DataFrame:
     if not path.is_file():
         raise ConfigError(f"{path}: no index; run 'hapdata index {folder}' first")
     try:
-        return pd.read_parquet(path)
+        # Opened here, given as a file: pyarrow takes a path string for a URI when it has a
+        # colon ("ds:1/index.parquet": "Unrecognized filesystem type"); a user's path is a
+        # local path, whatever it holds.
+        with path.open("rb") as stream:
+            return pd.read_parquet(stream)
     except (OSError, ValueError) as exc:
         raise FileError(path, f"cannot read the index: {exc}") from exc

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import functools
 import io
+import math
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -234,6 +235,10 @@ def export_hf(dataset_dir: str | Path, out_dir: str | Path, *, split: str | None
     the equivalent ``hapdata export hf`` command line, with the folders' names).
     """
     root, out = Path(dataset_dir), Path(out_dir)
+    if not 0 < shard_mb < math.inf:
+        raise ConfigError(f"shard_mb: expected a number > 0, got {shard_mb}")
+    if shard_rows is not None and shard_rows < 1:
+        raise ConfigError(f"shard_rows: expected an integer ≥ 1, got {shard_rows}")
     selection = select(root, split)
     index = index_arrow(selection)
     missing_cols = [c for c in COLUMNS if c not in index.column_names]
@@ -244,7 +249,8 @@ def export_hf(dataset_dir: str | Path, out_dir: str | Path, *, split: str | None
     failures: list[Failure] = list(selection.missing)
     licences: Counter[str] = Counter()
     parts: list[_Part] = []
-    with staged_folder(out, source=root, overwrite=overwrite) as tmp:
+    with staged_folder(out, source=root, kind="export-hf", overwrite=overwrite,
+                       command="hapdata export hf") as tmp:
         for name, positions in selection.parts.items():
             writer = ShardWriter(tmp / DATA_DIR, schema, functools.partial(_partial_name, name),
                                  max_bytes=max(int(shard_mb * MIB), 1), max_rows=shard_rows)

@@ -305,16 +305,19 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
     ``command`` is recorded in the card (default: the equivalent command line).
     """
     root, out = Path(dataset_dir), Path(out_dir)
-    if chunks_size < 1 or not data_mb > 0 or (fps is not None and fps < 1):
-        raise ConfigError(f"invalid export options: chunks_size {chunks_size}, data_mb "
-                          f"{data_mb}, fps {fps}")
+    for name, value, good in (("chunks_size", chunks_size, chunks_size >= 1),
+                              ("data_mb", data_mb, 0 < data_mb < math.inf),
+                              ("fps", fps, fps is None or fps >= 1)):
+        if not good:
+            raise ConfigError(f"{name}: expected a number > 0, got {value}")
     selection = select(root, split)
     failures: list[Failure] = list(selection.missing)
     plan = _scan(selection, fps, failures, workers=workers, executor=executor,
                  progress=progress)
     features = features_of(*plan.shape, plan.slots)
     bound = max(int(data_mb * MIB), 1)
-    with staged_folder(out, source=root, overwrite=overwrite) as tmp:
+    with staged_folder(out, source=root, kind="export-lerobot", overwrite=overwrite,
+                       command="hapdata export lerobot") as tmp:
         w = _Writing(
             ShardWriter(tmp, data_schema(features), lambda i: file_path(DATA_PATH, i, chunks_size),
                         max_bytes=bound),
@@ -329,7 +332,8 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
         tasks = pd.DataFrame({"task_index": list(w.tasks.values())},
                              index=pd.Index(list(w.tasks), name="task"))
         (tmp / TASKS_PATH).parent.mkdir(parents=True, exist_ok=True)
-        tasks.to_parquet(tmp / TASKS_PATH)
+        with (tmp / TASKS_PATH).open("wb") as stream:  # (a file: a colon is no URI)
+            tasks.to_parquet(stream)
         info = {
             "codebase_version": CODEBASE_VERSION, "robot_type": robot_type,
             "total_episodes": w.n_episodes, "total_frames": w.frames,

@@ -16,7 +16,7 @@ from pathlib import Path
 import pandas as pd
 
 from hapdata.dataset import INDEX_FILE, Split, load_index, read_split
-from hapdata.errors import ConfigError
+from hapdata.errors import ConfigError, FileError
 from hapdata.reports import Failure
 
 DEFAULT_PART = "train"
@@ -57,10 +57,14 @@ def select(folder: str | Path, split: str | None = None) -> Selection:
     """The episodes of ``folder`` (by its index), in the parts of ``split`` if given.
 
     Raises ``ConfigError`` for a folder without an index, an unknown split, or a part name
-    that is not a word (the ecosystems' split names are ``\\w+(\\.\\w+)*``).
+    that is not a word (the ecosystems' split names are ``\\w+(\\.\\w+)*``), and
+    ``FileError`` for an index that lists no episode.
     """
     root = Path(folder)
     table = load_index(root).sort_values("episode_id", kind="stable").reset_index(drop=True)
+    if table.empty:  # (its columns have no type either: say what is wrong, and where)
+        raise FileError(root / INDEX_FILE, f"lists no episode: {root} holds no episode to "
+                                           f"export (hapdata index found none there)")
     position = {str(eid): i for i, eid in enumerate(table["episode_id"])}
     if split is None:
         return Selection(root, table, {DEFAULT_PART: tuple(range(len(table)))})

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
+import pyarrow.fs as pafs
 import pyarrow.parquet as pq
 
 from hapdata.errors import ConfigError, FileError
@@ -92,8 +93,11 @@ class ShardWriter:
             self._path = self.folder / self.name(len(self.files))
             try:
                 self._path.parent.mkdir(parents=True, exist_ok=True)
-                self._writer = pq.ParquetWriter(self._path, self.schema,
-                                                compression=PARQUET_COMPRESSION)
+                # The local file system named: a path with a colon (".ds:1.tmp-...") is
+                # never taken for a URI.
+                self._writer = pq.ParquetWriter(str(self._path), self.schema,
+                                                compression=PARQUET_COMPRESSION,
+                                                filesystem=pafs.LocalFileSystem())
             except OSError as exc:
                 raise FileError(self._path, f"cannot write: {exc}") from exc
         try:

@@ -33,7 +33,7 @@ def test_the_export_reports_what_it_wrote(exported: tuple[Path, Path, HfExportRe
     assert report.splits == {"train": 3, "test": 2}
     assert report.shards == ("data/train-00000-of-00001.parquet",
                              "data/test-00000-of-00001.parquet")
-    assert sorted(p.name for p in out.iterdir()) == ["README.md", "data"]
+    assert sorted(p.name for p in out.iterdir()) == ["README.md", "data", "hapdata.json"]
     assert report.summary_lines() == [f"wrote {out}: 5 examples (train 3, test 2) in 2 "
                                       f"parquet shards, 0 failed"]
 

@@ -80,7 +80,7 @@ def _episode_file(ds: Path, eid: str) -> Path:
 def test_the_layout_and_the_report(exported: tuple[Path, Path, LeRobotExportReport]) -> None:
     _, out, report = exported
     files = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
-    assert files == ["README.md", "data/chunk-000/file-000.parquet",
+    assert files == ["README.md", "data/chunk-000/file-000.parquet", "hapdata.json",
                      "meta/episodes/chunk-000/file-000.parquet", "meta/hapdata.json",
                      "meta/info.json", "meta/stats.json", "meta/tasks.parquet"]
     assert report.ok
