@@ -7,12 +7,20 @@ A thin layer over :func:`hapdata.inspect.inspect_paths` and
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from hapdata.cli.output import emit, wants_json
-from hapdata.files import RERUN_RECORDING, check_output_file, temporary_path
+from hapdata import shutdown
+from hapdata.cli.output import emit, verbosity, wants_json
+from hapdata.files import (
+    RERUN_RECORDING,
+    check_output_file,
+    release_temporary,
+    temporary_path,
+    write_problem,
+)
 
 if TYPE_CHECKING:
     from hapdata.inspect import Sources
@@ -44,10 +52,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser.add_argument("--workers", type=int, default=None, metavar="N",
                         help="processes reading the files ahead of the logging (default 1: "
                              "read in this process; more pays on an idle multi-core machine)")
-    parser.add_argument("--grpc-port", type=int, default=None, metavar="PORT",
+    parser.add_argument("--grpc-port", type=_port, default=None, metavar="PORT",
                         help="port of the spawned viewer or of the served recording "
                              "(default 9876)")
-    parser.add_argument("--web-port", type=int, default=None, metavar="PORT",
+    parser.add_argument("--web-port", type=_port, default=None, metavar="PORT",
                         help="HTTP port of the web viewer (default 9090)")
     parser.add_argument("--bind", default=None, metavar="ADDRESS",
                         help="address the web viewer and the recording are served on "
@@ -60,6 +68,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser.set_defaults(handler=run)
 
 
+def _port(text: str) -> int:
+    """A port option: 1 to 65535 (a usage error otherwise, exit 2). 0 is refused rather than
+    taken for "any free port": the URL printed must name the port."""
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a port number from 1 to 65535, got "
+                                         f"{port}")
+    return port
+
+
 def _name(paths: list[str]) -> str:
     first = Path(paths[0]).name or paths[0]
     return first if len(paths) == 1 else f"{first} and {len(paths) - 1} more"
@@ -68,14 +89,19 @@ def _name(paths: list[str]) -> str:
 def run(args: argparse.Namespace) -> int:
     """Log the paths; exit 0 when every file was logged, 1 when some could not be read
     (the others are in the recording). With ``--web``, return after Ctrl-C."""
-    from hapdata.errors import HapdataError
+    if verbosity(args) <= 0:
+        # Rerun's own log lines (colour-coded ERROR and WARN lines of its Rust code, from
+        # its writer threads) are off: hapdata says what failed, in one line. -v shows them.
+        # (Read when rerun is first imported, just below.)
+        os.environ.setdefault("RUST_LOG", "off")
+    from hapdata.errors import FileError, HapdataError, UsageError
     from hapdata.inspect import find_sources
 
     paths: list[str] = args.paths
     if args.samples < 0:
-        raise HapdataError(f"--samples must be >= 0, got {args.samples}")
+        raise UsageError(f"--samples: expected an integer ≥ 0, got {args.samples}")
     if args.workers is not None and args.workers < 1:
-        raise HapdataError(f"--workers must be >= 1, got {args.workers}")
+        raise UsageError(f"--workers: expected an integer ≥ 1, got {args.workers}")
     sources = find_sources(paths)
     if not sources:
         for failure in sources.failures:
@@ -89,27 +115,35 @@ def run(args: argparse.Namespace) -> int:
         save = temporary_path(args.save)
     try:
         return _log(args, sources, save)
+    except HapdataError as exc:
+        # Rerun's file writer stops without saying why ("File-writer thread shut down
+        # prematurely"); a full disk is the usual reason: say it, naming the file.
+        problem = write_problem(args.save.parent) if save is not None else None
+        if problem is None or isinstance(exc, FileError):
+            raise
+        raise FileError(args.save, f"cannot write the recording: {problem}") from exc
     finally:
         if save is not None:
             save.unlink(missing_ok=True)
+            release_temporary(save)
 
 
 def _log(args: argparse.Namespace, sources: Sources, save: Path | None) -> int:
     """Log ``sources`` to the sinks; the recording to ``save``, renamed onto ``--save`` once
     it is complete."""
-    from hapdata.errors import HapdataError
+    from hapdata.errors import UsageError
     from hapdata.inspect import ViewerOptions, inspect_sources, open_stream, serve_forever
     from hapdata.inspect import viewer as defaults
 
     paths: list[str] = args.paths
     options = ViewerOptions(
         save=save, spawn=args.spawn or not (args.save or args.web), web=args.web,
-        grpc_port=args.grpc_port or defaults.DEFAULT_GRPC_PORT,
-        web_port=args.web_port or defaults.DEFAULT_WEB_PORT,
+        grpc_port=defaults.DEFAULT_GRPC_PORT if args.grpc_port is None else args.grpc_port,
+        web_port=defaults.DEFAULT_WEB_PORT if args.web_port is None else args.web_port,
         server_memory_limit=args.server_memory or defaults.DEFAULT_SERVER_MEMORY,
         bind=args.bind or defaults.DEFAULT_BIND)
     if args.bind is not None and not args.web:
-        raise HapdataError("--bind is for --web (the served viewer's address)")
+        raise UsageError("--bind is for --web (the served viewer's address)")
     if options.exposed:
         print(f"hapdata inspect: warning: serving on {options.bind}: anyone who can reach "
               f"this machine on ports {options.grpc_port} and {options.web_port} can read "
@@ -117,6 +151,7 @@ def _log(args: argparse.Namespace, sources: Sources, save: Path | None) -> int:
     viewer = open_stream(options, recording_name=_name(paths))
 
     def progress(path: str) -> None:
+        shutdown.check()  # (a check point between files: hapdata.shutdown)
         if not args.quiet:
             print(f"  {path}", file=sys.stderr)
 
@@ -139,7 +174,14 @@ def _log(args: argparse.Namespace, sources: Sources, save: Path | None) -> int:
              "url": viewer.url or None}
     if viewer.url:  # (the report first: serving lasts until Ctrl-C)
         emit(args, report.summary_lines(), **facts)
-        serve_forever(f"web viewer: {viewer.url}  (Ctrl-C to stop)")
+        # Everything is in the server now (flushed above), which keeps it for the viewers:
+        # serving needs no stream, and a server that ends while serving (killed, or its
+        # turn at Ctrl-C) then makes the SDK print no ERROR lines of its own.
+        viewer.stream.disconnect()
+        try:
+            serve_forever(f"web viewer: {viewer.url}  (Ctrl-C to stop)", viewer.server)
+        finally:
+            viewer.stop_server()
     viewer.close()
     if save is not None:
         save.replace(args.save)

@@ -31,11 +31,11 @@ import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import FrameType
 
 import rerun as rr
 
-from hapdata.errors import FileError, HapdataError
+from hapdata import shutdown
+from hapdata.errors import ConfigError, FileError, HapdataError
 from hapdata.inspect.entities import APPLICATION_ID
 
 DEFAULT_GRPC_PORT = 9876
@@ -46,6 +46,14 @@ DEFAULT_BIND = "127.0.0.1"
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 SERVER_START_S = 60.0
 """How long the ``rerun`` web server may take to listen."""
+
+
+def port_problem(port: object) -> str | None:
+    """Why ``port`` is not a port the viewer can serve on, or None. 0 ("any free port") is
+    refused: the URL printed must name the port, and the ``rerun`` server picks its own."""
+    if not isinstance(port, int) or isinstance(port, bool) or not 1 <= port <= 65535:
+        return f"expected a port number from 1 to 65535, got {port!r}"
+    return None
 
 
 @dataclass(frozen=True)
@@ -67,6 +75,12 @@ class ViewerOptions:
     bind: str = DEFAULT_BIND
     """Address the served web viewer and recording listen on: the loopback interface by
     default; ``0.0.0.0`` (or a machine's address) serves them to the network."""
+
+    def __post_init__(self) -> None:
+        for name, port in (("grpc_port", self.grpc_port), ("web_port", self.web_port)):
+            problem = port_problem(port)
+            if problem is not None:
+                raise ConfigError(f"{name}: {problem}")
 
     @property
     def exposed(self) -> bool:
@@ -117,13 +131,22 @@ def _family(bind: str) -> socket.AddressFamily:
 
 def _check_port(bind: str, port: int, what: str) -> None:
     """Refuse an address or a port something else listens on (the server would fail late,
-    in its own log)."""
-    with socket.socket(_family(bind), socket.SOCK_STREAM) as probe:
+    in its own log). The probe binds as the server does, with ``SO_REUSEADDR``: a port whose
+    last server has just ended (its socket in TIME_WAIT for a minute) is free to serve on
+    again; one with a listening socket is not."""
+    try:
+        probe = socket.socket(_family(bind), socket.SOCK_STREAM)
+    except OSError as exc:  # no IPv6 on this machine
+        raise HapdataError(f"cannot serve the {what} on {bind}: {exc.strerror or exc}"
+                           ) from exc
+    with probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             probe.bind((bind, port))
-        except OSError as exc:
+        except (OSError, OverflowError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
             raise HapdataError(f"cannot serve the {what} on {bind} port {port}: "
-                               f"{exc.strerror or exc}; pick another port or --bind") from exc
+                               f"{reason}; pick another port or --bind") from exc
 
 
 def connect_host(bind: str) -> str:
@@ -136,8 +159,10 @@ def connect_host(bind: str) -> str:
 
 
 def _url_host(host: str) -> str:
-    return "localhost" if host in ("127.0.0.1", "::1") else (f"[{host}]" if ":" in host
-                                                             else host)
+    """``host`` in a URL: ``localhost`` for 127.0.0.1 (what a browser shows), an IPv6
+    address in brackets (``[::1]``: the SDK resolves ``localhost`` to 127.0.0.1 only, and a
+    server on ::1 alone is then never reached)."""
+    return "localhost" if host == "127.0.0.1" else (f"[{host}]" if ":" in host else host)
 
 
 def web_url(bind: str, grpc_port: int, web_port: int) -> str:
@@ -213,6 +238,10 @@ def start_web_server(options: ViewerOptions) -> subprocess.Popen[bytes]:
              "--port", str(options.grpc_port), "--web-viewer-port", str(options.web_port),
              "--server-memory-limit", options.server_memory_limit],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            # Its own session: a terminal's Ctrl-C (sent to the whole foreground group) is
+            # hapdata's to act on, which ends the recording stream before the server; a
+            # server that went first would make the SDK print Rust ERROR lines.
+            start_new_session=True,
             preexec_fn=_die_with_parent())  # noqa: PLW1509 (a resolved libc call only)
     except OSError as exc:
         raise HapdataError(f"cannot start the Rerun web server: {exc}") from exc
@@ -268,27 +297,26 @@ def open_stream(options: ViewerOptions, *, recording_name: str = "") -> Viewer:
     return viewer
 
 
-def _interrupt(_signum: int, _frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
+class ServerGoneError(HapdataError):
+    """The web server child ended while serving (killed, or crashed)."""
 
 
-def serve_forever(announce: str = "", poll_s: float = 3600.0) -> None:
-    """Print ``announce`` and block until Ctrl-C or SIGTERM (the servers live as long as this
-    process). The line is printed inside the interruptible block: a Ctrl-C sent as soon as
-    it is read stops the server cleanly instead of escaping as an interrupt.
+def serve_forever(announce: str = "", server: subprocess.Popen[bytes] | None = None) -> None:
+    """Print ``announce`` and serve until Ctrl-C or SIGTERM (the normal end of a served
+    viewer), or until ``server`` (the ``rerun --serve-web`` child) ends by itself, which is
+    a :class:`ServerGoneError`: nothing is served any more.
 
-    Ctrl-C (SIGINT) stops it whatever this process inherited: a shell starts a background job
-    (``hapdata inspect --web ... &`` in a script) with SIGINT ignored, Python then installs no
-    handler of its own, and ``kill -INT`` would leave the server up for good."""
-    previous_int = signal.signal(signal.SIGINT, _interrupt)
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
+    The signals are :mod:`hapdata.shutdown`'s stop requests, taken here as the end of the
+    command. Ctrl-C (SIGINT) stops it whatever this process inherited: a shell starts a
+    background job (``hapdata inspect --web ... &`` in a script) with SIGINT ignored, and
+    ``kill -INT`` would otherwise leave the server up for good."""
+    with shutdown.handling_signals(sigint_even_if_ignored=True):
         if announce:
             print(announce, flush=True)
-        while True:
-            time.sleep(poll_s)
-    except KeyboardInterrupt:
-        return
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-        signal.signal(signal.SIGINT, previous_int)
+        while shutdown.requested() is None:
+            if server is not None and server.poll() is not None:
+                raise ServerGoneError(
+                    f"the Rerun web server (pid {server.pid}) ended while serving (exit "
+                    f"status {server.returncode}): nothing is served any more")
+            time.sleep(shutdown.POLL_S)
+        shutdown.take_request()

@@ -13,6 +13,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import TextIO
 
 import pytest
 
@@ -20,10 +21,10 @@ from tests.faults import corpus
 from tests.faults.corpus import ENTRYPOINT, hapdata
 
 
-def _info(episode: Path, **streams: object) -> subprocess.CompletedProcess[str]:
+def _info(episode: Path, stdout: TextIO) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-c", ENTRYPOINT, "info", str(episode)],
                           text=True, timeout=120, check=False, stderr=subprocess.PIPE,
-                          **streams)  # type: ignore[call-overload]
+                          stdout=stdout)
 
 
 @pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
@@ -50,6 +51,8 @@ def test_a_closed_stdout_is_one_line(tmp_path: Path) -> None:
     (["plan", "{ep}", "-o", "{tmp}/out", "--iterations", "-5"], "--iterations",
      "expected an integer ≥ 0, got -5"),
     (["split", "{tmp}", "--ratios", "a,b"], "--ratios 'a,b'", "expected numbers"),
+    (["inspect", "{ep}", "--save", "{tmp}/o.rrd", "--samples", "-1"], "--samples",
+     "expected an integer ≥ 0, got -1"),
 ])
 def test_a_bad_option_value_is_a_usage_error(tmp_path: Path, argv: list[str], option: str,
                                              reason: str,

@@ -205,5 +205,5 @@ def test_web_stops_on_sigint_though_started_ignoring_it(tmp_path: Path) -> None:
 def test_bind_needs_web(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     ep, _ = write_pair(tmp_path)
     assert main(["inspect", str(ep), "--save", str(tmp_path / "o.rrd"),
-                 "--bind", "0.0.0.0"]) == 1
+                 "--bind", "0.0.0.0"]) == 2  # a usage error
     assert "--bind is for --web" in capsys.readouterr().err
