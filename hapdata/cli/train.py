@@ -166,13 +166,34 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
               if getattr(args, dest) is not None}  # (field names shared with MedirlConfig)
     with named_by_options(select, ("SelectionConfig",)), named_by_options(
             flags, ("TrainConfig", "ModelConfig", "MedirlConfig")):
-        return _build_config(args)
+        config = _build_config(args)
+    _refuse_options_of_another_mode(args, config)
+    return config
+
+
+def _refuse_options_of_another_mode(args: argparse.Namespace, config: TrainConfig) -> None:
+    """An option of the other objective, or of selection by μ in a run that does not select
+    by μ, is a usage error: it would be silently ignored."""
+    from hapdata.errors import UsageError
+
+    medirl = [f"--{d.replace('_', '-')}" for d in MEDIRL_FIELDS if getattr(args, d) is not None]
+    if medirl and config.objective != "medirl":
+        raise UsageError(f"{medirl[0]}: an option of --objective medirl; this run's "
+                         f"objective is {config.objective}")
+    select = [f"--{d.replace('_', '-')}" for d in SELECT_FIELDS
+              if d != "select_by" and getattr(args, d) is not None]
+    if select and config.objective == "medirl":
+        raise UsageError(f"{select[0]}: an option of --select-by mu; the medirl objective "
+                         f"validates by its own plans (--val-iterations)")
+    if select and config.selection.by != "mu":
+        raise UsageError(f"{select[0]}: an option of --select-by mu; this run selects its "
+                         f"best epoch by {config.selection.by}")
 
 
 def _build_config(args: argparse.Namespace) -> TrainConfig:
     import dataclasses
 
-    from hapdata.errors import ConfigError
+    from hapdata.errors import UsageError
     from hapdata.train import (
         MedirlConfig,
         ModelConfig,
@@ -206,7 +227,7 @@ def _build_config(args: argparse.Namespace) -> TrainConfig:
                                                                            **select_given))
         return dataclasses.replace(base, **given)
     if args.split is None:
-        raise ConfigError("--split NAME is required (the split file splits/NAME.json)")
+        raise UsageError("--split NAME is required (the split file splits/NAME.json)")
     medirl = given.get("objective") == "medirl"
     if medirl:  # the planner in the loop runs on the CPU; so does the network (docs/medirl.md)
         given.setdefault("device", "cpu")
