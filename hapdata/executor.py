@@ -846,6 +846,34 @@ def _connect_ray(ray: Any, *, workers: int | None, address: str | None) -> bool:
     if ray.is_initialized():
         return False
     quiet: dict[str, Any] = {"include_dashboard": False, "logging_level": logging.WARNING}
+    with _ray_keeps_off_sigterm(ray):
+        _init_ray(ray, quiet, workers=workers, address=address)
+    return True
+
+
+@contextlib.contextmanager
+def _ray_keeps_off_sigterm(ray: Any) -> Iterator[None]:
+    """``ray.init`` in the driver makes SIGTERM raise ``SystemExit`` wherever the program is
+    (``sys.exit`` from its handler: an exit 15 without a word, or a traceback from inside
+    its own start-up), which :mod:`hapdata.shutdown` exists to avoid. While a command
+    handles its signals, Ray's setter (a private function, looked up at each call) does
+    nothing during ``init``, and the command's handler is put back after it whatever
+    happened (should a newer Ray install it another way)."""
+    utils = getattr(getattr(ray, "_private", None), "utils", None)
+    setter = getattr(utils, "set_sigterm_handler", None)
+    patched = setter is not None and shutdown.handling()
+    if patched:
+        utils.set_sigterm_handler = lambda _handler: None  # type: ignore[union-attr]
+    try:
+        yield
+    finally:
+        if patched:
+            utils.set_sigterm_handler = setter  # type: ignore[union-attr]
+        shutdown.reclaim()
+
+
+def _init_ray(ray: Any, quiet: dict[str, Any], *, workers: int | None,
+              address: str | None) -> None:
     if address is None and not os.environ.get("RAY_ADDRESS"):
         try:
             ray.init(num_cpus=workers or default_workers(), **quiet)
@@ -859,7 +887,6 @@ def _connect_ray(ray: Any, *, workers: int | None, address: str | None) -> bool:
         except (ConnectionError, RuntimeError, ValueError, OSError) as exc:
             raise ConfigError(f"executor='ray': could not connect to Ray at {where!r}: "
                               f"{exc}") from exc
-    return True
 
 
 # ---------------------------------------------------------------------------------------------

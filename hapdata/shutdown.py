@@ -203,6 +203,19 @@ def _install(signum: int) -> Any:
     return signal.signal(signum, _handler)
 
 
+def handling() -> bool:
+    """Whether this thread is the main one inside :func:`handling_signals` (a command)."""
+    return _state.depth > 0 and threading.current_thread() is threading.main_thread()
+
+
+def reclaim() -> None:
+    """Take SIGTERM back after a library installed its own handler for it (``ray.init``
+    makes SIGTERM raise ``SystemExit`` wherever the driver is: the very thing this module
+    avoids). A no-op outside :func:`handling_signals` or the main thread."""
+    if handling():
+        _install(signal.SIGTERM)
+
+
 @contextlib.contextmanager
 def handling_signals(announce: Callable[[int], None] | None = None, *,
                      sigint_even_if_ignored: bool = False) -> Iterator[None]:

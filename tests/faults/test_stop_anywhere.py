@@ -240,3 +240,24 @@ def test_a_second_signal_ends_the_command_at_once(one_long_plan: tuple[list[str]
     from hapdata.shutdown import CHECK_POINT_S
 
     assert _stop_a_long_plan(*one_long_plan, signals=2) < CHECK_POINT_S
+
+
+# Ray's driver start-up installs its own SIGTERM handler (sys.exit wherever the driver is):
+# the command keeps its own, during ray.init and after.
+
+@pytest.mark.slow
+def test_sigterm_stops_a_ray_batch_cleanly(one_long_plan: tuple[list[str], Path]) -> None:
+    pytest.importorskip("ray", reason="Ray is not installed (pip install 'hapdata[ray]')")
+    argv, out = one_long_plan
+    argv = [a for a in argv if a not in ("--workers", "1", "--json")] + [
+        "--executor", "ray", "--workers", "1"]
+    proc = _start(argv)
+    _wait_handler(proc)
+    time.sleep(5.0)  # (Ray starting, or planning: its handler is in place either way)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err  # (Ray's handler: exit 15, silent)
+    assert err.strip().splitlines()[-1:] == ["hapdata plan: stopped by SIGTERM"], err
+    assert "Traceback" not in err
+    assert sorted(p.name for p in out.iterdir()) == ["plan.json"]  # nothing partial
