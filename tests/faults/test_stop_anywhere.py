@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -122,37 +123,35 @@ def _verdict(proc: subprocess.Popen[str], run: Path, what: str) -> tuple[list[st
     return wrong + [f"{what}: {w}" for w in nothing_partial(run)], err
 
 
+def _trial(demos: Path, run: Path, delay_s: float, what: str) -> tuple[list[str], float]:
+    """One command, sent SIGTERM ``delay_s`` after it installed its handler: what it did
+    wrong, and how long it took to end after the signal."""
+    proc = _start(_fit_argv(demos, run))
+    _wait_handler(proc)
+    time.sleep(delay_s)
+    if proc.poll() is not None:
+        return [f"{what}: ended before its signal: {proc.communicate()}"], 0.0
+    proc.send_signal(signal.SIGTERM)
+    sent = time.monotonic()
+    wrong, _ = _verdict(proc, run, what)
+    return wrong, time.monotonic() - sent
+
+
 def test_sigterm_at_random_moments_always_stops_cleanly(demos: Path, tmp_path: Path) -> None:
     """30 commands, each sent SIGTERM at a random moment of its first seconds (start-up,
-    reading the demonstrations, planning, writing the history, drawing the plot)."""
+    reading the demonstrations, planning, writing the history, drawing the plot), three at
+    a time."""
     rng = random.Random(29)
     delays = [rng.uniform(0.0, LATEST_S) for _ in range(TRIALS)]
-    wrong: list[str] = []
-    sent: dict[int, float] = {}
-    took: dict[int, float] = {}  # (at most: the batch's commands are waited for in turn)
     start = time.monotonic()
-    for first in range(0, TRIALS, AT_ONCE):
-        started = [(i, _start(_fit_argv(demos, tmp_path / f"run{i}")))
-                   for i in range(first, min(first + AT_ONCE, TRIALS))]
-        batch = []
-        for i, proc in started:
-            _wait_handler(proc)
-            batch.append((i, proc, time.monotonic() + delays[i]))
-        for i, proc, at in sorted(batch, key=lambda b: b[2]):
-            time.sleep(max(0.0, at - time.monotonic()))
-            if proc.poll() is not None:
-                wrong.append(f"trial {i}: ended before its signal: {proc.communicate()}")
-                continue
-            proc.send_signal(signal.SIGTERM)
-            sent[i] = time.monotonic()
-        for i, proc, _ in batch:
-            if i in sent:
-                what = f"trial {i} (SIGTERM {delays[i]:.2f} s in)"
-                wrong += _verdict(proc, tmp_path / f"run{i}", what)[0]
-                took[i] = time.monotonic() - sent[i]
+    with ThreadPoolExecutor(AT_ONCE) as pool:
+        ends = list(pool.map(lambda i: _trial(demos, tmp_path / f"run{i}", delays[i],
+                                              f"trial {i} (SIGTERM {delays[i]:.2f} s in)"),
+                             range(TRIALS)))
+    wrong = [w for trial_wrong, _ in ends for w in trial_wrong]
     assert wrong == [], "\n".join(wrong)
     print(f"{TRIALS} stops in {time.monotonic() - start:.0f} s; each ended within "
-          f"{sorted(round(t, 1) for t in took.values())} s of its signal")
+          f"{sorted(round(took, 1) for _, took in ends)} s of its signal")
 
 
 # The moment that broke the old handler, made certain: SIGTERM while a weakref callback runs

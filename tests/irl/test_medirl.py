@@ -171,7 +171,7 @@ def test_bad_medirl_options_are_one_line(dataset: Path, tmp_path: Path,
 
     base = ["train", str(dataset), "--split", SPLIT, "-o", str(tmp_path / "r"),
             "--objective", "medirl", "--no-progress"]
-    assert main([*base, "--head", "relu"]) == 1
+    assert main([*base, "--head", "relu"]) == 2  # options that do not go together
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["hapdata train: error: --objective: 'medirl' with model.head = 'relu': the "
                    "medirl objective learns a cost map with a cost head (cost or logcost), and "
