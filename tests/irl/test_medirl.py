@@ -179,7 +179,7 @@ def test_bad_medirl_options_are_one_line(dataset: Path, tmp_path: Path,
     with pytest.raises(SystemExit):  # (argparse's own refusal of a choice)
         main([*base, "--mass", "half"])
     assert "--mass: invalid choice: 'half'" in capsys.readouterr().err
-    assert main([*base, "--plans", "0"]) == 1
+    assert main([*base, "--plans", "0"]) == 2
     assert capsys.readouterr().err.strip() == ("hapdata train: error: --plans: expected an "
                                                "integer ≥ 1, got 0")
     assert not (tmp_path / "r").exists()  # refused before the run folder is made
