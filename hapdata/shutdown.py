@@ -107,9 +107,10 @@ def check() -> None:
     """A check point: raise :class:`Stopped` when a stop was requested (module docstring).
 
     Call it only where an exception is safe: in hapdata's own loops, not in callbacks that
-    a library calls and may swallow errors of."""
+    a library calls and may swallow errors of. It raises in the main thread only (where the
+    command runs; a helper thread that updates a progress bar goes on)."""
     signum = _state.signum
-    if signum is None:
+    if signum is None or threading.current_thread() is not threading.main_thread():
         return
     if _state.raised_at is None:
         _state.raised_at = time.monotonic()
@@ -262,6 +263,8 @@ def handling_signals(announce: Callable[[int], None] | None = None, *,
             signal.set_wakeup_fd(previous_fd)
             for signum, previous in restore.items():
                 signal.signal(signum, previous)
-            _state.announce = None
+            # The request was the command's: code that runs after it (a library user, the
+            # next test) starts with none.
+            _state.signum, _state.raised_at, _state.announce = None, None, None
         finally:
             _ending.release()

@@ -36,6 +36,21 @@ def test_a_signal_is_a_request_that_check_points_act_on() -> None:
         assert isinstance(stopped.value, KeyboardInterrupt)  # unwinds as Ctrl-C does
         with pytest.raises(shutdown.Stopped):  # every later check point stops too
             shutdown.check()
+        raised: list[BaseException] = []
+        helper = threading.Thread(target=lambda: raised.extend(_check_in_thread()))
+        helper.start()
+        helper.join()
+        assert raised == []  # a helper thread goes on: the main thread stops
+    assert shutdown.requested() is None  # the request was the command's
+    shutdown.check()
+
+
+def _check_in_thread() -> list[BaseException]:
+    try:
+        shutdown.check()
+    except BaseException as exc:  # noqa: BLE001 (what the helper thread would have raised)
+        return [exc]
+    return []
 
 
 def test_nothing_is_raised_where_the_signal_lands(monkeypatch: pytest.MonkeyPatch) -> None:
