@@ -45,5 +45,5 @@ def test_eval_usage_errors_are_one_line(tmp_path: Path,
     assert err.startswith("hapdata eval: error: ")
     assert "nothing" in err
     assert len(err.splitlines()) == 1
-    assert main(["eval", str(tmp_path), "-o", str(tmp_path / "r"), "--spacing", "0"]) == 1
+    assert main(["eval", str(tmp_path), "-o", str(tmp_path / "r"), "--spacing", "0"]) == 2
     assert "--spacing" in capsys.readouterr().err

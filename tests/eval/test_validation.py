@@ -132,5 +132,5 @@ def test_the_cli_selects_by_mu(dataset: Path, tmp_path: Path,
     assert (saved.by, saved.iterations, saved.prediction_scale, saved.alpha) == (
         "mu", 2000, "max", 30.0)
     assert main(["train", str(dataset), "--split", SPLIT, "-o", str(tmp_path / "bad"),
-                 "--select-by", "mu", "--select-bias", "2", "--no-progress"]) == 1
+                 "--select-by", "mu", "--select-bias", "2", "--no-progress"]) == 2
     assert capsys.readouterr().err.strip().startswith("hapdata train: error: --select-bias")

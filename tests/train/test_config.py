@@ -62,11 +62,11 @@ def test_a_bad_option_is_named_by_the_option(tmp_path: Path,
     from hapdata.cli.main import main
 
     assert main(["train", str(tmp_path / "ds"), "--split", "s", "-o", str(tmp_path / "run"),
-                 "--epochs", "0"]) == 1
+                 "--epochs", "0"]) == 2  # a usage error
     assert capsys.readouterr().err == ("hapdata train: error: --epochs: expected an integer "
                                        "≥ 1, got 0\n")
     assert main(["train", str(tmp_path / "ds"), "--split", "s", "-o", str(tmp_path / "run"),
-                 "--dropout", "1.5"]) == 1
+                 "--dropout", "1.5"]) == 2
     assert "error: --dropout: expected a number in [0, 1), got 1.5" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
 
