@@ -20,6 +20,7 @@ other::
     model                                              (what a model is; loading it)
     raster | mcapio | social | executor | naming | manifest | history   (the ground floor)
     spatial | metrics | command_report | progress | files | references | results
+    shutdown                                           (how a command stops on a signal)
     episode
     scene | grid                                       (the core types)
     config                                             (configurations checked once)

@@ -341,9 +341,11 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
     line).
     """
     root, out = Path(dataset_dir), Path(out_dir)
-    if chunks_size < 1 or not data_mb > 0 or (fps is not None and fps < 1):
-        raise ConfigError(f"invalid export options: chunks_size {chunks_size}, data_mb "
-                          f"{data_mb}, fps {fps}")
+    for name, value, good in (("chunks_size", chunks_size, chunks_size >= 1),
+                              ("data_mb", data_mb, 0 < data_mb < math.inf),
+                              ("fps", fps, fps is None or fps >= 1)):
+        if not good:
+            raise ConfigError(f"{name}: expected a number > 0, got {value}")
     if people_slots is not None and people_slots < 1:
         raise ConfigError(f"--people-slots {people_slots}: must be at least 1")
     if dataset_per_part and split is None:
@@ -359,7 +361,8 @@ def export_lerobot(dataset_dir: str | Path, out_dir: str | Path, *, split: str |
     parts = {None: plan.keep} if not dataset_per_part else {
         name: [i for i in plan.keep if plan.order[i][0] == name] for name in selection.parts}
     written: dict[str | None, _Writing] = {}
-    with staged_folder(out, source=root, overwrite=overwrite) as tmp:
+    with staged_folder(out, source=root, kind="export-lerobot", overwrite=overwrite,
+                       command="hapdata export lerobot") as tmp:
         for part, keep in parts.items():
             folder = tmp if part is None else tmp / part
             w = _write_dataset(folder, plan, keep, part, options, failures=failures,
@@ -410,7 +413,8 @@ def _write_dataset(folder: Path, plan: _Plan, keep: list[int], part: str | None,
     tasks = pd.DataFrame({"task_index": list(w.tasks.values())},
                          index=pd.Index(list(w.tasks), name="task"))
     (folder / TASKS_PATH).parent.mkdir(parents=True, exist_ok=True)
-    tasks.to_parquet(folder / TASKS_PATH)
+    with (folder / TASKS_PATH).open("wb") as stream:  # (a file: a colon is no URI)
+        tasks.to_parquet(stream)
     data_mb = options.data_mb
     info = {
         "codebase_version": CODEBASE_VERSION, "robot_type": options.robot_type,

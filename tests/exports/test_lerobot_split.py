@@ -83,7 +83,7 @@ def test_each_part_is_a_dataset_of_its_own(exports: tuple[Path, LeRobotExportRep
     out = root / "per"
     assert per.datasets == ("train", "test")
     assert (per.episodes, per.frames) == (one.episodes, one.frames)
-    assert sorted(p.name for p in out.iterdir()) == ["test", "train"]
+    assert sorted(p.name for p in out.iterdir()) == ["hapdata.json", "test", "train"]
     validate_all_metadata([out / "train", out / "test"])  # they merge back
     assert load_info(out / "train")["features"] == load_info(root / "one")["features"]
     for part, ids in PARTS.items():

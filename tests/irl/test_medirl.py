@@ -175,7 +175,7 @@ def test_bad_medirl_options_are_one_line(dataset: Path, tmp_path: Path,
 
     base = ["train", str(dataset), "--split", SPLIT, "-o", str(tmp_path / "r"),
             "--objective", "medirl", "--no-progress"]
-    assert main([*base, "--head", "relu"]) == 1
+    assert main([*base, "--head", "relu"]) == 2  # options that do not go together
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["hapdata train: error: --objective: 'medirl' with model.head = 'relu': the "
                    "medirl objective learns a cost map with a cost head (cost or logcost), and "
@@ -183,7 +183,7 @@ def test_bad_medirl_options_are_one_line(dataset: Path, tmp_path: Path,
     with pytest.raises(SystemExit):  # (argparse's own refusal of a choice)
         main([*base, "--mass", "half"])
     assert "--mass: invalid choice: 'half'" in capsys.readouterr().err
-    assert main([*base, "--plans", "0"]) == 1
+    assert main([*base, "--plans", "0"]) == 2
     assert capsys.readouterr().err.strip() == ("hapdata train: error: --plans: expected an "
                                                "integer ≥ 1, got 0")
     assert not (tmp_path / "r").exists()  # refused before the run folder is made
