@@ -14,6 +14,8 @@
   fixed-radius queries. RRT*'s tree grows it point by point (:func:`bucket_insert`) and
   re-files it at a finer size (:func:`bucket_rebuild`); the social cost files the obstacle
   points once.
+- **Binary heap** (:func:`heap_push`, :func:`heap_pop`): the frontier of the grid planner's
+  Dijkstra and of the exact visitations' (``hapdata.irl.visitations``).
 
 Ground floor: numpy and numba only, so the core (:mod:`hapdata.social`) and the stages can
 all use it. Every primitive is tested against a slow reference (``tests/kernel_reference.py``).
@@ -464,3 +466,52 @@ def bucket_rebuild(n: int, nx: F64, ny: F64, bhead: I64, bnext: I64,  # noqa: PL
     ccount[:] = 0
     for q in range(n):
         bucket_insert(q, nx[q], ny[q], bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+
+
+# --- binary heap: a frontier of (key, value) pairs ------------------------------------------
+# (Dijkstra's in the grid planner, hapdata.plan.gridplan, and in the exact visitations of
+# deep maximum-entropy IRL, hapdata.irl.visitations.)
+
+
+@numba.njit(cache=True)
+def heap_push(keys: F64, vals: I64, size: int, key: float, val: int) -> int:
+    """Push ``(key, val)`` onto the min-heap held in ``keys[:size]`` / ``vals[:size]`` (ties
+    ordered by the smaller value, so a search is deterministic); returns the new size."""
+    i = size
+    keys[i] = key
+    vals[i] = val
+    while i > 0:
+        parent = (i - 1) >> 1
+        if keys[parent] < keys[i] or (keys[parent] == keys[i] and vals[parent] <= vals[i]):
+            break
+        keys[parent], keys[i] = keys[i], keys[parent]
+        vals[parent], vals[i] = vals[i], vals[parent]
+        i = parent
+    return size + 1
+
+
+@numba.njit(cache=True)
+def heap_pop(keys: F64, vals: I64, size: int) -> tuple[float, int, int]:
+    """Pop the smallest ``(key, val)`` of the heap of ``size`` entries: ``(key, val,
+    new size)``."""
+    key = keys[0]
+    val = vals[0]
+    size -= 1
+    keys[0] = keys[size]
+    vals[0] = vals[size]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= size:
+            break
+        best = left
+        right = left + 1
+        if right < size and (keys[right] < keys[left]
+                             or (keys[right] == keys[left] and vals[right] < vals[left])):
+            best = right
+        if keys[i] < keys[best] or (keys[i] == keys[best] and vals[i] <= vals[best]):
+            break
+        keys[best], keys[i] = keys[i], keys[best]
+        vals[best], vals[i] = vals[i], vals[best]
+        i = best
+    return key, val, size

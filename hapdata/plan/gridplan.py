@@ -26,6 +26,7 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from hapdata import kernels
 from hapdata.config import NonNegative, check_fields, from_mapping, one_of
 from hapdata.errors import ConfigError
 from hapdata.grid import GridSpec
@@ -79,46 +80,6 @@ class GridPlannerConfig:
 
 
 @numba.njit(cache=True)
-def _heap_push(keys: FloatArray, vals: IntArray, size: int, key: float, val: int) -> int:
-    i = size
-    keys[i] = key
-    vals[i] = val
-    while i > 0:
-        parent = (i - 1) >> 1
-        if keys[parent] < keys[i] or (keys[parent] == keys[i] and vals[parent] <= vals[i]):
-            break
-        keys[parent], keys[i] = keys[i], keys[parent]
-        vals[parent], vals[i] = vals[i], vals[parent]
-        i = parent
-    return size + 1
-
-
-@numba.njit(cache=True)
-def _heap_pop(keys: FloatArray, vals: IntArray, size: int) -> tuple[float, int, int]:
-    key = keys[0]
-    val = vals[0]
-    size -= 1
-    keys[0] = keys[size]
-    vals[0] = vals[size]
-    i = 0
-    while True:
-        left = 2 * i + 1
-        if left >= size:
-            break
-        best = left
-        right = left + 1
-        if right < size and (keys[right] < keys[left]
-                             or (keys[right] == keys[left] and vals[right] < vals[left])):
-            best = right
-        if keys[i] < keys[best] or (keys[i] == keys[best] and vals[i] <= vals[best]):
-            break
-        keys[best], keys[i] = keys[i], keys[best]
-        vals[best], vals[i] = vals[i], vals[best]
-        i = best
-    return key, val, size
-
-
-@numba.njit(cache=True)
 def dijkstra(blocked: npt.NDArray[np.uint8], cost: FloatArray, use_cost: bool,  # noqa: PLR0917
              res: float, start: int, goal: int, dist: FloatArray,
              parent: IntArray) -> int:
@@ -133,12 +94,12 @@ def dijkstra(blocked: npt.NDArray[np.uint8], cost: FloatArray, use_cost: bool,  
     done = np.zeros(n, np.uint8)
     dist[start] = 0.0
     parent[start] = -1
-    size = _heap_push(keys, vals, 0, 0.0, start)
+    size = kernels.heap_push(keys, vals, 0, 0.0, start)
     expanded = 0
     drs = (-1, -1, -1, 0, 0, 1, 1, 1)
     dcs = (-1, 0, 1, -1, 1, -1, 0, 1)
     while size > 0:
-        d, u, size = _heap_pop(keys, vals, size)
+        d, u, size = kernels.heap_pop(keys, vals, size)
         if done[u] or d > dist[u]:
             continue
         done[u] = 1
@@ -165,7 +126,7 @@ def dijkstra(blocked: npt.NDArray[np.uint8], cost: FloatArray, use_cost: bool,  
             if nd < dist[v]:
                 dist[v] = nd
                 parent[v] = u
-                size = _heap_push(keys, vals, size, nd, v)
+                size = kernels.heap_push(keys, vals, size, nd, v)
     return expanded
 
 
