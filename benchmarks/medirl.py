@@ -64,7 +64,8 @@ def check(args: argparse.Namespace, root: Path) -> None:
                                  medirl={"iterations": args.iterations, "mass": args.mass,
                                          "bias": args.bias, "repetitions": args.plans,
                                          "lr_final": args.lr_final,
-                                         "weight_decay": args.weight_decay})
+                                         "weight_decay": args.weight_decay,
+                                         "visitations": args.visitations, "beta": args.beta})
     t0 = time.perf_counter()
     r = medirl_check(root / "check", options, workers=args.workers, progress="never",
                      resume=args.resume)
@@ -72,8 +73,10 @@ def check(args: argparse.Namespace, root: Path) -> None:
           "μ on the learned map, m | ratio (≤ 1.15) | μ on length, m | Spearman (≥ 0.5) | "
           "fit: learned / length on learning demos, m | learning wall, s | pass |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
+    estimator = (f"exact visitations, beta {args.beta:g}" if args.visitations == "exact"
+                 else f"{args.plans} x {args.iterations} bias {args.bias:g}")
     print(f"| {args.learning} / {args.test} | {args.init_from or 'random'}, {args.head}, "
-          f"{args.mass} mass, {args.plans} x {args.iterations} bias {args.bias:g}, "
+          f"{args.mass} mass, {estimator}, "
           f"augment {args.augment}, {args.encoding}, lr final "
           f"{args.lr_final:g}, weight decay {args.weight_decay:g} | {r.epochs} "
           f"({r.best_epoch}) | {r.mu_true_m:.3f} | {r.mu_learned_m:.3f} | {r.mu_ratio:.3f} | "
@@ -412,6 +415,10 @@ def main() -> None:
     c.add_argument("--bias", type=float, default=0.5,
                    help="share of the learning plans' samples drawn from the map")
     c.add_argument("--plans", type=int, default=2, help="learning plans per demonstration (K)")
+    c.add_argument("--visitations", default="rrtstar", choices=("rrtstar", "exact"),
+                   help="the expected visitation from RRT* plans or exact (docs/medirl.md)")
+    c.add_argument("--beta", type=float, default=80.0,
+                   help="--visitations exact: the path distribution's inverse temperature")
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--head", default="cost", choices=("cost", "logcost"))
     c.add_argument("--mass", default="unit", choices=("unit", "raw"))

@@ -26,7 +26,7 @@ TRAIN_FIELDS = ("epochs", "batch_size", "lr", "loss", "encoding", "device", "pre
 # Options of the medirl objective (argparse dest -> MedirlConfig field).
 MEDIRL_FIELDS = {"plans": "repetitions", "plan_iterations": "iterations",
                  "val_iterations": "val_iterations", "mass": "mass", "lr_final": "lr_final",
-                 "weight_decay": "weight_decay"}
+                 "weight_decay": "weight_decay", "visitations": "visitations", "beta": "beta"}
 # Options of the checkpoint selection (argparse dest -> SelectionConfig field).
 SELECT_FIELDS = {"select_by": "by", "select_iterations": "iterations", "select_bias": "bias",
                  "select_scale": "prediction_scale", "select_alpha": "alpha"}
@@ -111,6 +111,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     o.add_argument("--mass", choices=("unit", "raw"), default=None,
                    help="medirl: visitations scaled to unit mass (default) or raw, the "
                         "maximum-entropy gradient cell for cell (docs/medirl.md)")
+    o.add_argument("--visitations", choices=("rrtstar", "exact"), default=None,
+                   help="medirl: the expected visitation of the gradient from RRT* plans "
+                        "(default) or exact, the maximum-entropy path distribution's own on "
+                        "the grid (docs/medirl.md)")
+    o.add_argument("--beta", type=float, default=None,
+                   help="medirl --visitations exact: inverse temperature of the path "
+                        "distribution, nats per unit of path cost (default 80)")
     o.add_argument("--workers", type=int, default=None,
                    help="medirl and --select-by mu: planning processes (default: every CPU)")
     o.add_argument("--executor", choices=("local", "ray"), default="local",

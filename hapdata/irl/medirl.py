@@ -28,12 +28,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from hapdata.errors import HapdataError
+from hapdata.errors import ConfigError, HapdataError
 from hapdata.eval.validation import load_sample
 from hapdata.executor import ExecutorKind, WorkerPool, run_batch
 from hapdata.grid import GridSpec, RasterStyle
+from hapdata.irl.visitations import goal_region, path_visitation, problem_visitations
 from hapdata.metrics import mu
-from hapdata.plan import RRTStarConfig, plan
+from hapdata.plan import RRTStarConfig, blocked_cells, plan
 from hapdata.plan.batch import cost_map_problem_inputs
 from hapdata.progress import ProgressMode
 from hapdata.raster import rasterize_path
@@ -62,7 +63,6 @@ class VisitTask:
     bias: float = 0.0
     """Share of samples drawn from the cost map's cheap cells
     (:func:`hapdata.plan.batch.cost_map_problem_inputs`)."""
-    """Also measure μ of the plans to the demonstration."""
 
 
 @dataclass(frozen=True)
@@ -139,6 +139,107 @@ class RRTStarVisitations:
                 np.array([v.solved for v in done], np.int64),
                 np.array([v.mu_m for v in done], np.float64))
 
+    def demonstrations(self, files: Sequence[str]) -> None:
+        """None: the labels are the demonstrations' visitations (the plans are rasterised
+        as they are drawn)."""
+
+
+@dataclass(frozen=True)
+class ExactTask:
+    """The exact expected visitation of one sample's cost map (plain data, picklable)."""
+
+    episode_file: str
+    cost: Float32Array
+    """Cost per metre of every cell, ``(H, W)``."""
+    beta: float
+    robot_radius_m: float
+    solved_as: int
+    """What a solved sample counts as in :attr:`Visits.solved` (the plans it stands for)."""
+
+
+def goal_radius_m() -> float:
+    """The goal region's radius: RRT*'s (the region its plans, and so its demonstrations,
+    stop in)."""
+    return float(RRTStarConfig().goal_radius_m)
+
+
+def exact_visits(task: ExactTask) -> Visits:
+    """The task's exact expected visitation, metres per cell (:mod:`hapdata.irl.visitations`
+    on ``hapdata plan``'s problem of the episode)."""
+    cpu0 = time.process_time()
+    sample = load_sample(task.episode_file)
+    try:
+        v = problem_visitations(sample.problem, task.cost.astype(np.float64), task.beta,
+                                robot_radius_m=task.robot_radius_m,
+                                goal_radius_m=goal_radius_m())
+    except ConfigError as exc:
+        raise HapdataError(f"{task.episode_file}: {exc}") from exc
+    return Visits(v.visitation_m.astype(np.float32), task.solved_as if v.solved else 0,
+                  math.nan, time.process_time() - cpu0)
+
+
+def demonstration_visitation(episode_file: str, robot_radius_m: float) -> Float32Array:
+    """The demonstration's length in each cell, metres ``(H, W)``, as the exact estimator's
+    paths are measured: up to (and through) the first cell of the goal region it enters, 0
+    in the cells the robot may not enter (no path of the model reaches them, so their cost
+    has no gradient); all 0 without a demonstration."""
+    sample = load_sample(episode_file)
+    out = np.zeros(sample.grid.shape, np.float32)
+    if sample.demo_xy_m is None or len(sample.demo_xy_m) < 2:
+        return out
+    blocked = blocked_cells(sample.problem, robot_radius_m, True)
+    goal = goal_region(sample.problem, goal_radius_m(), blocked)
+    visits = path_visitation(sample.demo_xy_m, sample.grid, until=goal)
+    visits[blocked] = 0.0
+    out[:] = visits
+    return out
+
+
+class ExactVisitations:
+    """:class:`hapdata.train.medirl.trainer.VisitationPlanner` with the exact expected
+    visitations (one task per sample on a :class:`WorkerPool`); the validation plans
+    (``measure``) are ``sampled``'s RRT* plans, so validation μ is measured as with the RRT*
+    estimator. The demonstrations' visitations are their lengths per cell
+    (:func:`demonstration_visitation`), kept per episode file."""
+
+    def __init__(self, pool: WorkerPool, robot_radius_m: float, beta: float,
+                 sampled: RRTStarVisitations) -> None:
+        self.pool = pool
+        self.robot_radius_m = robot_radius_m
+        self.beta = beta
+        self.sampled = sampled
+        self.cpu_s = 0.0
+        """CPU time of every exact visitation so far, in the workers, seconds."""
+        self._demos: dict[str, Float32Array] = {}
+
+    def visitations(self, files: Sequence[str], costs: Float32Array,
+                    seeds: Sequence[Sequence[int]], iterations: int, *, measure: bool,
+                    bias: float = 0.0,
+                    ) -> tuple[Float32Array, npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+        if measure:  # (μ needs a path: RRT* plans, as `hapdata plan --model` makes them)
+            return self.sampled.visitations(files, costs, seeds, iterations, measure=True,
+                                            bias=bias)
+        tasks = [ExactTask(f, np.ascontiguousarray(c, np.float32), self.beta,
+                           self.robot_radius_m, len(s))
+                 for f, c, s in zip(files, costs, seeds, strict=True)]
+        report = run_batch(exact_visits, tasks, pool=self.pool, desc="visitations",
+                           progress="never")
+        if not report.ok:
+            first = report.failed[0]
+            raise HapdataError(f"medirl: {report.n_failed} of {len(report)} samples' "
+                               f"visitations failed; first: {first.describe()}")
+        done = report.done
+        self.cpu_s += sum(v.cpu_s for v in done)
+        return (np.stack([v.visitation for v in done]),
+                np.array([v.solved for v in done], np.int64),
+                np.full(len(done), math.nan))
+
+    def demonstrations(self, files: Sequence[str]) -> Float32Array:
+        for f in files:
+            if f not in self._demos:
+                self._demos[f] = demonstration_visitation(f, self.robot_radius_m)
+        return np.stack([self._demos[f] for f in files])
+
 
 def fit_medirl(config: TrainConfig, *, resume: bool = False, workers: int | None = None,
                executor: ExecutorKind = "local", address: str | None = None,
@@ -149,6 +250,10 @@ def fit_medirl(config: TrainConfig, *, resume: bool = False, workers: int | None
     from hapdata.train import train_medirl  # torch: only when a run is trained
 
     with WorkerPool(workers, executor=executor, address=address) as pool:
-        planner = RRTStarVisitations(pool, config.medirl.robot_radius_m, progress)
+        settings = config.medirl
+        sampled = RRTStarVisitations(pool, settings.robot_radius_m, progress)
+        planner: RRTStarVisitations | ExactVisitations = sampled
+        if settings.visitations == "exact":
+            planner = ExactVisitations(pool, settings.robot_radius_m, settings.beta, sampled)
         return train_medirl(config, planner, resume=resume, progress=progress,
                             on_epoch=on_epoch)

@@ -404,9 +404,12 @@ def problem_visitations(problem: PlanningProblem, cell_cost: npt.ArrayLike, beta
                             max_sweeps=max_sweeps)
 
 
-def path_visitation(xy_m: npt.ArrayLike, grid: GridSpec) -> FloatArray:
+def path_visitation(xy_m: npt.ArrayLike, grid: GridSpec, *,
+                    until: BoolGrid | None = None) -> FloatArray:
     """A polyline's length inside each cell, metres ``(H, W)`` (the visitation
     :func:`soft_visitations` expects of a path; the parts outside the window are left out).
+    With ``until``, the polyline stops at the end of its first piece inside an ``until`` cell
+    (a goal region: where the model's paths stop).
 
     Each segment is cut at every grid line it crosses; each piece lies in the cell holding
     its midpoint. ``Σ_x out[x] · c[x]`` is the polyline's ``∫ c ds``
@@ -414,28 +417,35 @@ def path_visitation(xy_m: npt.ArrayLike, grid: GridSpec) -> FloatArray:
     xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
     rows, cols = grid.shape
     out = np.zeros((rows, cols))
-    if len(xy) < 2:
-        return out
     res = grid.resolution_m
     gx = (grid.half_width_m + xy[:, 0]) / res
     gy = (grid.half_height_m - xy[:, 1]) / res
     for i in range(len(xy) - 1):
         g0 = np.array([gx[i], gy[i]])
-        g1 = np.array([gx[i + 1], gy[i + 1]])
-        span = g1 - g0
+        span = np.array([gx[i + 1], gy[i + 1]]) - g0
         length = float(np.hypot(*(xy[i + 1] - xy[i])))
         if length == 0.0:
             continue
         ts = [np.array([0.0, 1.0])]
         for k in range(2):
             if span[k] != 0.0:
-                lo, hi = sorted((g0[k], g1[k]))
+                lo, hi = sorted((g0[k], g0[k] + span[k]))
                 lines = np.arange(math.floor(lo) + 1, math.ceil(hi), dtype=np.float64)
                 ts.append((lines - g0[k]) / span[k])
         t = np.unique(np.clip(np.concatenate(ts), 0.0, 1.0))
         mid = 0.5 * (t[:-1] + t[1:])
         cc = np.floor(g0[0] + mid * span[0]).astype(np.int64)
         rr = np.floor(g0[1] + mid * span[1]).astype(np.int64)
+        pieces = np.diff(t) * length
         inside = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
-        np.add.at(out, (rr[inside], cc[inside]), np.diff(t)[inside] * length)
+        stop = False
+        if until is not None:
+            hits = np.flatnonzero(inside & until[np.clip(rr, 0, rows - 1),
+                                                 np.clip(cc, 0, cols - 1)])
+            if len(hits):
+                inside[hits[0] + 1:] = False
+                stop = True
+        np.add.at(out, (rr[inside], cc[inside]), pieces[inside])
+        if stop:
+            break
     return out

@@ -229,6 +229,9 @@ class _DemonstrationPlanner:
         n = len(files)
         return labels, np.ones(n, np.int64), np.zeros(n)
 
+    def demonstrations(self, files: Sequence[str]) -> None:
+        return None  # the labels
+
 
 def test_augmented_medirl_turns_the_map_back_for_the_planner_and_the_plans_forward(
         dataset: Path, tmp_path: Path) -> None:

@@ -232,6 +232,13 @@ def test_path_visitation_is_the_length_in_each_cell() -> None:
     # what lies outside the window is left out
     out = path_visitation([[0.0, 0.0], [2.0, 0.0]], grid)
     assert out.sum() == pytest.approx(grid.half_width_m, rel=1e-12)
+    # `until`: the path stops once through its first cell of the region (x from 0.5 m)
+    region = np.zeros(grid.shape, bool)
+    region[:, 35:] = True
+    cut = path_visitation([[-1.0, 0.01], [0.2, 0.01], [1.0, 0.01], [1.0, 0.5]], grid,
+                          until=region)
+    assert cut.sum() == pytest.approx(1.5 + 0.05, rel=1e-12)
+    assert cut[:, 36:].sum() == 0.0
 
 
 def test_problem_visitations_use_the_planners_blocked_cells_and_goal_region() -> None:

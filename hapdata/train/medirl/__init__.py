@@ -9,6 +9,12 @@ on it and back-propagates ``v_demo − mean v_plan``. See docs/medirl.md.
 loop is in :mod:`~hapdata.train.medirl.trainer`.)
 """
 
-from hapdata.train.medirl.config import COST_RANGE, LOG_COST_RANGE, Mass, MedirlConfig
+from hapdata.train.medirl.config import (
+    COST_RANGE,
+    LOG_COST_RANGE,
+    Mass,
+    MedirlConfig,
+    Visitations,
+)
 
-__all__ = ["COST_RANGE", "LOG_COST_RANGE", "Mass", "MedirlConfig"]
+__all__ = ["COST_RANGE", "LOG_COST_RANGE", "Mass", "MedirlConfig", "Visitations"]

@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal
 from hapdata.config import (
     Fraction,
     NonNegative,
+    Positive,
     PositiveInt,
     check_fields,
     from_mapping,
@@ -40,6 +41,9 @@ end, which ``1 + 10 sigmoid(·)`` with its mean cell at 6 reaches only by satura
 
 Mass = Literal["unit", "raw"]
 """How the visitations are scaled in the gradient (:attr:`MedirlConfig.mass`)."""
+
+Visitations = Literal["rrtstar", "exact"]
+"""How the expected visitation of the gradient is estimated (:attr:`MedirlConfig.visitations`)."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +78,19 @@ class MedirlConfig:
     scaled to unit mass, so a path shorter than the demonstration does not lower the whole
     map) or ``raw`` (as rasterised: the maximum-entropy gradient itself, cell for cell;
     :func:`hapdata.train.medirl.trainer.surrogate_loss` says what each does)."""
+
+    visitations: Visitations = "rrtstar"
+    """The estimator of the expected visitation in the gradient: ``rrtstar`` (the mean of
+    ``repetitions`` RRT* plans, rasterised as the labels are drawn; RRT_MEDIRL's) or
+    ``exact`` (the maximum-entropy path distribution's own expectation on the grid, no
+    sampling: :mod:`hapdata.irl.visitations`; the demonstration's visitation is then its
+    length in each cell, not the label). Validation plans are RRT* either way."""
+    beta: Positive = 80.0
+    """``exact`` only: the inverse temperature of the path distribution ``P(ζ) ∝ exp(−β ∫ c
+    ds)``, nats per unit of path cost (cost per metre x metres). Only ``β c`` matters: the
+    larger, the closer the distribution to the cheapest paths. The sums over paths converge
+    when ``β · (cheapest cell) · resolution`` exceeds about 1.78 nats (≥ 36 for the ``cost``
+    head's floor of 1 at 0.05 m cells; a ``logcost`` map's cells go down to e^-3)."""
 
     def __post_init__(self) -> None:
         check_fields(self)

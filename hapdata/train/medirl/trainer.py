@@ -93,6 +93,12 @@ class VisitationPlanner(Protocol):
         ``(N,)`` (NaN otherwise)."""
         ...
 
+    def demonstrations(self, files: Sequence[str]) -> Float32Array | None:
+        """The demonstrations' own visitations ``(N, H, W)`` in the unit of
+        :meth:`visitations`' learning ones, in the episodes' frame; None: the labels are (a
+        planner that rasterises its plans as the labels are drawn)."""
+        ...
+
 
 def plan_seed(seed: int, epoch: int, episode_id: str, repetition: int) -> int:
     """Seed of learning plan ``repetition`` on ``episode_id`` in epoch ``epoch`` (0-based)."""
@@ -150,7 +156,9 @@ def surrogate_loss(cost: torch.Tensor, demo: torch.Tensor, visits: torch.Tensor,
     if mass == "raw":
         grad = (demo - visits) * used[:, None, None]
         return (cost * grad).sum(dim=(1, 2)).mean()
-    demo_unit = demo / demo.sum(dim=(1, 2), keepdim=True).clamp(min=1.0)
+    # (a label's mass is a whole number of cells; an exact estimator's demonstration is its
+    # length in metres, which may be below 1)
+    demo_unit = demo / demo.sum(dim=(1, 2), keepdim=True).clamp(min=1e-6)
     plan_unit = visits / visits.sum(dim=(1, 2), keepdim=True).clamp(min=1e-6)
     grad = (demo_unit - plan_unit) * used[:, None, None]
     return (cost * grad).sum(dim=(1, 2)).mean()
@@ -337,9 +345,12 @@ def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
                                                     settings.iterations, measure=False,
                                                     bias=settings.bias)
             t2 = time.perf_counter()
+            own = planner.demonstrations([files[e] for e in ids])
             if symmetries is not None:
                 visits = _turned(visits, symmetries, augment.transform)
-            demo = y[:, 0].float()
+                if own is not None:
+                    own = _turned(own, symmetries, augment.transform)
+            demo = y[:, 0].float() if own is None else torch.from_numpy(own)
             loss = surrogate_loss(cost, demo, torch.from_numpy(visits),
                                   torch.from_numpy(solved), settings.mass)
             if not torch.isfinite(loss):
