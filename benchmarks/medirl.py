@@ -7,7 +7,8 @@ at full size, and the time of an epoch against an FCN epoch on the same data.
   the true cost in mean μ to the held-out demonstrations and the learned map ranks the free
   cells like the true cost (Spearman ≥ 0.5).
 - ``speed``: one epoch of ``hapdata train`` (the FCN, MSE) and one medirl epoch at each
-  ``--iterations`` budget, on the same split (``--dataset DIR --split set1``), one after the
+  ``--iterations`` budget and with exact visitations at each ``--exact`` beta, on the same
+  split (``--dataset DIR --split set1``), one after the
   other in this process: the wall time of each (training and validation), the medirl epoch's
   time waiting for plans, and the ratio to the FCN epoch. Run it on a quiet machine, under
   ``flock /tmp/hapdata-cpu.lock`` where others share it.
@@ -41,7 +42,7 @@ at full size, and the time of an epoch against an FCN epoch on the same data.
     python -P benchmarks/medirl.py checkmaps --check ROOT/check -o OUT.png
     python -P benchmarks/medirl.py figure --run runs/medirl-set1 --episode E.mcap -o OUT.png
     python -P benchmarks/medirl.py speed --dataset episodes/upo --split set1 \\
-        [--iterations 2000,5000,10000] [--workers 2]
+        [--iterations 2000,5000,10000] [--exact 80] [--workers 2]
 """
 
 from __future__ import annotations
@@ -338,6 +339,12 @@ def checkmaps(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no
 
 
 def speed(args: argparse.Namespace, root: Path) -> None:
+    """An FCN epoch and one medirl epoch per estimator, ``--repeat`` times in turn (so a
+    shared machine's load falls on both alike); each row one medirl epoch against the FCN
+    epoch of the same round, then the medians."""
+    import resource
+    import statistics
+
     from hapdata.irl.medirl import fit_medirl
     from hapdata.train import MedirlConfig, ModelConfig, TrainConfig, train
 
@@ -346,25 +353,42 @@ def speed(args: argparse.Namespace, root: Path) -> None:
             "test_part": "-"}
     # A first, untimed pass builds (or checks) the grid store and loads the kernels.
     train(TrainConfig(run_dir=str(root / "warm"), **base), progress="never")
-    t0 = time.perf_counter()
-    fcn = train(TrainConfig(run_dir=str(root / "fcn"), **base), progress="never")
-    fcn_s = time.perf_counter() - t0
-    print(f"FCN epoch: {fcn_s:.1f} s ({len(fcn.parts.train)} learning, "
-          f"{len(fcn.parts.val)} validation episodes)")
-    print("| RRT* iterations per learning plan | K | medirl epoch, s | of it planning, s | "
-          "network, s | ratio to the FCN epoch | validation μ after 1 epoch, m |")
-    print("|---|---|---|---|---|---|---|")
-    for iterations in (int(i) for i in args.iterations.split(",")):
-        config = TrainConfig(run_dir=str(root / f"medirl-{iterations}"), objective="medirl",
-                             model=ModelConfig(head="cost"),
-                             medirl=MedirlConfig(repetitions=args.plans, iterations=iterations),
-                             **base)
+    runs: list[tuple[str, dict[str, Any]]] = [
+        (f"RRT*, {args.plans} x {i:,} iterations", {"repetitions": args.plans,
+                                                   "iterations": i})
+        for i in (int(i) for i in args.iterations.split(",") if i)]
+    runs += [(f"exact, beta {b:g}", {"visitations": "exact", "beta": b})
+             for b in (float(b) for b in args.exact.split(",") if b)]
+    print("| round | estimator | FCN epoch, s | medirl epoch, s | of it the visitations, s | "
+          "network, s | ratio to the FCN epoch | validation μ after 1 epoch, m | peak RSS "
+          "main / largest worker, MB |")
+    print("|---|---|---|---|---|---|---|---|---|", flush=True)
+    ratios: dict[str, list[float]] = {name: [] for name, _ in runs}
+    for rnd in range(1, args.repeat + 1):
         t0 = time.perf_counter()
-        out = fit_medirl(config, workers=args.workers, progress="never")
-        wall = time.perf_counter() - t0
-        row = out.history[-1]
-        print(f"| {iterations} | {args.plans} | {wall:.1f} | {row['plan_s']:.1f} | "
-              f"{row['net_s']:.1f} | {wall / fcn_s:.2f} | {row['val_loss']:.3f} |")
+        fcn = train(TrainConfig(run_dir=str(root / f"fcn-{rnd}"), **base), progress="never")
+        fcn_s = time.perf_counter() - t0
+        if rnd == 1:
+            print(f"(FCN: {len(fcn.parts.train)} learning, {len(fcn.parts.val)} validation "
+                  f"episodes)")
+        for k, (name, medirl) in enumerate(runs):
+            config = TrainConfig(run_dir=str(root / f"medirl-{rnd}-{k}"), objective="medirl",
+                                 model=ModelConfig(head="cost"),
+                                 medirl=MedirlConfig(mass=args.mass, **medirl), **base)
+            t0 = time.perf_counter()
+            out = fit_medirl(config, workers=args.workers, progress="never")
+            wall = time.perf_counter() - t0
+            row = out.history[-1]
+            # (ru_maxrss: kB on Linux; the children's is the largest worker's so far)
+            main_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+            child_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+            ratios[name].append(wall / fcn_s)
+            print(f"| {rnd} | {name} | {fcn_s:.1f} | {wall:.1f} | {row['plan_s']:.1f} | "
+                  f"{row['net_s']:.1f} | {wall / fcn_s:.2f} | {row['val_loss']:.3f} | "
+                  f"{main_mb:.0f} / {child_mb:.0f} |", flush=True)
+    for name, values in ratios.items():
+        print(f"{name}: median ratio {statistics.median(values):.2f} over {len(values)} "
+              f"rounds")
 
 
 def figure(args: argparse.Namespace, root: Path) -> None:  # noqa: ARG001 (no files)
@@ -435,7 +459,12 @@ def main() -> None:
     s = sub.add_parser("speed")
     s.add_argument("--dataset", type=Path, required=True)
     s.add_argument("--split", default="set1")
-    s.add_argument("--iterations", default="2000,5000,10000")
+    s.add_argument("--iterations", default="2000,5000,10000",
+                   help="RRT* budgets of the learning plans, one medirl epoch each ('' none)")
+    s.add_argument("--exact", default="",
+                   help="betas of --visitations exact, one medirl epoch each (e.g. 80)")
+    s.add_argument("--mass", default="unit", choices=("unit", "raw"))
+    s.add_argument("--repeat", type=int, default=1, help="rounds of FCN and medirl epochs")
     s.add_argument("--plans", type=int, default=2)
     s.add_argument("--threads", type=int, default=1)
     m = sub.add_parser("freemap")

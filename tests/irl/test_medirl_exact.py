@@ -5,9 +5,11 @@ the gradient it gives a free cost map, and a whole run with it."""
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 import torch
 
@@ -102,6 +104,44 @@ def test_the_exact_gradient_brings_the_expectation_onto_the_demonstration(
             assert end > 0.8 > start, (start, end)
         else:
             assert end < start, (start, end)
+
+
+class _OwnDemonstrations:
+    """A planner whose learning visitations are its own demonstrations' (the length per cell,
+    not the label): the gradient vanishes only if the loop takes its demonstrations from
+    the planner, in whatever frame the network saw the scene."""
+
+    def __init__(self, pool: WorkerPool) -> None:
+        self.sampled = RRTStarVisitations(pool, 0.2)
+
+    def visitations(self, files: Sequence[str], costs: npt.NDArray[np.float32],
+                    seeds: Sequence[Sequence[int]], iterations: int, *, measure: bool,
+                    bias: float = 0.0) -> tuple[npt.NDArray[np.float32],
+                                                npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+        if measure:
+            return self.sampled.visitations(files, costs, seeds, iterations, measure=True,
+                                            bias=bias)
+        return self.demonstrations(files), np.ones(len(files), np.int64), np.zeros(len(files))
+
+    def demonstrations(self, files: Sequence[str]) -> npt.NDArray[np.float32]:
+        return np.stack([demonstration_visitation(f, 0.2) for f in files])
+
+
+def test_the_loop_takes_the_demonstrations_from_the_planner(dataset: Path,
+                                                            tmp_path: Path) -> None:
+    from hapdata.train import ModelConfig, build_model
+    from hapdata.train.medirl.trainer import train_medirl
+
+    config = dataclasses.replace(
+        medirl_config(dataset, tmp_path / "own", epochs=1, augment="dihedral",
+                      model=ModelConfig(head="cost", dropout=0.0)),
+        medirl=MedirlConfig(visitations="exact", mass="raw", val_iterations=500))
+    with WorkerPool(1) as pool:
+        train_medirl(config, _OwnDemonstrations(pool), progress="never")
+    torch.manual_seed(config.seed)
+    start = build_model(config.model).state_dict()
+    end = load_checkpoint(tmp_path / "own", "last").model_state
+    assert all(torch.equal(v, end[k]) for k, v in start.items())
 
 
 def test_a_run_with_exact_visitations(dataset: Path, tmp_path: Path) -> None:

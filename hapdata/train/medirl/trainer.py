@@ -4,7 +4,10 @@ Maximum-entropy deep IRL through RRT* (after Mier, Pérez-Higueras, Caballero, M
 2018; docs/medirl.md). The network (MSFCN8 with the ``cost`` head) maps an input grid to
 a cost map ``c > 0`` over the 200 x 200 cells. Each step, for every sample of the batch, a
 :class:`VisitationPlanner` plans ``K`` RRT* paths on the current cost map and rasterises
-them as the labels are drawn; ``v_plan`` is their mean, ``v_demo`` the label. The
+them as the labels are drawn; ``v_plan`` is their mean, ``v_demo`` the label. (Or, with
+``--visitations exact``, ``v_plan`` is the expected visitation of the maximum-entropy path
+distribution itself and ``v_demo`` the demonstration's length in each cell, both in metres:
+the planner's :meth:`VisitationPlanner.demonstrations`.) The
 maximum-entropy gradient of the demonstration's negative log-likelihood with respect to the
 cost map is ``v_demo − v_plan``; it flows into the network through the surrogate
 
