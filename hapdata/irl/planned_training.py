@@ -6,7 +6,9 @@
   closest to the demonstrations is kept.
 - :func:`fit_medirl`: the medirl objective (:func:`hapdata.train.train_medirl`), whose
   gradient is the visitations of RRT* plans on the current cost maps
-  (:class:`hapdata.irl.medirl.RRTStarVisitations`).
+  (:class:`hapdata.irl.medirl.RRTStarVisitations`) or, with ``visitations = 'exact'``, the
+  maximum-entropy path distribution's exact expectation
+  (:class:`hapdata.irl.medirl.ExactVisitations`).
 
 Both hold one :class:`~hapdata.executor.WorkerPool` for the run (local processes, default
 every CPU, or Ray) and hand its planner to the trainer, which sits below plan in the layers
@@ -51,10 +53,14 @@ def fit_medirl(config: TrainConfig, *, resume: bool = False, workers: int | None
                on_epoch: Callable[[EpochRecord], None] | None = None) -> TrainResult:
     """Train the medirl run ``config`` describes (``config.objective == 'medirl'``), its plans
     on ``workers``."""
-    from hapdata.irl.medirl import RRTStarVisitations
+    from hapdata.irl.medirl import ExactVisitations, RRTStarVisitations
     from hapdata.train import train_medirl
 
     with WorkerPool(workers, executor=executor, address=address) as pool:
-        planner = RRTStarVisitations(pool, config.medirl.robot_radius_m, progress)
+        settings = config.medirl
+        sampled = RRTStarVisitations(pool, settings.robot_radius_m, progress)
+        planner: RRTStarVisitations | ExactVisitations = sampled
+        if settings.visitations == "exact":  # (validation plans stay the sampled RRT*'s)
+            planner = ExactVisitations(pool, settings.robot_radius_m, settings.beta, sampled)
         return train_medirl(config, planner, resume=resume, progress=progress,
                             on_epoch=on_epoch)

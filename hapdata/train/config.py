@@ -65,6 +65,10 @@ SelectBy = Literal["loss", "mu"]
 Mass = Literal["unit", "raw"]
 """How the visitations are scaled in the medirl gradient (:attr:`MedirlConfig.mass`)."""
 
+Visitations = Literal["rrtstar", "exact"]
+"""How the expected visitation of the medirl gradient is estimated
+(:attr:`MedirlConfig.visitations`)."""
+
 LOSSES: tuple[str, ...] = get_args(Loss)
 DEVICES: tuple[str, ...] = get_args(DeviceChoice)
 PRECISIONS: tuple[str, ...] = get_args(Precision)
@@ -226,6 +230,18 @@ class MedirlConfig(Checked):
     scaled to unit mass, so a path shorter than the demonstration does not lower the whole
     map) or ``raw`` (as rasterised: the maximum-entropy gradient itself, cell for cell;
     :func:`hapdata.train.medirl.trainer.surrogate_loss` says what each does)."""
+    visitations: Visitations = "rrtstar"
+    """The estimator of the expected visitation in the gradient: ``rrtstar`` (the mean of
+    ``repetitions`` RRT* plans, rasterised as the labels are drawn; RRT_MEDIRL's) or
+    ``exact`` (the maximum-entropy path distribution's own expectation on the grid, no
+    sampling: :mod:`hapdata.irl.visitations`; the demonstration's visitation is then its
+    length in each cell, not the label). Validation plans are RRT* either way."""
+    beta: Positive = 80.0
+    """``exact`` only: the inverse temperature of the path distribution ``P(ζ) ∝ exp(−β ∫ c
+    ds)``, nats per unit of path cost (cost per metre x metres). Only ``β c`` matters: the
+    larger, the closer the distribution to the cheapest paths. The sums over paths converge
+    when ``β · (cheapest cell) · resolution`` exceeds about 1.78 nats (≥ 36 for the ``cost``
+    head's floor of 1 at 0.05 m cells; a ``logcost`` map's cells go down to e^-3)."""
 
 
 GROUPS: dict[str, type[Checked]] = {

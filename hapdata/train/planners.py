@@ -71,6 +71,12 @@ class VisitationPlanner(Protocol):
         ``(N,)`` (NaN otherwise)."""
         ...
 
+    def demonstrations(self, files: Sequence[str]) -> Float32Array | None:
+        """The demonstrations' own visitations ``(N, H, W)`` in the unit of
+        :meth:`visitations`' learning ones, in the episodes' frame; None: the labels are (a
+        planner that rasterises its plans as the labels are drawn)."""
+        ...
+
 
 class EpochLog(Protocol):
     """What logs a run's epochs elsewhere (``--rerun``:

@@ -4,7 +4,10 @@ Maximum-entropy deep IRL through RRT* (after Mier, Pérez-Higueras, Caballero, M
 2018; docs/medirl.md). The network (MSFCN8 with the ``cost`` head) maps an input grid to
 a cost map ``c > 0`` over the 200 x 200 cells. Each step, for every sample of the batch, a
 :class:`VisitationPlanner` plans ``K`` RRT* paths on the current cost map and rasterises
-them as the labels are drawn; ``v_plan`` is their mean, ``v_demo`` the label. The
+them as the labels are drawn; ``v_plan`` is their mean, ``v_demo`` the label. (Or, with
+``--visitations exact``, ``v_plan`` is the expected visitation of the maximum-entropy path
+distribution itself and ``v_demo`` the demonstration's length in each cell, both in metres:
+the planner's :meth:`hapdata.train.planners.VisitationPlanner.demonstrations`.) The
 maximum-entropy gradient of the demonstration's negative log-likelihood with respect to the
 cost map is ``v_demo − v_plan``; it flows into the network through the surrogate
 
@@ -136,7 +139,9 @@ def surrogate_loss(cost: torch.Tensor, demo: torch.Tensor, visits: torch.Tensor,
     if mass == "raw":
         grad = (demo - visits) * used[:, None, None]
         return (cost * grad).sum(dim=(1, 2)).mean()
-    demo_unit = demo / demo.sum(dim=(1, 2), keepdim=True).clamp(min=1.0)
+    # (a label's mass is a whole number of cells; an exact estimator's demonstration is its
+    # length in metres, which may be below 1)
+    demo_unit = demo / demo.sum(dim=(1, 2), keepdim=True).clamp(min=1e-6)
     plan_unit = visits / visits.sum(dim=(1, 2), keepdim=True).clamp(min=1e-6)
     grad = (demo_unit - plan_unit) * used[:, None, None]
     return (cost * grad).sum(dim=(1, 2)).mean()
@@ -305,9 +310,12 @@ def _epoch(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
                                                     settings.iterations, measure=False,
                                                     bias=settings.bias)
             t2 = time.perf_counter()
+            own = planner.demonstrations([files[e] for e in ids])
             if symmetries is not None:
                 visits = _turned(visits, symmetries, augment.transform)
-            demo = y[:, 0].float()
+                if own is not None:
+                    own = _turned(own, symmetries, augment.transform)
+            demo = y[:, 0].float() if own is None else torch.from_numpy(own)
             loss = surrogate_loss(cost, demo, torch.from_numpy(visits),
                                   torch.from_numpy(solved), settings.mass)
             if not torch.isfinite(loss):
