@@ -18,6 +18,11 @@ if TYPE_CHECKING:
     from hapdata.inspect import Sources
 
 
+OPENINGS = ("scene", "pixels", "per-episode", "trees", "predictions", "run")
+"""``--open``'s choices: :data:`hapdata.inspect.blueprint.OPENINGS` (not imported here: rerun
+loads only when the command runs; a test keeps the two the same)."""
+
+
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser(
         "inspect", help="Open episodes, results and runs in the Rerun viewer",
@@ -37,6 +42,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         help="open the native Rerun viewer (default without --save/--web)")
     parser.add_argument("--web", action="store_true",
                         help="serve the web viewer and print its URL; runs until Ctrl-C")
+    parser.add_argument("--open", default="scene", metavar="VIEW", dest="opening",
+                        choices=OPENINGS,
+                        help="what the layout opens on: scene (default), pixels, "
+                             "per-episode, trees, predictions or run")
     parser.add_argument("--no-frames", action="store_true",
                         help="leave out the episodes' time series (first-frame scene only)")
     parser.add_argument("--samples", type=int, default=3, metavar="N",
@@ -123,7 +132,7 @@ def _log(args: argparse.Namespace, sources: Sources, save: Path | None) -> int:
     try:
         report = inspect_sources(sources, viewer.stream, frames=not args.no_frames,
                                  samples=args.samples, workers=args.workers,
-                                 progress=progress)
+                                 progress=progress, opening=args.opening)
         viewer.flush()
     except BaseException:
         viewer.stream.disconnect()

@@ -9,19 +9,24 @@ logs them into one recording (an ``episode`` slot per episode) and sends the
 :func:`default_blueprint`. ``open_stream(ViewerOptions(...))`` makes a stream that saves to
 an ``.rrd``, spawns the viewer or serves the web viewer. Entity paths and timelines are in
 :mod:`hapdata.inspect.entities`; ``docs/inspect.md`` has the table. rerun is imported in
-this package only.
+this package only, and any rerun-sdk from 0.24 to 0.41 does (:mod:`hapdata.inspect.compat`:
+importing the package without it, or with another version, raises one line saying so).
 """
 
-from hapdata.inspect.blueprint import Contents, default_blueprint
-from hapdata.inspect.comparison import Compared, log_comparison
-from hapdata.inspect.context import annotation_context, log_context
-from hapdata.inspect.episode import log_episode
-from hapdata.inspect.placement import Logged, Placement
-from hapdata.inspect.result import log_result, result_name
-from hapdata.inspect.run import is_run_dir, log_run
-from hapdata.inspect.session import InspectReport, inspect_paths, inspect_sources, log_sources
-from hapdata.inspect.sources import Slot, Sources, find_sources, plan_slots
-from hapdata.inspect.viewer import Viewer, ViewerOptions, open_stream, serve_forever
+from hapdata.inspect.compat import check_rerun as _check_rerun
+
+_check_rerun("hapdata.inspect")
+
+from hapdata.inspect.blueprint import Contents, default_blueprint  # noqa: E402 (after the check: rerun is imported below)
+from hapdata.inspect.comparison import Compared, log_comparison  # noqa: E402 (after the check: rerun is imported below)
+from hapdata.inspect.context import annotation_context, log_context  # noqa: E402 (after the check: rerun is imported below)
+from hapdata.inspect.episode import log_episode  # noqa: E402 (after the check: rerun is imported below)
+from hapdata.inspect.placement import Logged, Placement  # noqa: E402 (after the check: rerun is imported below)
+from hapdata.inspect.result import log_result, result_name  # noqa: E402 (after the check: rerun is imported below)
+from hapdata.inspect.run import is_run_dir, log_run  # noqa: E402 (after the check: rerun is imported below)
+from hapdata.inspect.session import InspectReport, inspect_paths, inspect_sources, log_sources  # noqa: E402 (after the check: rerun is imported below)
+from hapdata.inspect.sources import Slot, Sources, find_sources, plan_slots  # noqa: E402 (after the check: rerun is imported below)
+from hapdata.inspect.viewer import Viewer, ViewerOptions, open_stream, serve_forever  # noqa: E402 (after the check: rerun is imported below)
 
 __all__ = [
     "Compared",

@@ -21,19 +21,21 @@ and the colour bar below fit. The time panel starts collapsed, paused on the fir
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import rerun.blueprint as rrb
 
 from hapdata.inspect import entities as ent
+from hapdata.inspect.compat import eye_controls, time_panel
 from hapdata.inspect.run import CHARTS, MEDIRL_CHARTS
 
 FOV_RATIO = 1.04
 """Height of the scene seen by a top-down view, per metre of eye height (Rerun 0.41's
 default field of view, measured in the web viewer: 13.5 m seen from 13 m)."""
-NEEDED_HEIGHT_M = 12.6
-"""Scene height a metre view must show: the 10 m window, its title and its colour bar."""
+NEEDED_HEIGHT_M = 13.0
+"""Scene height a metre view must show: the 10 m window, its title (0.65 m above) and its
+colour bar (1.25 m below), with a margin."""
 NEEDED_WIDTH_M = 10.8
 """Scene width a metre view must show: the 10 m window and a margin."""
 SCREEN_ASPECT = 1600 / 860
@@ -42,7 +44,7 @@ viewer's top bar and collapsed time panel), for estimating each view's shape."""
 TAB_BAR_SHARE = 0.03
 """Share of the screen's height a view's tab bar takes."""
 MAX_SIDE_BY_SIDE = 2
-"""Prediction views shown side by side; more go into tabs."""
+"""Prediction views shown beside the scene; with more, all of them in a tab of their own."""
 
 
 @dataclass(frozen=True)
@@ -59,13 +61,16 @@ class Contents:
     """The names among :attr:`plans` that have a prediction in some slot."""
     runs: tuple[tuple[str, tuple[str, ...]], ...] = ()
     """``(run name, sample titles)`` per training run."""
+    slots: int = 0
+    """Episode slots in the recording (several: the layout opens on the ``episode``
+    timeline)."""
     run_charts: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = ()
     """``(run name, its charts' (metric, label))`` where a run's charts are not the FCN's
     loss and MSE (a medirl run: validation μ and visitation MSE, whose samples are cost
     maps)."""
 
 
-SAMPLE_HEIGHT_M = 11.4
+SAMPLE_HEIGHT_M = 12.2
 """Scene height a run's sample view must show: the window and a colour bar, no title."""
 
 
@@ -81,14 +86,13 @@ def _aspect(width_share: float, height_share: float) -> float:
 
 
 def _top_down(name: str, contents: list[str], aspect: float, *,
-              needed_height_m: float = NEEDED_HEIGHT_M, centre_y_m: float = -0.2
+              needed_height_m: float = NEEDED_HEIGHT_M, centre_y_m: float = -0.3
               ) -> rrb.Spatial3DView:
     height = eye_height(aspect, needed_height_m)
     return rrb.Spatial3DView(
         origin="/", contents=contents, name=name,
-        eye_controls=rrb.EyeControls3D(position=(0.0, centre_y_m, height),
-                                       look_target=(0.0, centre_y_m, 0.0),
-                                       eye_up=(0.0, 1.0, 0.0)),
+        eye_controls=eye_controls(position=(0.0, centre_y_m, height),
+                                  look_target=(0.0, centre_y_m, 0.0), eye_up=(0.0, 1.0, 0.0)),
         line_grid=rrb.LineGrid3D(visible=False))
 
 
@@ -112,10 +116,16 @@ def _prediction_kind(plan: str) -> str:
     return "Cost map" if "costmap" in plan else "Prediction"
 
 
-def _episode_views(c: Contents, prefix: str) -> rrb.Container:
+OPENINGS = ("scene", "pixels", "per-episode", "trees", "predictions", "run")
+"""What the layout can open on (``hapdata inspect --open``): the scene view (the default),
+the pixel tab, the per-episode charts, the trees, the predictions (with more than two), the
+first training run."""
+
+
+def _episode_views(c: Contents, prefix: str, opening: str = "scene") -> rrb.Container:
     predictions = [p for p in c.plans if p in c.predictions]
-    beside = predictions if len(predictions) <= MAX_SIDE_BY_SIDE else []
-    columns = 1 + (len(beside) if beside else (1 if predictions else 0))
+    beside = predictions[:MAX_SIDE_BY_SIDE]
+    columns = 1 + len(beside)
     text_share = 0.8 if c.plans else 1.0
     width = 1.0 / (columns + text_share)
     aspect = _aspect(width, TOP_SHARE)
@@ -124,66 +134,83 @@ def _episode_views(c: Contents, prefix: str) -> rrb.Container:
     main = _top_down("Scene and plans (m)", [
         _inc(prefix, ent.INPUT_GRID), _inc(prefix, ent.LABEL_GRID), *scene, *paths,
         _inc(prefix, ent.ROBOT), _inc(prefix, "world/frames")], aspect)
-    trees = [_top_down(f"Tree: {name}", [
-        _inc(prefix, ent.INPUT_GRID), *scene, _inc(prefix, f"{ent.PLANS}/{name}/tree"),
-        _inc(prefix, f"{ent.PLANS}/{name}/path")], aspect) for name in c.plans]
-    pixels = rrb.Spatial2DView(origin=ent.join(prefix, "grids"), name="Input grid (pixels)")
-    pred_views = [_top_down(f"{_prediction_kind(name)}: {name} (scaled to its range)", [
-        _inc(prefix, f"{ent.PLANS}/{name}/prediction"),
-        _inc(prefix, f"{ent.PLANS}/{name}/legend"),
-        _inc(prefix, f"{ent.PLANS}/{name}/path"), *scene], aspect) for name in predictions]
-    top: list[rrb.Container | rrb.View] = [rrb.Tabs(main, *trees, pixels, name="Scene")]
-    if beside:
-        top.extend(pred_views)
-    elif pred_views:
-        top.append(rrb.Tabs(*pred_views, name="Predictions"))
+    pixels = rrb.Spatial2DView(origin=ent.join(prefix, "grids"),
+                               name="Pixels: input, label over it")
+    top: list[rrb.Container | rrb.View] = [
+        rrb.Tabs(main, pixels, name="Scene", active_tab=1 if opening == "pixels" else 0)]
+    top.extend(_prediction_view(prefix, name, aspect) for name in beside)
     info = rrb.TextDocumentView(origin=ent.join(prefix, ent.EPISODE_INFO), name="Episode")
     if c.plans:
         top.append(rrb.Vertical(
-            rrb.TextDocumentView(origin=ent.join(prefix, ent.COMPARISON),
-                                 name="Plans vs demonstration"), info,
+            rrb.Spatial2DView(origin=ent.join(prefix, ent.COMPARISON),
+                              name="Plans vs demonstration"), info,
             row_shares=[1.3, 1.0]))
     else:
         top.append(info)
     shares = [1.0] * (len(top) - 1) + [text_share]
 
-    left: list[rrb.View] = [rrb.StateTimelineView(
-        origin=ent.join(prefix, ent.EPISODE_NAME), name="Episodes")]
+    bottom: list[rrb.Container | rrb.View] = []
     if c.frames:
-        left += [rrb.TimeSeriesView(origin=ent.join(prefix, ent.DISTANCES),
-                                    name="Distances (m)",
-                                    plot_legend=rrb.PlotLegend(rrb.Corner2D.RightTop)),
-                 rrb.TimeSeriesView(origin=ent.join(prefix, ent.SPEED), name="Speed (m/s)",
-                                    plot_legend=rrb.PlotLegend(visible=False))]
-    bottom: list[rrb.Container | rrb.View] = [
-        rrb.Vertical(*left, row_shares=[0.65] + [1.0] * (len(left) - 1))]
+        bottom.append(rrb.Tabs(
+            rrb.Spatial2DView(origin=ent.join(prefix, ent.SERIES_CHART),
+                              name="Distances and speed"),
+            rrb.TimeSeriesView(origin=ent.join(prefix, ent.DISTANCES),
+                               name="Distances (m), on 'time'",
+                               plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop)),
+            rrb.TimeSeriesView(origin=ent.join(prefix, ent.SPEED),
+                               name="Speed (m/s), on 'time'",
+                               plot_legend=rrb.PlotLegend(visible=False)),
+            name="Time series"))
     if c.plans:
         bottom.append(rrb.Tabs(
             rrb.Spatial2DView(origin=ent.join(prefix, ent.COST_CHART),
                               name="Best cost vs planning time"),
-            _per_episode(c, prefix),
-            *(rrb.TextDocumentView(origin=ent.stats_entity(prefix, name, "summary"),
-                                   name=f"Stats: {name}") for name in c.plans),
+            rrb.TextDocumentView(origin=ent.join(prefix, ent.PLAN_DETAILS), name="Planners"),
             name="Stats"))
+    if not bottom:
+        return rrb.Vertical(rrb.Horizontal(*top, column_shares=shares), name="Episodes")
     return rrb.Vertical(rrb.Horizontal(*top, column_shares=shares),
                         rrb.Horizontal(*bottom),
                         row_shares=[TOP_SHARE, 1.0 - TOP_SHARE], name="Episodes")
 
 
-PER_EPISODE: tuple[tuple[str, str], ...] = (
-    ("mu_m", "μ to the demonstration (m)"), ("path_length_m", "Path length (m)"),
-    ("min_person_distance_m", "Closest person (m)"), ("social_cost", "Social cost"),
-    ("planning_time_s", "Planning time (s)"), ("iterations", "Iterations"))
-"""The per-episode plots: one quantity (and unit) each."""
+def _prediction_view(prefix: str, name: str, aspect: float) -> rrb.Spatial3DView:
+    return _top_down(f"{_prediction_kind(name)}: {name}", [
+        _inc(prefix, f"{ent.PLANS}/{name}/prediction"),
+        _inc(prefix, f"{ent.PLANS}/{name}/legend"),
+        _inc(prefix, f"{ent.PLANS}/{name}/path"), *_markers(prefix)], aspect)
 
 
-def _per_episode(c: Contents, prefix: str) -> rrb.Container:
-    views = [rrb.TimeSeriesView(
-        origin="/", contents=[f"+ {ent.stats_entity(prefix, name, key)}" for name in c.plans],
-        name=title, plot_legend=rrb.PlotLegend(rrb.Corner2D.RightTop,
-                                               visible=len(c.plans) > 1))
-        for key, title in PER_EPISODE]
-    return rrb.Grid(*views, grid_columns=3, name="Stats per episode")
+GRID_COLUMNS = 4
+"""Columns of the tabs that show one view per approach (trees, predictions)."""
+
+
+def _per_approach(names: Sequence[str], tab: str,
+                  view: Callable[[str, float], rrb.View]) -> rrb.Container:
+    """A tab of one view per approach, in a grid (every name shown whole)."""
+    columns = min(len(names), GRID_COLUMNS)
+    rows = -(-len(names) // columns)
+    aspect = _aspect(1.0 / columns, 1.0 / rows)
+    return rrb.Grid(*(view(name, aspect) for name in names), grid_columns=columns, name=tab)
+
+
+def _tree_view(prefix: str) -> Callable[[str, float], rrb.View]:
+    def view(name: str, aspect: float) -> rrb.View:
+        return _top_down(f"Tree: {name}", [
+            _inc(prefix, ent.INPUT_GRID), *_markers(prefix),
+            _inc(prefix, f"{ent.PLANS}/{name}/tree"), _inc(prefix, f"{ent.PLANS}/{name}/path")],
+            aspect)
+    return view
+
+
+def _overview(c: Contents, prefix: str) -> rrb.Container:
+    """The whole recording: the per-episode charts beside the list of episodes."""
+    listing = rrb.TextDocumentView(origin=ent.join(prefix, ent.EPISODE_LIST), name="Episodes")
+    if not c.plans:
+        return rrb.Horizontal(listing, name="Per episode")
+    chart = rrb.Spatial2DView(origin=ent.join(prefix, ent.PER_EPISODE),
+                              name="Per episode: every approach (episode on the x axis)")
+    return rrb.Horizontal(chart, listing, column_shares=[3.0, 1.0], name="Per episode")
 
 
 def _run_view(prefix: str, run: str, samples: Sequence[str],
@@ -210,10 +237,10 @@ def _run_view(prefix: str, run: str, samples: Sequence[str],
         base = ent.run_entity(prefix, run, f"samples/{k}")
         marks = [f"+ {base}/path/**", f"+ {base}/scene/**"]
         inputs.append(_top_down(f"Input: {title}", [f"+ {base}/input/**", *marks], aspect,
-                                needed_height_m=SAMPLE_HEIGHT_M, centre_y_m=-0.3))
+                                needed_height_m=SAMPLE_HEIGHT_M, centre_y_m=-0.65))
         predictions.append(_top_down(f"{'Cost map' if cost_map else 'Prediction'}: {title}",
                                      [f"+ {base}/prediction/**", *marks], aspect,
-                                     needed_height_m=SAMPLE_HEIGHT_M, centre_y_m=-0.3))
+                                     needed_height_m=SAMPLE_HEIGHT_M, centre_y_m=-0.65))
     return rrb.Vertical(curves, rrb.Grid(*inputs, *predictions, grid_columns=n),
                         row_shares=[1.0 - SAMPLES_SHARE, SAMPLES_SHARE], name=f"Run {run}")
 
@@ -222,17 +249,43 @@ SAMPLES_SHARE = 0.6
 """Share of a run tab's height of its sample predictions."""
 
 
-def default_blueprint(contents: Contents, *, prefix: str = "") -> rrb.Blueprint:
-    """The layout described in the module docstring, for what ``contents`` says is there."""
+def default_blueprint(contents: Contents, *, prefix: str = "", opening: str = "scene"
+                      ) -> rrb.Blueprint:
+    """The layout described in the module docstring, for what ``contents`` says is there,
+    open on ``opening`` (one of :data:`OPENINGS`; what the recording lacks opens the first
+    tab)."""
+    if opening not in OPENINGS:
+        raise ValueError(f"opening: expected one of {', '.join(OPENINGS)}, got {opening!r}")
     tabs: list[rrb.Container | rrb.View] = []
+    names: list[str] = []
     if contents.episodes:
-        tabs.append(_episode_views(contents, prefix))
+        tabs.append(_episode_views(contents, prefix, opening))
+        names += ["scene"]
+        if contents.plans or contents.slots > 1:
+            tabs.append(_overview(contents, prefix))
+            names.append("per-episode")
+        if contents.plans:
+            tabs.append(_per_approach(contents.plans, "Trees", _tree_view(prefix)))
+            names.append("trees")
+        predictions = [p for p in contents.plans if p in contents.predictions]
+        if len(predictions) > MAX_SIDE_BY_SIDE:
+            tabs.append(_per_approach(predictions, "Predictions",
+                                      lambda name, aspect: _prediction_view(prefix, name,
+                                                                            aspect)))
+            names.append("predictions")
     charts = dict(contents.run_charts)
     tabs.extend(_run_view(prefix, run, titles, charts.get(run, CHARTS))
                 for run, titles in contents.runs)
-    timeline = ent.TIME_TIMELINE if contents.episodes else ent.EPOCH_TIMELINE
-    root: Sequence[rrb.Container | rrb.View] = tabs if len(tabs) == 1 else [rrb.Tabs(*tabs)]
-    return rrb.Blueprint(*root, rrb.TimePanel(state="collapsed", timeline=timeline,
-                                              play_state="paused"),
+    names += ["run"] * len(contents.runs)
+    wanted = "scene" if opening == "pixels" else opening
+    active = names.index(wanted) if wanted in names else 0
+    # Several episodes open on `episode`: one step per episode (the arrow keys, a click on
+    # the ruler), each shown alone; one episode on its own clock.
+    timeline = (ent.EPISODE_TIMELINE if contents.slots > 1 else ent.TIME_TIMELINE) \
+        if contents.episodes else ent.EPOCH_TIMELINE
+    root: Sequence[rrb.Container | rrb.View] = (
+        tabs if len(tabs) == 1 else [rrb.Tabs(*tabs, active_tab=active if tabs else None)])
+    return rrb.Blueprint(*root, time_panel(state="collapsed", timeline=timeline,
+                                           play_state="paused"),
                          rrb.BlueprintPanel(state="collapsed"),
                          rrb.SelectionPanel(state="collapsed"), collapse_panels=False)

@@ -1,11 +1,13 @@
 """An episode's plans side by side: :func:`log_comparison`.
 
-For one slot, what a researcher compares at a glance: a Markdown table of every result
-against the demonstration (μ, length, the closest person, the share of the path in the
-personal and intimate zones, the social cost, planning time), each result's column headed
-by its colour in the views; and a chart of each result's best cost against planning time
-(a step curve per result, each on its own y axis: the planners' objectives are not on one
-scale). Both are logged at the slot's start, so they follow the episode shown.
+For one slot, what a researcher compares at a glance: a table of every result against the
+demonstration (μ, length, the closest person, the share of the path in the personal and
+intimate zones, the social cost, planning time), a row per approach headed by its name and
+a swatch of its colour in the views (a picture: Markdown has no colour); the planners'
+own numbers per approach, as Markdown (:func:`details_markdown`); and a chart of each
+result's best cost against planning time (a step curve per result, each on its own y axis:
+the planners' objectives are not on one scale). All logged at the slot's start, so they
+follow the episode shown.
 """
 
 from __future__ import annotations
@@ -17,10 +19,10 @@ from dataclasses import dataclass
 import rerun as rr
 
 from hapdata.inspect import entities as ent
-from hapdata.inspect.chart import Series, draw_chart, side_by_side
-from hapdata.inspect.palette import Rgb
+from hapdata.inspect.chart import Cell, Series, draw_chart, draw_table, png, side_by_side
+from hapdata.inspect.palette import COLOR, Rgb
 from hapdata.inspect.placement import Logged, Placement, Sender
-from hapdata.inspect.result import cost_steps
+from hapdata.inspect.result import cost_steps, details_rows
 from hapdata.results import PlanResult
 
 CHART_SIZE = (440, 280)
@@ -54,23 +56,63 @@ def _cell(value: float, spec: str, factor: float) -> str:
     return f"{value * factor:{spec}}" if math.isfinite(value) else "-"
 
 
-def comparison_markdown(compared: Sequence[Compared], episode_id: str) -> str:
-    """The table described in the module docstring."""
+HEADER = ("", "μ (m)", "length (m)", "closest person (m)", "personal zones", "intimate zones",
+          "social cost", "planning (s)")
+"""Column headers of the table (the rows of :data:`ROWS`, in order)."""
+
+
+def comparison_rows(compared: Sequence[Compared]) -> list[list[Cell]]:
+    """The table's rows: the demonstration, then each result (its name and colour first)."""
     demo = compared[0].metrics if compared else {}
-    head = ["", "demonstration (blue)"] + [c.color_name for c in compared]
+    rows: list[list[Cell]] = []
+    values = []
+    for _, key, spec, factor in ROWS:
+        value = 0.0 if key == "mu_m" else demo.get(f"demo_{key}", math.nan)
+        if key == "planning_time_s":
+            value = math.nan
+        values.append(_cell(value, spec, factor) + (" %" if factor == 100.0 and
+                                                    math.isfinite(value) else ""))
+    rows.append([("demonstration", COLOR["path"]), *((v, None) for v in values)])
+    for c in compared:
+        cells: list[Cell] = [(c.name + ("" if c.result.stats.success else " (no path)"),
+                              c.color)]
+        for _, key, spec, factor in ROWS:
+            value = c.metrics.get(key, math.nan)
+            cells.append((_cell(value, spec, factor)
+                          + (" %" if factor == 100.0 and math.isfinite(value) else ""), None))
+        rows.append(cells)
+    return rows
+
+
+def comparison_table(compared: Sequence[Compared], episode_id: str) -> bytes:
+    """The table described in the module docstring, as a PNG."""
+    title = f"Plans on {episode_id} against the demonstration" if episode_id else "Plans"
+    return png(draw_table(title.replace("μ", "mu"), [h.replace("μ", "mu") for h in HEADER],
+                          comparison_rows(compared)))
+
+
+def comparison_markdown(compared: Sequence[Compared], episode_id: str) -> str:
+    """The same table as Markdown, a column per approach headed by its name (and colour)."""
+    head = ["", "demonstration"] + [f"{c.name} ({c.color_name})" for c in compared]
     lines = [f"### Plans on `{episode_id}`" if episode_id else "### Plans", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for label, key, spec, factor in ROWS:
-        demo_value = 0.0 if key == "mu_m" else demo.get(f"demo_{key}", math.nan)
-        if key == "planning_time_s":
-            demo_value = math.nan
-        cells = [_cell(demo_value, spec, factor)]
-        cells += [_cell(c.metrics.get(key, math.nan), spec, factor) for c in compared]
+    rows = comparison_rows(compared)
+    for i, (label, *_rest) in enumerate(ROWS):
+        cells = [row[i + 1][0] for row in rows]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    failed = [c.color_name for c in compared if not c.result.stats.success]
-    lines += ["", "  ·  ".join(f"**{c.color_name}**: `{c.name}`" for c in compared)]
+    failed = [c.name for c in compared if not c.result.stats.success]
     if failed:
         lines += ["", f"no path within budget: {', '.join(failed)}"]
+    return "\n".join(lines) + "\n"
+
+
+def details_markdown(compared: Sequence[Compared]) -> str:
+    """Each result's planner, parameters and stats: a column per approach, by name."""
+    head = ["", *(f"{c.name} ({c.color_name})" for c in compared)]
+    table = [details_rows(c.result) for c in compared]
+    lines = ["### Planners", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for i, (label, _) in enumerate(table[0] if table else []):
+        lines.append(f"| {label} | " + " | ".join(t[i][1] for t in table) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -84,7 +126,7 @@ def cost_chart(compared: Sequence[Compared]) -> bytes:
         charts.append(draw_chart(
             [Series(c.name, t, cost, c.color, step=True,
                     until=end if math.isfinite(end) else None)],
-            title=f"{c.color_name}: best cost vs planning time", x_label="planning time (s)",
+            title=f"{c.name}: best cost vs planning time", x_label="planning time (s)",
             y_label=f"cost ({c.result.metadata.cost})", size=CHART_SIZE))
     return side_by_side(charts)
 
@@ -92,16 +134,20 @@ def cost_chart(compared: Sequence[Compared]) -> bytes:
 def log_comparison(compared: Sequence[Compared], stream: rr.RecordingStream, *,
                    episode_id: str = "", prefix: str = "", at: Placement | None = None
                    ) -> Logged:
-    """Log the table and the cost chart of ``compared`` (the results of one slot) at the
-    slot's start (:data:`~hapdata.inspect.entities.COMPARISON`,
+    """Log the table, the planners' details and the cost chart of ``compared`` (the results
+    of one slot) at the slot's start (:data:`~hapdata.inspect.entities.COMPARISON`,
+    :data:`~hapdata.inspect.entities.PLAN_DETAILS`,
     :data:`~hapdata.inspect.entities.COST_CHART`)."""
     at = at if at is not None else Placement()
     send = Sender(stream)
     if not compared:
         return Logged(frozenset(), at)
     start = at.start()
-    send.row(ent.join(prefix, ent.COMPARISON), start, rr.TextDocument(
-        comparison_markdown(compared, episode_id), media_type="text/markdown"))
+    send.row(ent.join(prefix, ent.COMPARISON), start, rr.EncodedImage(
+        contents=comparison_table(compared, episode_id), media_type="image/png"))
+    send.row(ent.join(prefix, ent.PLAN_DETAILS), start, rr.TextDocument(
+        comparison_markdown(compared, episode_id) + "\n" + details_markdown(compared),
+        media_type="text/markdown"))
     send.row(ent.join(prefix, ent.COST_CHART), start,
              rr.EncodedImage(contents=cost_chart(compared), media_type="image/png"))
     return Logged(frozenset(send.entities), at)

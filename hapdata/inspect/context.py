@@ -11,7 +11,8 @@ from hapdata.inspect.palette import CLASSES
 def annotation_context() -> rr.AnnotationContext:
     """Class ids, names and colours of :data:`hapdata.inspect.palette.CLASSES`."""
     return rr.AnnotationContext([rr.ClassDescription(
-        info=rr.AnnotationInfo(id=c.id, label=c.name, color=c.color)) for c in CLASSES])
+        info=rr.AnnotationInfo(id=c.id, label=c.name, color=(*c.color, c.alpha)))
+        for c in CLASSES])
 
 
 def log_context(stream: rr.RecordingStream, *, prefix: str = "") -> None:

@@ -22,20 +22,23 @@ import rerun as rr
 from hapdata.episode import Episode
 from hapdata.grid import GridSpec, RasterStyle
 from hapdata.inspect import entities as ent
-from hapdata.inspect.chart import text_strip
+from hapdata.inspect.chart import Series, draw_chart, side_by_side, text_strip
+from hapdata.inspect.compat import segmentation_image
 from hapdata.inspect.context import log_context
 from hapdata.inspect.geometry import (
     Z_MARKS,
+    Z_ROBOT,
     circles,
     front_triangles,
     grid_map,
     headings,
+    inside_window,
     picture,
     planar_quaternions,
     pose_arrays,
     xyz,
 )
-from hapdata.inspect.palette import CLASS_ID, COLOR, class_ids, class_rgba
+from hapdata.inspect.palette import CLASS_ID, COLOR, class_ids, class_rgba, label_overlay
 from hapdata.inspect.placement import Logged, Placement, Sender
 from hapdata.scene import Frame, People, Pose2D, Scene
 
@@ -53,6 +56,14 @@ PATH_RADIUS_UI = -2.5
 it, so a plan that follows it leaves its blue edges visible."""
 ROBOT_ARROW_M = 0.4
 GOAL_ARROW_M = 0.4
+ROBOT_RADIUS_M = 0.20
+"""Radius of the robot's footprint: the planners' default ``robot_radius_m`` (what they
+keep clear of obstacles)."""
+ROBOT_HEADING_M = 0.45
+"""Length of the robot's heading line, from its centre (past the footprint)."""
+ROBOT_LINE_UI = -1.5
+"""Half the width of the robot's footprint and heading: 1.5 UI points (3 wide), wider than
+every plan, so it reads over them."""
 SPEED_WINDOW_S = 1.0
 """The robot's speed is the path length over this window of distinct stamps, divided by
 the time it spans: the authors' bags repeat a stamp on up to 40 % of their frames (and
@@ -64,6 +75,9 @@ TITLE_PIXELS = (400, 22)
 TITLE_HEIGHT_M = 10.0 * TITLE_PIXELS[1] / TITLE_PIXELS[0]
 """Height of the name's picture over a 10 m window, metres."""
 
+
+INPUT_DRAW_ORDER = 10.0
+"""Draw order of the input grid in the pixel view (the label's is one more: on top)."""
 
 Indexes = list[rr.TimeColumn] | None
 """Where a row goes: time columns, or None for static data."""
@@ -102,16 +116,24 @@ def _pose_marker(send: Sender, entity: str, indexes: Indexes, *, pose: Pose2D,
 
 
 def log_scene(send: Sender, base: str, indexes: Indexes, scene: Scene,
-              style: RasterStyle) -> None:
+              style: RasterStyle, *, grid: GridSpec | None = None) -> None:
     """The first-frame scene under ``base`` (``<base>/obstacles``, ``people``, ``goal``,
-    ``robot``): at ``indexes``, or static when None (a run's sample)."""
+    ``robot``): at ``indexes``, or static when None (a run's sample). With ``grid``, only the
+    obstacle points inside its window (the laser reaches beyond it)."""
+    obstacles = scene.obstacles_xy_m
+    if grid is not None:
+        obstacles = obstacles[inside_window(obstacles, grid)]
     send.put(f"{base}/obstacles", indexes, rr.Points3D(
-        xyz(scene.obstacles_xy_m), radii=OBSTACLE_RADIUS_M, class_ids=CLASS_ID["obstacle"]))
+        xyz(obstacles), radii=OBSTACLE_RADIUS_M, class_ids=CLASS_ID["obstacle"]))
     _outlines(send, f"{base}/people", indexes, scene.people, style)
     _pose_marker(send, f"{base}/goal", indexes, pose=scene.goal, name="goal",
                  label="goal", arrow_m=GOAL_ARROW_M, radius_m=style.goal_radius_m)
-    _pose_marker(send, f"{base}/robot", indexes, pose=scene.robot,
-                 name="robot", label="start", arrow_m=ROBOT_ARROW_M)
+    start = [np.column_stack([scene.robot.apply(strip[:, :2]), strip[:, 2]])
+             for strip in robot_footprint()]
+    send.put(f"{base}/robot", indexes, rr.LineStrips3D(
+        start, radii=ROBOT_LINE_UI / 2, class_ids=CLASS_ID["robot"], labels=["start"],
+        show_labels=False))
+
 
 
 def label_points(label_ids: npt.NDArray[np.uint8], grid: GridSpec) -> FloatArray:
@@ -171,8 +193,25 @@ def _closest(robot_xy: FloatArray, people_xy: FloatArray, counts: list[int]) -> 
     return out
 
 
+def robot_footprint(z: float = Z_ROBOT) -> list[FloatArray]:
+    """The robot in its own frame: its footprint's outline (:data:`ROBOT_RADIUS_M`) and its
+    heading, a line from the centre along +x."""
+    heading = np.array([[0.0, 0.0, z], [ROBOT_HEADING_M, 0.0, z]])
+    return [*circles([[0.0, 0.0]], ROBOT_RADIUS_M, z=z), heading]
+
+
+def _robot_body(send: Sender, entity: str, indexes: Indexes) -> None:
+    """The robot drawn in its frame (moved per frame by ``world/robot``'s transform), above
+    every path, in the robot's colour."""
+    send.put(entity, indexes, rr.LineStrips3D(robot_footprint(), radii=ROBOT_LINE_UI,
+                                              class_ids=CLASS_ID["robot"],
+                                              labels=["robot"], show_labels=False))
+    send.put(entity, indexes, rr.Points3D([[0.0, 0.0, Z_ROBOT]], radii=CENTRE_RADIUS_M * 1.5,
+                                          class_ids=CLASS_ID["robot"], show_labels=False))
+
+
 def _frames(send: Sender, prefix: str, at: Placement, frames: tuple[Frame, ...], *,
-            goal: Pose2D | None, arrow_m: float) -> int:
+            goal: Pose2D | None, arrow_m: float, grid: GridSpec) -> int:
     """Log the time series; return its duration in nanoseconds."""
     n = len(frames)
     stamps = np.array([f.stamp_ns for f in frames], np.int64)
@@ -183,14 +222,7 @@ def _frames(send: Sender, prefix: str, at: Placement, frames: tuple[Frame, ...],
     robot_xy, robot_yaw = pose_arrays([f.robot for f in frames])
     send.columns(ent.join(prefix, ent.ROBOT), rows, rr.Transform3D.columns(
         translation=xyz(robot_xy, 0.0), quaternion=planar_quaternions(robot_yaw)))
-    body = ent.join(prefix, ent.ROBOT_BODY)
-    send.row(body, single, rr.Points3D([[0.0, 0.0, Z_MARKS]], radii=CENTRE_RADIUS_M,
-                                       class_ids=CLASS_ID["robot"], labels=["robot"],
-                                       show_labels=False))
-    send.row(body, single, rr.Arrows3D(origins=[[0.0, 0.0, Z_MARKS]],
-                                       vectors=[[ROBOT_ARROW_M, 0.0, 0.0]],
-                                       class_ids=CLASS_ID["robot"], radii=0.025,
-                                       show_labels=False))
+    _robot_body(send, ent.join(prefix, ent.ROBOT_BODY), single)
 
     people_xy, people_n = _partitioned([f.people.xy_m for f in frames])
     people_yaw = np.concatenate([f.people.yaw_rad for f in frames])
@@ -210,11 +242,29 @@ def _frames(send: Sender, prefix: str, at: Placement, frames: tuple[Frame, ...],
                                                 radii=0.015, show_labels=False))
 
     laser = ent.join(prefix, ent.FRAME_OBSTACLES)
-    laser_xy, laser_n = _partitioned([f.obstacles_xy_m for f in frames])
+    # Only the points inside the window: the laser reaches beyond it, where there is no
+    # grid under them (they would spill onto the view's background).
+    laser_xy, laser_n = _partitioned([f.obstacles_xy_m[inside_window(f.obstacles_xy_m, grid)]
+                                      for f in frames])
     send.columns(laser, rows, rr.Points3D.columns(
         positions=xyz(laser_xy).astype(np.float32)).partition(laser_n))
     send.static(laser, rr.Points3D.from_fields(radii=OBSTACLE_RADIUS_M * 0.8,
                                                class_ids=CLASS_ID["laser"]))
+
+    # On the `episode` timeline every frame of the slot has the slot's index, and the last
+    # frame would win: show the first one there (the start the plans were made from).
+    first = at.on_episode()
+    send.columns(ent.join(prefix, ent.ROBOT), first, rr.Transform3D.columns(
+        translation=xyz(robot_xy[:1], 0.0), quaternion=planar_quaternions(robot_yaw[:1])))
+    first_people = xyz(frames[0].people.xy_m)
+    send.columns(people, first, [
+        *rr.Points3D.columns(positions=first_people,
+                             labels=[f"person {i}" for i in frames[0].people.ids.tolist()]
+                             ).partition([len(first_people)]),
+        *rr.Arrows3D.columns(origins=first_people, vectors=headings(
+            frames[0].people.yaw_rad, arrow_m)).partition([len(first_people)])])
+    send.columns(laser, first, rr.Points3D.columns(
+        positions=xyz(laser_xy[:laser_n[0]]).astype(np.float32)).partition(laser_n[:1]))
 
     # One NaN after the last frame, in the gap before the next slot: a time-series view
     # then draws each episode's curve on its own instead of joining it to the next one's.
@@ -226,11 +276,38 @@ def _frames(send: Sender, prefix: str, at: Placement, frames: tuple[Frame, ...],
         send.columns(ent.join(prefix, entity), series_rows,
                      rr.Scalars.columns(scalars=np.append(values, math.nan)))
 
+    to_goal = (np.linalg.norm(robot_xy - goal.xy_m, axis=1) if goal is not None
+               else np.full(n, math.nan))
+    closest = _closest(robot_xy, people_xy, people_n)
+    speed = smoothed_speed(offsets, robot_xy)
     if goal is not None:
-        series(ent.DISTANCE_TO_GOAL, np.linalg.norm(robot_xy - goal.xy_m, axis=1))
-    series(ent.CLOSEST_PERSON, _closest(robot_xy, people_xy, people_n))
-    series(ent.SPEED, smoothed_speed(offsets, robot_xy))
+        series(ent.DISTANCE_TO_GOAL, to_goal)
+    series(ent.CLOSEST_PERSON, closest)
+    series(ent.SPEED, speed)
+    send.row(ent.join(prefix, ent.SERIES_CHART), single, rr.EncodedImage(
+        contents=series_chart(offsets / 1e9, to_goal, closest, speed), media_type="image/png"))
     return end
+
+
+SERIES_CHART_SIZE = (520, 250)
+"""Size of each panel of the episode's distances-and-speed chart, pixels."""
+
+
+def series_chart(t_s: npt.ArrayLike, to_goal_m: npt.ArrayLike, closest_m: npt.ArrayLike,
+                 speed_m_s: npt.ArrayLike) -> bytes:
+    """The episode's distances (to the goal, to the closest person) and the robot's speed
+    against its own time, two panels side by side with their legends above the curves."""
+    distances = draw_chart(
+        [Series("to the goal", t_s, to_goal_m, COLOR["goal"]),
+         Series("to the closest person", t_s, closest_m, COLOR["person"])],
+        title="distance (m): to the goal (green), to the closest person (orange)",
+        x_label="time in the episode (s)", y_label="distance (m)", size=SERIES_CHART_SIZE,
+        legend=False, y_from_zero=True)
+    speed = draw_chart([Series("robot speed", t_s, speed_m_s, COLOR["robot"])],
+                       title="robot speed (m/s)", x_label="time in the episode (s)",
+                       y_label="speed (m/s)", size=SERIES_CHART_SIZE, legend=False,
+                       y_from_zero=True)
+    return side_by_side([distances, speed])
 
 
 def _series_styles(send: Sender, prefix: str) -> None:
@@ -264,8 +341,9 @@ def episode_markdown(episode: Episode) -> str:
 
 
 def episode_title(episode: Episode, at: Placement) -> str:
-    """The name drawn above the episode's window: ``episode 3: <id>``."""
-    return f"episode {at.episode + 1}: {episode.metadata.episode_id}"
+    """The name drawn above the episode's window: ``episode 3: <id>``, numbered from 0 like
+    the ``episode`` timeline."""
+    return f"episode {at.episode}: {episode.metadata.episode_id}"
 
 
 def log_episode(episode: Episode, stream: rr.RecordingStream, *, prefix: str = "",
@@ -288,13 +366,16 @@ def log_episode(episode: Episode, stream: rr.RecordingStream, *, prefix: str = "
     input_ids = class_ids(episode.input_grid, style)
     label_ids = class_ids(episode.label_grid, style)
     send.row(ent.join(prefix, ent.INPUT_GRID), start, grid_map(class_rgba(input_ids), grid))
-    send.row(ent.join(prefix, ent.PIXEL_INPUT), start, rr.SegmentationImage(input_ids))
+    # The label over the input (a higher draw order), its path at half opacity and every
+    # other cell transparent: the input shows through everywhere, tinted on the path.
+    send.row(ent.join(prefix, ent.PIXEL_INPUT), start,
+             segmentation_image(input_ids, draw_order=INPUT_DRAW_ORDER))
     send.row(ent.join(prefix, ent.PIXEL_LABEL), start,
-             rr.SegmentationImage(label_ids, opacity=0.5))
+             segmentation_image(label_overlay(label_ids), opacity=0.5,
+                                draw_order=INPUT_DRAW_ORDER + 1.0))
     send.row(ent.join(prefix, ent.EPISODE_INFO), start,
              rr.TextDocument(episode_markdown(episode), media_type="text/markdown"))
     title = episode_title(episode, at)
-    send.row(ent.join(prefix, ent.EPISODE_NAME), start, rr.StateChange(state=[title]))
     strip = text_strip(title, width=TITLE_PIXELS[0], height=TITLE_PIXELS[1])
     send.row(ent.join(prefix, ent.TITLE), start, picture(
         strip, left_m=-grid.half_width_m, bottom_m=grid.half_height_m + TITLE_GAP_M,
@@ -303,7 +384,7 @@ def log_episode(episode: Episode, stream: rr.RecordingStream, *, prefix: str = "
     counts = {"frames": 0, "people": 0, "obstacle_points": 0, "path_points": 0}
     scene = episode.scene
     if scene is not None:
-        log_scene(send, ent.join(prefix, "world/scene"), start, scene, style)
+        log_scene(send, ent.join(prefix, "world/scene"), start, scene, style, grid=grid)
         counts["people"] = len(scene.people)
         counts["obstacle_points"] = len(scene.obstacles_xy_m)
     if episode.path is not None:
@@ -321,6 +402,6 @@ def log_episode(episode: Episode, stream: rr.RecordingStream, *, prefix: str = "
         _series_styles(send, prefix)
         duration_ns = _frames(send, prefix, at, episode.frames,
                               goal=scene.goal if scene is not None else None,
-                              arrow_m=style.front_apex_m)
+                              arrow_m=style.front_apex_m, grid=grid)
         counts["frames"] = len(episode.frames)
     return Logged(frozenset(send.entities), at.after(counts["frames"], duration_ns), counts)

@@ -15,13 +15,13 @@ point at the window's edge by 2 cm on screen.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import rerun as rr
 
 from hapdata.grid import GridSpec
+from hapdata.inspect.compat import flat_picture
 from hapdata.scene import Pose2D
 
 FloatArray = npt.NDArray[np.float64]
@@ -34,6 +34,8 @@ Z_MARKS = 0.05
 """Height of points, arrows and lines, above every grid."""
 Z_PLANS = 0.08
 """Height of the planned paths, above the demonstration and the markers."""
+Z_ROBOT = 0.13
+"""Height of the robot's footprint: above every plan (eight of them reach 0.12)."""
 Z_CAPTIONS = 0.15
 """Height of the pictures outside the window (the episode's name, a colour bar): above
 everything, so the obstacle points beyond the window never cover them."""
@@ -43,6 +45,14 @@ def xyz(xy_m: npt.ArrayLike, z: float = Z_MARKS) -> FloatArray:
     """``(N, 2)`` scene-frame points as ``(N, 3)`` at height ``z``."""
     xy = np.asarray(xy_m, np.float64).reshape(-1, 2)
     out: FloatArray = np.column_stack([xy, np.full(len(xy), z)])
+    return out
+
+
+def inside_window(xy_m: npt.ArrayLike, grid: GridSpec) -> npt.NDArray[np.bool_]:
+    """Which of the ``(N, 2)`` scene-frame points lie inside the grid's window."""
+    xy = np.asarray(xy_m, np.float64).reshape(-1, 2)
+    out: npt.NDArray[np.bool_] = ((np.abs(xy[:, 0]) <= grid.half_width_m)
+                                  & (np.abs(xy[:, 1]) <= grid.half_height_m))
     return out
 
 
@@ -95,28 +105,22 @@ def pose_arrays(poses: list[Pose2D]) -> tuple[FloatArray, FloatArray]:
     return arr[:, :2], arr[:, 2]
 
 
-def grid_map(pixels: npt.NDArray[np.generic], grid: GridSpec, *, z: float = Z_GRID,
-             colormap: rr.components.ColormapLike | None = None,
-             opacity: float | None = None) -> rr.GridMap:
-    """A robot-centred grid placed in metres: ``pixels`` in image order (row 0 at the top,
-    largest y), ``(H, W)`` single-channel or ``(H, W, 4)`` RGBA.
+def grid_map(pixels: npt.NDArray[np.uint8], grid: GridSpec, *, z: float = Z_GRID) -> Any:
+    """A robot-centred ``(H, W, 4)`` RGBA grid placed in metres, in image order (row 0 at
+    the top, largest y): a ``GridMap`` (or, before Rerun 0.41, a textured quad:
+    :func:`hapdata.inspect.compat.flat_picture`) with its lower-left corner at
+    ``(-half_width_m, -half_height_m)``, each cell ``resolution_m`` wide.
 
     Rerun 0.41 draws a GridMap's buffer as an image whose lower-left corner sits at
     ``translation`` (checked in the viewer: buffer row 0 is drawn at the +y edge), so the
-    hapdata raster goes in as it is, with its lower-left corner at
-    ``(-half_width_m, -half_height_m)``; each cell is ``resolution_m`` wide.
+    hapdata raster goes in as it is.
     """
     arr = np.ascontiguousarray(pixels)
     rows, cols = arr.shape[:2]
-    if (rows, cols) != grid.shape:
-        raise ValueError(f"grid_map: pixels {arr.shape} do not match the grid {grid.shape}")
-    color_model: Literal["RGBA", "L"] = "RGBA" if arr.ndim == 3 else "L"
-    datatype: Literal["F32", "U8"] = "F32" if arr.dtype == np.float32 else "U8"
-    fmt = rr.components.ImageFormat(width=cols, height=rows, color_model=color_model,
-                                    channel_datatype=datatype)
-    return rr.GridMap(data=arr.tobytes(), format=fmt, cell_size=grid.resolution_m,
-                      translation=[-grid.half_width_m, -grid.half_height_m, z],
-                      colormap=colormap, opacity=opacity)
+    if (rows, cols) != grid.shape or arr.ndim != 3 or arr.shape[2] != 4:
+        raise ValueError(f"grid_map: pixels {arr.shape} are not RGBA of the grid {grid.shape}")
+    return flat_picture(arr, left_m=-grid.half_width_m, bottom_m=-grid.half_height_m,
+                        cell_m=grid.resolution_m, z=z)
 
 
 def finite_or_nan(value: float) -> float:
@@ -125,13 +129,10 @@ def finite_or_nan(value: float) -> float:
 
 
 def picture(rgba: npt.NDArray[np.uint8], *, left_m: float, bottom_m: float, width_m: float,
-            z: float = Z_CAPTIONS) -> rr.GridMap:
+            z: float = Z_CAPTIONS) -> Any:
     """An ``(H, W, 4)`` RGBA picture (text, a colour bar) laid flat in the scene, ``width_m``
-    wide with its lower-left corner at ``(left_m, bottom_m)``: drawn as a grid map, it
+    wide with its lower-left corner at ``(left_m, bottom_m)``: drawn in the scene, it
     scales with the view and reads the same on the viewer's light and dark themes."""
     arr = np.ascontiguousarray(rgba, np.uint8)
-    rows, cols = arr.shape[:2]
-    fmt = rr.components.ImageFormat(width=cols, height=rows, color_model="RGBA",
-                                    channel_datatype="U8")
-    return rr.GridMap(data=arr.tobytes(), format=fmt, cell_size=width_m / cols,
-                      translation=[left_m, bottom_m, z])
+    return flat_picture(arr, left_m=left_m, bottom_m=bottom_m, cell_m=width_m / arr.shape[1],
+                        z=z)

@@ -31,6 +31,8 @@ class ClassInfo:
     id: int
     name: str
     color: Rgb
+    alpha: int = 255
+    """Opacity of the class in class-id images (0: not drawn)."""
 
 
 RASTER_COLORS: dict[str, Rgb] = {
@@ -38,23 +40,28 @@ RASTER_COLORS: dict[str, Rgb] = {
     "goal": (60, 200, 90),
     "person": (240, 140, 40),
     "person_front": (250, 225, 70),
-    "obstacle": (215, 215, 215),
-    "path": (70, 160, 255),
+    "obstacle": (165, 165, 165),
+    "path": (245, 245, 245),
 }
 """Colour of each raster class (dark blue-grey free cells, so the markers stand out; no
-other part of the viewer has that colour, which lets the screenshot tests find the grid)."""
+other part of the viewer has that colour, which lets the screenshot tests find the grid).
+The demonstration (``path``) is white: the reference every plan is compared with, in a
+colour no plan uses; obstacles a mid grey, well apart from it."""
 
 EXTRA_CLASSES: tuple[tuple[str, Rgb], ...] = (
-    ("robot", (0, 210, 230)),
+    ("robot", (255, 0, 255)),
     ("laser", (235, 80, 80)),
-    ("planned_path", (255, 60, 170)),
+    ("planned_path", (86, 180, 233)),
     ("tree", (120, 122, 135)),
+    ("unlabelled", (0, 0, 0)),
 )
-"""Viewer-only classes: the moving robot, per-frame laser points, a planned path, a tree."""
+"""Viewer-only classes: the robot (magenta: no plan, class or chart uses it), per-frame laser
+points, a planned path (each drawn in its result's colour), a tree, and the label image's
+cells off the path (transparent, so the input shows through)."""
 
 CLASSES: tuple[ClassInfo, ...] = (
     *(ClassInfo(i, name, RASTER_COLORS[name]) for i, name in enumerate(CLASS_NAMES)),
-    *(ClassInfo(len(CLASS_NAMES) + i, name, color)
+    *(ClassInfo(len(CLASS_NAMES) + i, name, color, 0 if name == "unlabelled" else 255)
       for i, (name, color) in enumerate(EXTRA_CLASSES)),
 )
 """Every class of the annotation context, by id."""
@@ -66,24 +73,34 @@ COLOR: dict[str, Rgb] = {c.name: c.color for c in CLASSES}
 """Class name -> colour."""
 
 PLAN_COLORS: tuple[Rgb, ...] = (
-    (255, 60, 170),   # pink
-    (165, 120, 255),  # violet
-    (200, 245, 70),   # lime
-    (0, 175, 145),    # teal
-    (255, 170, 200),  # rose
+    (86, 180, 233),   # sky blue      (Okabe-Ito)
+    (213, 94, 0),     # vermillion    (Okabe-Ito)
+    (0, 158, 115),    # bluish green  (Okabe-Ito)
+    (204, 121, 167),  # reddish purple (Okabe-Ito)
+    (0, 114, 178),    # blue          (Okabe-Ito)
+    (255, 190, 220),  # light pink
+    (150, 230, 220),  # pale cyan
+    (200, 200, 120),  # khaki
 )
-"""Colours of the planned paths, in the order the results come (then round again); none
-is a class colour, so a plan never reads as a person, the goal or the demonstration."""
-PLAN_COLOR_NAMES: tuple[str, ...] = ("pink", "violet", "lime", "teal", "rose")
+"""Colours of the approaches, in the order the results come (then round again): the same
+for an approach in every view, chart and table. The first five are Okabe and Ito's colours
+for readers with the common colour-vision deficiencies (their orange and yellow are left
+out: they are the people's classes); the last three are light tints told apart by
+lightness. None is within 40 of a class colour in every channel (the screenshot test's
+tolerance), so a plan never reads as a person, the goal, the demonstration or the robot."""
+PLAN_COLOR_NAMES: tuple[str, ...] = ("sky blue", "vermillion", "bluish green",
+                                     "reddish purple", "blue", "light pink", "pale cyan",
+                                     "khaki")
 
 CURVE_COLORS: dict[str, Rgb] = {"train": (80, 170, 255), "val": (255, 160, 60)}
-"""Colours of a training run's curves."""
+"""Colours of a training run's curves: train blue, validation orange, in the charts and in
+the interactive plots alike."""
 
 PREDICTION_LOW: Final[Rgb] = (0, 0, 0)
 PREDICTION_HIGH: Final[Rgb] = (255, 255, 255)
 """A prediction's colour at 0 and at its grid's maximum (grey levels between)."""
 
-_RGBA = np.array([(*c.color, 255) for c in CLASSES], np.uint8)
+_RGBA = np.array([(*c.color, c.alpha) for c in CLASSES], np.uint8)
 
 
 def plan_color(index: int) -> Rgb:
@@ -144,6 +161,14 @@ def class_ids(grid_u8: npt.ArrayLike, style: RasterStyle) -> UInt8Grid:
     for i, name in enumerate(CLASS_NAMES):
         lut[getattr(style, name)] = i
     out: UInt8Grid = lut[snapped]
+    return out
+
+
+def label_overlay(label_ids: UInt8Grid) -> UInt8Grid:
+    """A label's class ids for drawing over its input: the path cells as ``path``, every
+    other cell ``unlabelled`` (transparent)."""
+    out: UInt8Grid = np.where(label_ids == CLASS_ID["path"], CLASS_ID["path"],
+                              CLASS_ID["unlabelled"]).astype(np.uint8)
     return out
 
 

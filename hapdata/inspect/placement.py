@@ -46,6 +46,12 @@ class Placement:
         """Time columns of one row at the slot's start."""
         return self.rows(np.zeros(1, np.int64), np.zeros(1, np.int64))
 
+    def on_episode(self) -> list[rr.TimeColumn]:
+        """One row on the ``episode`` timeline only: what the slot shows when the cursor is
+        on its episode there (logged after its frames, which share that index, it wins the
+        tie), and nothing on ``frame`` or ``time``, where the frames are."""
+        return [rr.TimeColumn(EPISODE_TIMELINE, sequence=np.full(1, self.episode))]
+
     def rows(self, frame_index: npt.ArrayLike, offset_ns: npt.ArrayLike) -> list[rr.TimeColumn]:
         """Time columns of rows at frame ``frame_index`` and ``offset_ns`` after the start."""
         frames = np.asarray(frame_index, np.int64)

@@ -7,14 +7,16 @@ near 0.01, is as readable as a confident one) with its legend, a colour bar unde
 window labelled with the range;
 the planner's tree as thin, faint line segments (shown in a view of its own: 100k edges
 bury everything else); the planned path in the result's colour. Under ``stats/<name>/``:
-the stats as a Markdown table and as scalars (one point per episode), including μ and the
-social metrics against the demonstration when the episode is given.
+the stats as a Markdown table, including μ and the social metrics against the
+demonstration when the episode is given (across a recording they are drawn per episode by
+:mod:`hapdata.inspect.overview`, once, rather than as a time series per result).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -28,7 +30,6 @@ from hapdata.inspect.geometry import (
     Z_MARKS,
     Z_PLANS,
     Z_PREDICTION,
-    finite_or_nan,
     grid_map,
     picture,
     xyz,
@@ -75,7 +76,7 @@ def result_name(result: PlanResult) -> str:
     return ent.plan_name(md.planner, cost, md.bias)
 
 
-def prediction_legend(scale: float, top: float, grid: GridSpec) -> rr.GridMap:
+def prediction_legend(scale: float, top: float, grid: GridSpec) -> Any:
     """The colour bar under a prediction's window: black 0 on the left to white ``scale``
     on the right (the values are clipped there), labelled, with the grid's maximum
     ``top``."""
@@ -101,10 +102,10 @@ def _fmt(value: float, spec: str, unit: str = "") -> str:
     return f"{value:{spec}}{unit}" if math.isfinite(value) else "-"
 
 
-def result_markdown(result: PlanResult, name: str, metrics: Metrics | None = None) -> str:
-    """The result's metadata and stats (and its metrics, when measured) as Markdown."""
+def details_rows(result: PlanResult) -> list[tuple[str, str]]:
+    """The result's planner, parameters and stats, as ``(label, text)`` rows."""
     md, st = result.metadata, result.stats
-    rows = [("episode", f"`{md.episode_id}`"), ("planner", md.planner), ("cost", md.cost),
+    return [("planner", md.planner), ("cost", md.cost),
             ("bias", f"{md.bias:g}"), ("seed", str(md.seed)), ("model", md.model or "-"),
             ("success", "yes" if st.success else "**no**"),
             ("iterations", f"{st.iterations:,}"),
@@ -114,6 +115,11 @@ def result_markdown(result: PlanResult, name: str, metrics: Metrics | None = Non
             ("path length", _fmt(st.path_length_m, ".3f", " m")),
             ("path points", str(len(result.path) if result.path is not None else 0)),
             ("tree edges", f"{len(result.tree):,}")]
+
+
+def result_markdown(result: PlanResult, name: str, metrics: Metrics | None = None) -> str:
+    """The result's metadata and stats (and its metrics, when measured) as Markdown."""
+    rows = [("episode", f"`{result.metadata.episode_id}`"), *details_rows(result)]
     if metrics is not None:
         rows += [("μ to the demonstration", _fmt(metrics.get("mu_m", math.nan), ".3f", " m")),
                  ("closest person", _fmt(metrics.get("min_person_distance_m", math.nan),
@@ -201,8 +207,4 @@ def log_result(result: PlanResult, stream: rr.RecordingStream, *, prefix: str = 
     send.row(ent.stats_entity(prefix, name, "summary"), start, rr.TextDocument(
         result_markdown(result, name, values if episode is not None else None),
         media_type="text/markdown"))
-    for key in ent.STAT_SCALARS:
-        entity = ent.stats_entity(prefix, name, key)
-        send.static(entity, rr.SeriesPoints(names=name, colors=color, marker_sizes=4.0))
-        send.row(entity, start, rr.Scalars(finite_or_nan(values[key])))
     return Logged(frozenset(send.entities), at, counts, values)

@@ -84,7 +84,17 @@ class RunCurves:
     def charts(self) -> tuple[tuple[str, str], ...]:
         if self.medirl:
             return MEDIRL_CHARTS
-        return (*CHARTS, MU_CHART) if "val_mu_m" in self.columns else CHARTS
+        charts = ((("loss", "loss (MSE)"),) if self.loss_is_mse else CHARTS)
+        return (*charts, MU_CHART) if "val_mu_m" in self.columns else charts
+
+    @property
+    def loss_is_mse(self) -> bool:
+        """Whether the loss columns are the MSE columns (a run trained on the MSE): then one
+        chart says both."""
+        pairs = [(self.columns.get(f"{p}_loss"), self.columns.get(f"{p}_mse"))
+                 for p in ("train", "val")]
+        return all(a is not None and b is not None and a.shape == b.shape
+                   and bool(np.allclose(a, b, equal_nan=True)) for a, b in pairs)
 
 
 def read_curves(run_dir: Path) -> RunCurves:
@@ -199,8 +209,8 @@ def curve_charts(curves: RunCurves, run: str) -> dict[str, bytes]:
     by metric."""
     out = {}
     for metric, label in curves.charts:
-        series = [Series(part, curves.epochs, curves.columns[f"{part}_{metric}"],
-                         CURVE_COLORS[part])
+        series = [Series("validation" if part == "val" else part, curves.epochs,
+                         curves.columns[f"{part}_{metric}"], CURVE_COLORS[part])
                   for part in ("train", "val") if f"{part}_{metric}" in curves.columns]
         values = np.concatenate([np.asarray(s.y, np.float64) for s in series]) if series \
             else np.zeros(0)
@@ -273,7 +283,9 @@ def log_run(run_dir: str | Path, stream: rr.RecordingStream, *, prefix: str = ""
     epochs = [rr.TimeColumn(ent.EPOCH_TIMELINE, sequence=curves.epochs)]
     for column, values in curves.columns.items():
         entity = ent.run_entity(prefix, run, curve_entity(column))
-        send.static(entity, rr.SeriesLines(names=f"{run}: {column}"))
+        part = column.split("_", 1)[0]
+        send.static(entity, rr.SeriesLines(names=f"{run}: {column}",
+                                           colors=CURVE_COLORS.get(part, COLOR["tree"])))
         send.columns(entity, epochs, rr.Scalars.columns(scalars=values))
     for metric, chart in curve_charts(curves, run).items():
         send.static(ent.run_entity(prefix, run, f"charts/{metric}"),

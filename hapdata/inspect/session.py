@@ -29,6 +29,7 @@ from hapdata.inspect.context import log_context
 from hapdata.inspect.entities import path_part
 from hapdata.inspect.episode import log_episode
 from hapdata.inspect.loading import SlotData, read_slots
+from hapdata.inspect.overview import EpisodeRow, log_overview
 from hapdata.inspect.palette import plan_color, plan_color_name
 from hapdata.inspect.placement import Placement
 from hapdata.inspect.result import log_result
@@ -92,6 +93,8 @@ class _Session:
     with_frames: bool = False
     at: Placement = field(default_factory=Placement)
     previous: frozenset[str] = frozenset()
+    rows: list[EpisodeRow] = field(default_factory=list)
+    """Each slot's episode and its results' measured values (the per-episode charts)."""
 
     def tell(self, path: os.PathLike[str]) -> None:
         if self.progress is not None:
@@ -131,6 +134,8 @@ class _Session:
                                    prefix=self.prefix, at=self.at).entities
         if not entities:
             return
+        self.rows.append(EpisodeRow(self.at.episode, episode_id,
+                                    {c.name: dict(c.metrics) for c in compared}))
         start = self.at.start()
         for entity in sorted(self.previous - entities):
             self.stream.send_columns(entity, start, rr.Clear.columns(is_recursive=[False]))
@@ -152,6 +157,8 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
     session = _Session(stream, frames, prefix, progress, failures=list(sources.failures))
     for data in read_slots(plan_slots(sources), frames=frames, workers=workers):
         session.slot(data)
+    approaches = [(name, plan_color(index)) for name, index in session.plans.items()]
+    log_overview(session.rows, approaches, stream, prefix=prefix)
     runs: list[tuple[str, tuple[str, ...]]] = []
     charts: list[tuple[str, tuple[tuple[str, str], ...]]] = []
     for run in sources.runs:
@@ -172,6 +179,7 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
         _add(session.counts, logged.counts)
     contents = Contents(episodes=session.episodes + session.results > 0,
                         frames=session.with_frames, plans=tuple(session.plans),
+                        slots=len(session.rows),
                         predictions=tuple(session.predictions), runs=tuple(runs),
                         run_charts=tuple(charts))
     return InspectReport(session.episodes, session.results, len(runs),
@@ -181,14 +189,16 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
 
 def inspect_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = True,
                     samples: int = 3, prefix: str = "", blueprint: bool = True,
-                    workers: int | None = None, progress: Progress | None = None
-                    ) -> InspectReport:
+                    workers: int | None = None, progress: Progress | None = None,
+                    opening: str = "scene") -> InspectReport:
     """:func:`log_sources`, then (with ``blueprint``) the default layout
-    (:func:`~hapdata.inspect.blueprint.default_blueprint`) for what was logged, made active."""
+    (:func:`~hapdata.inspect.blueprint.default_blueprint`, open on ``opening``) for what was
+    logged, made active."""
     report = log_sources(sources, stream, frames=frames, samples=samples, prefix=prefix,
                          workers=workers, progress=progress)
     if blueprint:
-        stream.send_blueprint(default_blueprint(report.contents, prefix=prefix),
+        stream.send_blueprint(default_blueprint(report.contents, prefix=prefix,
+                                                opening=opening),
                               make_active=True, make_default=True)
     return report
 

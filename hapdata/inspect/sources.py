@@ -24,7 +24,7 @@ from pathlib import Path
 
 from hapdata.errors import HapdataError
 from hapdata.files import walk_mcap
-from hapdata.inspect.entities import plan_name
+from hapdata.inspect.entities import path_part, plan_name
 from hapdata.inspect.run import is_run_dir
 from hapdata.mcapio import McapFile
 from hapdata.reports import Failure
@@ -47,7 +47,8 @@ class ResultSource:
     episode_file: str
     """The episode file the plan was made on, as recorded (may be relative or gone)."""
     name: str
-    """Sub-tree name (``rrtstar_prediction_bias70``), unique within its slot."""
+    """Sub-tree name: the approach's folder (``fcn-rrtstar``) or the planner's name
+    (``rrtstar_prediction_bias70``), unique within its slot (:func:`approach_names`)."""
 
 
 @dataclass(frozen=True)
@@ -140,8 +141,24 @@ def find_sources(paths: Sequence[str | os.PathLike[str]]) -> Sources:
                 found.add(item)
         else:
             found.add(path)
-    return Sources(tuple(found.episodes), tuple(found.results), tuple(found.runs),
-                   tuple(found.failures))
+    return Sources(tuple(found.episodes), tuple(approach_names(found.results)),
+                   tuple(found.runs), tuple(found.failures))
+
+
+def approach_names(results: Sequence[ResultSource]) -> list[ResultSource]:
+    """The results named by their approach where the folders say it: results laid out one
+    folder per approach (``hapdata reproduce``'s ``results/<set>/<approach>/``, the demo's)
+    take their folder's name (``fcn-rrtstar``), which is what the report calls them: when
+    they lie in two or more sibling folders and nowhere else. Otherwise (one folder, or
+    folders that are not siblings) each keeps the planner's name
+    (``rrtstar_prediction_bias70``)."""
+    folders = {r.path.parent.resolve() for r in results}
+    names = {path_part(f.name) for f in folders}
+    siblings = len({f.parent for f in folders}) == 1
+    if len(folders) < 2 or not siblings or len(names) < len(folders):
+        return list(results)
+    return [ResultSource(r.path, r.episode_id, r.episode_file,
+                         path_part(r.path.parent.resolve().name)) for r in results]
 
 
 def _candidates(result: ResultSource) -> list[Path]:

@@ -103,6 +103,17 @@ def _stop(proc: subprocess.Popen[bytes] | subprocess.Popen[str], sig: int = sign
         proc.wait()
 
 
+stop = _stop
+
+
+def save_png(image: Image, out: Path) -> None:
+    """Write a capture to ``out`` (PNG, its folder made)."""
+    from PIL import Image as PilImage
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    PilImage.fromarray(image).save(out, optimize=True)
+
+
 @contextlib.contextmanager
 def virtual_display(size: tuple[int, int] = SCREEN) -> Iterator[str]:
     """An Xvfb display (``:N``, the first free number) for the duration of the block."""
@@ -389,7 +400,86 @@ def check_scene(image: Image, checks: Checks, episode_file: Path,
         share = colour_near(image, box, _along(result.path.xy_m), plan_color(k),
                             radius_m=0.15)
         checks.check(f"plan {name} along its path", share >= 0.6, share)
+    if episode.scene is not None:
+        check_robot(image, checks, box, episode.scene.robot.xy_m)
+    if plans:
+        check_table(image, checks, box, [name for name, _ in plans])
     return box
+
+
+def check_robot(image: Image, checks: Checks, box: Box, xy_m: npt.ArrayLike) -> None:
+    """The robot at the slot's start: its colour (used by nothing else) all round its
+    footprint, enough of it to see (a ring of the footprint's radius, 3 points wide)."""
+    from hapdata.inspect.episode import ROBOT_RADIUS_M
+
+    centre = np.asarray(xy_m, np.float64).reshape(2)
+    angles = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    ring = centre + ROBOT_RADIUS_M * np.column_stack([np.cos(angles), np.sin(angles)])
+    share = colour_near(image, box, ring, COLOR["robot"], radius_m=0.08)
+    checks.check("robot's footprint round its position", share >= 0.9, share)
+    pixels = int(color_mask(box.crop(image), COLOR["robot"]).sum())
+    checks.check("robot drawn large enough to see", pixels >= 60, pixels)
+
+
+def check_table(image: Image, checks: Checks, box: Box, names: Sequence[str]) -> None:
+    """The plan table right of the scene view: a row per approach headed by a swatch of
+    its colour with its name (text) right of the swatch."""
+    from hapdata.inspect.chart import TEXT
+
+    region = image[:, box.right:]
+    for k, name in enumerate(names):
+        mask = color_mask(region, plan_color(k), 10)
+        rows = np.flatnonzero(mask.sum(axis=1) >= 4)
+        found = False
+        for r0, r1 in _runs(np.isin(np.arange(region.shape[0]), rows)):
+            cols = np.flatnonzero(mask[r0:r1].any(axis=0))
+            if r1 - r0 < 4 or not cols.size:
+                continue
+            # A square swatch, then the name's text in the same rows just right of it.
+            right = int(cols.max()) + 1
+            text = color_mask(region[r0:r1, right:right + 12 * (r1 - r0)], TEXT, 60)
+            if abs((cols.max() - cols.min() + 1) - (r1 - r0)) <= 3 and text.sum() >= 10:
+                found = True
+                break
+        checks.check(f"table row named {name} with its colour", found)
+
+
+def check_pixels(image: Image, checks: Checks, episode_file: Path) -> None:
+    """The pixel tab: the input image whole, and the label over it at half opacity (the
+    path's cells a blend of the label's colour and the input's)."""
+    from hapdata.inspect.episode import label_points
+    from hapdata.inspect.palette import class_ids
+    from hapdata.mcapio import read_episode
+
+    boxes = grid_boxes(image)
+    checks.check("pixel image found", bool(boxes), len(boxes))
+    if not boxes:
+        return
+    box = boxes[0]
+    checks.check("pixel image whole (square)", 0.9 < box.width / box.height < 1.1,
+                 f"{box.width / box.height:.2f}")
+    episode = read_episode(episode_file, frames=False)
+    ids = class_ids(episode.label_grid, episode.style)
+    cells = label_points(ids, episode.grid)
+    checks.check("label has path cells", len(cells) > 0, len(cells))
+    path, free = COLOR["path"], FREE
+    blend: Rgb = ((path[0] + free[0]) // 2, (path[1] + free[1]) // 2, (path[2] + free[2]) // 2)
+    share = colour_near(image, box, _along(cells, 30), blend, radius_m=0.1, tolerance=30)
+    checks.check("label over the input at half opacity", share >= 0.7, share)
+    off_path = color_mask(box.crop(image), blend, 20).mean()
+    checks.check("input visible through the label (not covered)", off_path < 0.2,
+                 f"{off_path:.3f}")
+
+
+def check_per_episode(image: Image, checks: Checks, names: Sequence[str],
+                      episodes: int) -> None:
+    """The per-episode tab: every approach's marks (one per episode and panel, so at least
+    ``episodes`` of them) in its colour, and its legend."""
+    for k, name in enumerate(names):
+        pixels = int(color_mask(image, plan_color(k), 12).sum())
+        # A mark is a 7-pixel dot, drawn smaller when the chart is scaled to the view.
+        checks.check(f"per-episode marks of {name}", pixels >= 12 * min(episodes, 6) + 20,
+                     pixels)
 
 
 def _levels(image: Image, row: int, left: int, right: int) -> npt.NDArray[np.float64]:
@@ -500,6 +590,11 @@ class Shot:
     """Prediction views expected in the default layout."""
     samples: int = 0
     """Sample predictions of the run (for a run alone)."""
+    opening: str = "scene"
+    """What the layout opens on (``hapdata inspect --open``): ``scene``, ``pixels``,
+    ``per-episode``, ``run``."""
+    episodes: int = 1
+    """Episode slots in the recording (the per-episode tab's marks)."""
 
 
 def take(shot: Shot, display: str, out_dir: Path, wait_s: float) -> Checks:
@@ -509,18 +604,32 @@ def take(shot: Shot, display: str, out_dir: Path, wait_s: float) -> Checks:
     def ready(image: Image) -> bool:
         if shot.episode is None:
             return has_colour(image, CURVE_COLORS["train"], min_pixels=40, tolerance=25)
+        if shot.opening == "per-episode":
+            return all(has_colour(image, plan_color(k), min_pixels=20, tolerance=12)
+                       for k in range(len(shot.plans)))
         return bool(grid_boxes(image))
 
-    with served(shot.paths) as url:
+    with served(shot.paths, ["--open", shot.opening]) as url:
         image = screenshot(url, display, out_dir / f"{shot.name}.png", wait_s=wait_s,
                            ready=ready)
     if shot.episode is None:
         check_run(image, checks, shot.samples)
+    elif shot.opening == "pixels":
+        check_pixels(image, checks, shot.episode)
+    elif shot.opening == "per-episode":
+        check_per_episode(image, checks, [n for n, _ in shot.plans], shot.episodes)
     else:
         box = check_scene(image, checks, shot.episode, shot.plans)
         if shot.predictions and box is not None:
             check_prediction(image, checks, box, shot.predictions)
     return checks
+
+
+def plan_slots_of(paths: Sequence[Path]) -> list[object]:
+    """The slots ``hapdata inspect`` makes of ``paths``."""
+    from hapdata.inspect.sources import find_sources, plan_slots
+
+    return list(plan_slots(find_sources(paths)))
 
 
 def _first_slot(paths: Sequence[Path]) -> tuple[Path, tuple[tuple[str, Path], ...], int]:
@@ -564,15 +673,20 @@ def demo_shots(demo: Path, shared: Path | None = None) -> list[Shot]:
     paths = tuple(Path(p) for p in record["params"]["paths"])
     model = paths[-1]
     episode, plans, predictions = _first_slot(paths[:-1])
-    shots = [Shot("demo", paths, episode, plans, predictions)]
+    slots = len(plan_slots_of(paths[:-1]))
+    shots = [Shot("demo", paths, episode, plans, predictions, episodes=slots),
+             Shot("per-episode", paths, episode, plans, opening="per-episode",
+                  episodes=slots)]
     real = real_episode(shared, model, demo.parent / f"{demo.name}-real") if shared else None
     if real is not None:
         shots.append(Shot("episode-results", real, real[0],
                           (("rrtstar_prediction_bias70", real[1]),), 1))
+        shots.append(Shot("pixels", real, real[0], opening="pixels"))
     else:
         fcn = tuple((n, f) for n, f in plans if "prediction" in n)
         shots.append(Shot("episode-results", (episode, *(f for _, f in fcn)), episode, fcn,
                           len(fcn)))
+        shots.append(Shot("pixels", (episode,), episode, opening="pixels"))
     config = json.loads((model / "config.json").read_text())
     # A run records its dataset relative to the run folder (hapdata.references).
     dataset = Path(resolve_entry(config["config"]["dataset_dir"], model))

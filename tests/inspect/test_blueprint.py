@@ -44,39 +44,66 @@ def test_blueprints_are_written(tmp_path: Path, contents: Contents) -> None:
 
 
 def test_episode_views(tmp_path: Path) -> None:
-    """The scene view shows the grid, the scene and every plan's path but no tree; each
-    tree has a view of its own; only results with a prediction get a prediction view."""
-    rec = _written(tmp_path, Contents(episodes=True, frames=True,
+    """The scene view shows the grid, the scene, the robot and every plan's path but no
+    tree; the pixel tab is next to it (never behind the tab strip's overflow: the trees
+    have a tab of their own, one view each); only results with a prediction get a
+    prediction view; the per-episode charts have a tab of their own."""
+    rec = _written(tmp_path, Contents(episodes=True, frames=True, slots=5,
                                       plans=("fcn", "length"), predictions=("fcn",)))
     views = rec.views
     main = views["Scene and plans (m)"]
     assert main["class"] == "3D"
     for part in ("/world/input/grid/**", "/world/scene/**", "/world/demonstration/**",
-                 "/world/plans/fcn/path/**", "/world/plans/length/path/**"):
+                 "/world/plans/fcn/path/**", "/world/plans/length/path/**", "/world/robot/**"):
         assert f"+ {part}" in main["contents"]
     assert not any("tree" in c or "prediction" in c for c in main["contents"])
+    assert views["Pixels: input, label over it"]["origin"] == "/grids"
     assert "+ /world/plans/length/tree/**" in views["Tree: length"]["contents"]
     predictions = [n for n in views if n.startswith("Prediction")]
-    assert predictions == ["Prediction: fcn (scaled to its range)"]
+    assert predictions == ["Prediction: fcn"]
     assert "+ /world/plans/fcn/legend/**" in views[predictions[0]]["contents"]
     # Looking straight down, high enough for the window, its title and its colour bar.
     eye = main["EyeControls3D:position"][0]
     assert eye[2] * FOV_RATIO >= NEEDED_HEIGHT_M - 1e-6
-    # The episode selector, the series with units in their names, one plot per quantity.
-    assert views["Episodes"]["class"] == "StateTimeline"
-    assert views["Distances (m)"]["origin"] == "/timeseries/distance"
-    assert views["Speed (m/s)"]["origin"] == "/timeseries/speed_m_s"
-    assert views["μ to the demonstration (m)"]["contents"] == ["+ /stats/fcn/mu_m",
-                                                               "+ /stats/length/mu_m"]
-    assert views["Iterations"]["contents"] == ["+ /stats/fcn/iterations",
-                                               "+ /stats/length/iterations"]
+    # Charts (pictures) in front, the interactive series behind them; no time series of
+    # the per-episode values (one static chart for the whole recording).
+    assert views["Distances and speed"]["origin"] == "/info/series"
+    assert views["Distances (m), on 'time'"]["origin"] == "/timeseries/distance"
+    assert views["Speed (m/s), on 'time'"]["origin"] == "/timeseries/speed_m_s"
+    per_episode = views["Per episode: every approach (episode on the x axis)"]
+    assert (per_episode["class"], per_episode["origin"]) == ("2D", "/info/per_episode")
+    assert views["Episodes"]["origin"] == "/info/episodes"
+    assert not any(v["class"] == "TimeSeries" and "/stats/" in str(v["contents"])
+                   for v in views.values())
     assert views["Best cost vs planning time"]["origin"] == "/info/cost_curves"
     assert views["Plans vs demonstration"]["origin"] == "/info/plans"
-    # Opens on the first episode: the time panel paused on the episodes' clock.
-    assert rec.time_panel.get("TimePanelBlueprint:timeline") == ["time"]
+    assert views["Planners"]["origin"] == "/info/plan_details"
+    # Five episodes: opens on the `episode` timeline (a step per episode), paused.
+    assert rec.time_panel.get("TimePanelBlueprint:timeline") == ["episode"]
     states = rrb.components
     assert rec.time_panel["TimePanelBlueprint:play_state"] == [states.PlayState.Paused.value]
     assert rec.time_panel["TimePanelBlueprint:state"] == [states.PanelState.Collapsed.value]
+
+
+def test_one_episode_opens_on_its_clock(tmp_path: Path) -> None:
+    rec = _written(tmp_path, Contents(episodes=True, frames=True, slots=1))
+    assert rec.time_panel.get("TimePanelBlueprint:timeline") == ["time"]
+    assert "Per episode: every approach (episode on the x axis)" not in rec.views
+
+
+@pytest.mark.parametrize("opening", ["scene", "pixels", "per-episode", "trees", "run"])
+def test_openings(tmp_path: Path, opening: str) -> None:
+    """``--open``: every choice makes a layout (the CLI's list is the blueprint's)."""
+    from hapdata.cli import inspect as cli
+    from hapdata.inspect.blueprint import OPENINGS
+
+    assert opening in OPENINGS
+    assert set(OPENINGS) == set(cli.OPENINGS)
+    blueprint = default_blueprint(Contents(episodes=True, frames=True, slots=2,
+                                           plans=("a",), runs=(("r", ()),)), opening=opening)
+    assert isinstance(blueprint, rrb.Blueprint)
+    with pytest.raises(ValueError, match="opening"):
+        default_blueprint(Contents(episodes=True), opening="nowhere")
 
 
 def test_run_views(tmp_path: Path) -> None:
@@ -102,8 +129,8 @@ def test_cost_map_views(tmp_path: Path) -> None:
         predictions=("rrtstar_costmap_bias50", "fcn"),
         runs=(("m", ("ep7 (cost 1.20 on the path)",)),), run_charts=(("m", MEDIRL_CHARTS),)))
     views = rec.views
-    assert "Cost map: rrtstar_costmap_bias50 (scaled to its range)" in views
-    assert "Prediction: fcn (scaled to its range)" in views
+    assert "Cost map: rrtstar_costmap_bias50" in views
+    assert "Prediction: fcn" in views
     assert "Cost map: ep7 (cost 1.20 on the path)" in views
     assert views["Validation μ to the demonstration (m) per epoch"]["origin"] == \
         "/runs/m/charts/mu_m"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,13 @@ import rerun as rr
 from hapdata.episode import Episode
 from hapdata.inspect import Logged, Placement, log_episode
 from hapdata.inspect import entities as ent
-from hapdata.inspect.episode import smoothed_speed
+from hapdata.inspect.episode import (
+    ROBOT_HEADING_M,
+    ROBOT_RADIUS_M,
+    episode_title,
+    smoothed_speed,
+)
+from hapdata.inspect.geometry import Z_ROBOT
 from hapdata.inspect.palette import CLASS_ID, COLOR, class_ids
 from hapdata.mcapio import read_episode, write_episode
 from tests.episodes import FRAME_NS, GOAL, OBSTACLES, PEOPLE_XY, PEOPLE_YAW, make_episode
@@ -45,8 +52,8 @@ def test_entities_and_verify(written: Written) -> None:
     expected = {ent.INPUT_GRID, ent.SCENE_OBSTACLES, ent.SCENE_PEOPLE, ent.SCENE_GOAL,
                 ent.SCENE_ROBOT, ent.DEMO_PATH, ent.ROBOT, ent.ROBOT_BODY, ent.FRAME_PEOPLE,
                 ent.FRAME_OBSTACLES, ent.PIXEL_INPUT, ent.PIXEL_LABEL, ent.EPISODE_INFO,
-                ent.EPISODE_NAME, ent.TITLE, ent.DISTANCE_TO_GOAL, ent.CLOSEST_PERSON,
-                ent.SPEED}
+                ent.TITLE, ent.DISTANCE_TO_GOAL, ent.CLOSEST_PERSON, ent.SPEED,
+                ent.SERIES_CHART}
     assert {ent.join("", e) for e in expected} <= rec.entities
     # With a demonstrated path, the path is drawn; nothing lies over the grid as a grid.
     assert ent.join("", ent.LABEL_GRID) not in rec.entities
@@ -92,8 +99,9 @@ def test_scene_in_metres(written: Written) -> None:
     [disc] = rec.one("/world/scene/goal", "LineStrips3D:strips")
     np.testing.assert_allclose(np.linalg.norm(np.array(disc)[:, :2] - goal[0, :2], axis=1),
                                0.2, atol=1e-6)
-    # The episode's name as a state (the selector's lane) and as a picture over the window.
-    assert rec.one("/info/episode_name", "StateChange:state") == ["episode 1: ep-a"]
+    # The episode's name, numbered from 0 like the `episode` timeline, over the window.
+    assert episode_title(make_episode(), Placement()) == "episode 0: ep-a"
+    assert episode_title(make_episode(), Placement(episode=3)) == "episode 3: ep-a"
     title = rec.one("/world/title", "GridMap:translation")[0]
     assert title[1] > 5.0
     strips = rec.one("/world/demonstration/path", "LineStrips3D:strips")
@@ -129,24 +137,78 @@ def test_grid_placed_in_metres(written: Written) -> None:
                                   class_ids(episode.input_grid, episode.style))
 
 
+def test_robot_drawn_above_the_plans(written: Written) -> None:
+    """The robot: its 0.2 m footprint and heading in its own frame, above every path (the
+    planned paths go up to 0.12 m), in the robot's colour; the start pose the same shape at
+    the first pose, in the scene frame."""
+    rec, _, _ = written
+    footprint, heading = (np.array(s) for s in rec.one("/world/robot/body",
+                                                       "LineStrips3D:strips"))
+    np.testing.assert_allclose(np.linalg.norm(footprint[:, :2], axis=1), ROBOT_RADIUS_M,
+                               atol=1e-6)
+    np.testing.assert_allclose(heading[:, :2], [[0.0, 0.0], [ROBOT_HEADING_M, 0.0]])
+    assert float(footprint[:, 2].min()) == pytest.approx(Z_ROBOT)
+    assert Z_ROBOT > 0.12
+    assert rec.one("/world/robot/body", "LineStrips3D:class_ids") == [CLASS_ID["robot"]]
+    [start, start_heading] = (np.array(s) for s in rec.one("/world/scene/robot",
+                                                           "LineStrips3D:strips"))
+    np.testing.assert_allclose(np.linalg.norm(start[:, :2], axis=1), ROBOT_RADIUS_M,
+                               atol=1e-6)  # (the first pose of make_episode is the origin)
+    assert start_heading[1, 0] == pytest.approx(ROBOT_HEADING_M)
+
+
+def test_laser_points_beyond_the_window_left_out(tmp_path: Path) -> None:
+    """Laser points outside the 10 m window (no grid under them) are not drawn, first frame
+    and per frame alike; those inside are all there."""
+    base = make_episode()
+    far = np.array([[7.0, 0.0], [0.0, -5.5], [12.0, 9.0]])
+    frames = tuple(replace(f, obstacles_xy_m=np.concatenate([f.obstacles_xy_m, far]))
+                   for f in base.frames)
+    assert base.scene is not None
+    scene = replace(base.scene, obstacles_xy_m=np.concatenate([base.scene.obstacles_xy_m,
+                                                               far]))
+    rec, _, _ = _log(tmp_path, replace(base, frames=frames, scene=scene))
+    first = np.array(rec.one("/world/scene/obstacles", "Points3D:positions"))
+    assert len(first) == len(base.scene.obstacles_xy_m)
+    assert float(np.abs(first[:, :2]).max()) <= 5.0
+    laser = [p for r, p in zip(rec.rows("/world/frames/obstacles", "Points3D:positions"),
+                               rec.values("/world/frames/obstacles", "Points3D:positions"),
+                               strict=True) if r.get("frame") is not None]
+    assert [len(p) for p in laser] == [len(f.obstacles_xy_m) for f in base.frames]
+
+
 def test_time_series(written: Written) -> None:
     rec, _, logged = written
-    rows = rec.rows("/world/robot", "Transform3D:translation")
+    all_rows = rec.rows("/world/robot", "Transform3D:translation")
+    rows = [r for r in all_rows if r.get("frame") is not None]
+    # On the `episode` timeline alone, one more row: the first pose, which wins the tie
+    # with the frames there (logged after them).
+    [first] = [r for r in all_rows if r.get("frame") is None]
+    assert first["episode"] == 0
+    assert first.get("time") is None
+    np.testing.assert_allclose(first["Transform3D:translation"][0], [0.0, 0.0, 0.0])
     assert [r["frame"] for r in rows] == [0, 1, 2, 3, 4]
     assert [r["episode"] for r in rows] == [0] * 5
     assert [r["time"] for r in rows] == [k * FRAME_NS for k in range(5)]
     np.testing.assert_allclose([r["Transform3D:translation"][0] for r in rows],
                                [[0.2 * k, 0.05 * k, 0.0] for k in range(5)], atol=1e-6)
-    quats = np.array(rec.values("/world/robot", "Transform3D:quaternion")).reshape(-1, 4)
+    quats = np.array([r["Transform3D:quaternion"] for r in rows]).reshape(-1, 4)
     np.testing.assert_allclose(2 * np.arctan2(quats[:, 2], quats[:, 3]), 0.1 * np.arange(5),
                                atol=1e-6)
     # Two people, one of them missing in each frame: one point per frame, shifted in x.
-    people = rec.values("/world/frames/people", "Points3D:positions")
+    people = [r["Points3D:positions"] for r in rec.rows("/world/frames/people",
+                                                         "Points3D:positions")
+              if r.get("frame") is not None]
     assert [len(p) for p in people] == [1] * 5
     assert people[0][0][0] == pytest.approx(PEOPLE_XY[1][0])
     assert people[1][0][0] == pytest.approx(PEOPLE_XY[0][0] + 0.1)
-    assert [len(a) for a in rec.values("/world/frames/people", "Arrows3D:vectors")] == [1] * 5
-    laser = rec.values("/world/frames/obstacles", "Points3D:positions")
+    arrows = [r["Arrows3D:vectors"] for r in rec.rows("/world/frames/people",
+                                                       "Arrows3D:vectors")
+              if r.get("frame") is not None]
+    assert [len(a) for a in arrows] == [1] * 5
+    laser = [r["Points3D:positions"] for r in rec.rows("/world/frames/obstacles",
+                                                        "Points3D:positions")
+             if r.get("frame") is not None]
     assert [len(p) for p in laser] == [10 + k for k in range(5)]
     # Each series ends with a NaN in the gap after the episode: the next one's curve does
     # not join it.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -39,13 +40,19 @@ def test_real_episode(shared_data: Path, tmp_path: Path) -> None:
     assert episode.path is not None
     n = len(episode.frames)
     assert n > 100
-    assert len(rec.values("/world/robot", "Transform3D:translation")) == n
-    people = rec.values("/world/frames/people", "Points3D:positions")
+    def per_frame(entity: str, component: str) -> list[Any]:
+        return [r[component] for r in rec.rows(entity, component) if r.get("frame") is not None]
+
+    assert len(per_frame("/world/robot", "Transform3D:translation")) == n
+    people = per_frame("/world/frames/people", "Points3D:positions")
     assert [len(p) for p in people] == [len(f.people) for f in episode.frames]
-    laser = rec.values("/world/frames/obstacles", "Points3D:positions")
-    assert [len(p) for p in laser] == [len(f.obstacles_xy_m) for f in episode.frames]
-    np.testing.assert_allclose(np.array(laser[-1])[:, :2], episode.frames[-1].obstacles_xy_m,
-                               atol=1e-5)
+    # The laser points inside the 10 m window (the grid's), each frame's.
+    laser = per_frame("/world/frames/obstacles", "Points3D:positions")
+    inside = [f.obstacles_xy_m[(np.abs(f.obstacles_xy_m) <= 5.0).all(axis=1)]
+              for f in episode.frames]
+    assert [len(p) for p in laser] == [len(x) for x in inside]
+    assert sum(len(x) for x in inside) < sum(len(f.obstacles_xy_m) for f in episode.frames)
+    np.testing.assert_allclose(np.array(laser[-1])[:, :2], inside[-1], atol=1e-5)
     scene_people = np.array(rec.one("/world/scene/people", "Points3D:positions"))
     np.testing.assert_allclose(scene_people[:, :2], episode.scene.people.xy_m, atol=1e-5)
     goal = np.array(rec.one("/world/scene/goal", "Points3D:positions"))[0]
@@ -53,6 +60,6 @@ def test_real_episode(shared_data: Path, tmp_path: Path) -> None:
     [strip] = rec.one("/world/demonstration/path", "LineStrips3D:strips")
     assert len(strip) == len(episode.path)
     # The robot starts at the scene origin, and the demonstration ends near the goal.
-    first = rec.values("/world/robot", "Transform3D:translation")[0][0]
+    first = per_frame("/world/robot", "Transform3D:translation")[0][0]
     np.testing.assert_allclose(first[:2], [0.0, 0.0], atol=1e-6)
     assert np.hypot(*(np.array(strip[-1][:2]) - goal[:2])) < 1.0

@@ -66,15 +66,17 @@ def test_result_in_metres(tmp_path: Path) -> None:
     # Its colour bar, under the window.
     legend = rec.one(f"{base}/legend", "GridMap:translation")[0]
     assert legend[1] < -5.0
-    # Stats: text and scalars at the slot; without the episode, no μ.
+    # Stats: text at the slot, no time series (the per-episode charts draw the values once
+    # for the whole recording); without the episode, no μ.
     stats = "/stats/rrtstar_prediction_bias70"
-    text = rec.one(f"{stats}/summary", "TextDocument:text")[0]
+    row = rec.rows(f"{stats}/summary", "TextDocument:text")[0]
+    assert (row["episode"], row["frame"], row["time"]) == (2, 30, 5_000_000_000)
+    text = row["TextDocument:text"][0]
     assert "1,234" in text
     assert "rrtstar_prediction_bias70" in text
-    row = rec.rows(f"{stats}/final_cost", "Scalars:scalars")[0]
-    assert (row["episode"], row["frame"], row["time"]) == (2, 30, 5_000_000_000)
-    assert row["Scalars:scalars"] == [4.5]
-    assert math.isnan(rec.one(f"{stats}/mu_m", "Scalars:scalars")[0])
+    assert not any(rec.has(e, "Scalars:scalars") for e in rec.entities)
+    assert logged.metrics["final_cost"] == 4.5
+    assert math.isnan(logged.metrics["mu_m"])
     assert logged.counts == {"tree_segments": 25, "path_points": 9, "prediction": 1}
     assert logged.next == Placement(2, 30, 5_000_000_000)
 
@@ -88,7 +90,6 @@ def test_metrics_with_the_episode(tmp_path: Path) -> None:
     stats = "/stats/rrtstar_prediction_bias70"
     for key in ("mu_m", "min_person_distance_m", "personal_share", "social_cost"):
         assert math.isfinite(expected[key])
-        assert rec.one(f"{stats}/{key}", "Scalars:scalars")[0] == pytest.approx(expected[key])
         assert logged.metrics[key] == pytest.approx(expected[key])
     text = rec.one(f"{stats}/summary", "TextDocument:text")[0]
     assert f"{expected['mu_m']:.3f} m" in text
@@ -123,7 +124,7 @@ def test_failed_result_without_prediction(tmp_path: Path) -> None:
     assert f"{base}/path" not in rec.entities
     assert f"{base}/prediction" not in rec.entities
     assert rec.one(f"{base}/tree", "LineStrips3D:strips") == []
-    assert math.isnan(rec.one("/stats/my_plan/final_cost", "Scalars:scalars")[0])
+    assert math.isinf(logged.metrics["final_cost"])
     assert "**no**" in rec.one("/stats/my_plan/summary", "TextDocument:text")[0]
     assert logged.counts["tree_segments"] == 0
 

@@ -170,13 +170,15 @@ def test_a_run_selected_by_mu_charts_its_validation_mu(tmp_path: Path) -> None:
          "val_mse": 0.5 / e, "val_mu_m": m, "val_mu_median_m": m / 2, "val_solved": 1.0,
          "lr": 1e-3, "seconds": 2.0} for e, m in zip((1, 2, 3), mus, strict=True)])
     rec, logged = _log(tmp_path, run)
-    assert logged.charts == (("loss", "loss"), ("mse", "MSE"),
+    # Its loss is the MSE (the same columns): one chart says both.
+    assert logged.charts == (("loss", "loss (MSE)"),
                              ("mu_m", "validation μ to the demonstration (m)"))
     got = [r["Scalars:scalars"][0] for r in rec.rows("/runs/by_mu/mu_m/val", "Scalars:scalars")]
     np.testing.assert_allclose(got, mus)
-    for metric in ("loss", "mse", "mu_m"):
+    for metric in ("loss", "mu_m"):
         png = bytes(rec.one(f"/runs/by_mu/charts/{metric}", "EncodedImage:blob")[0])
         assert png.startswith(b"\x89PNG")
+    assert "/runs/by_mu/charts/mse" not in rec.entities
     summary = rec.one("/runs/by_mu/summary", "TextDocument:text")[0]
     assert "best val μ | 0.300 m" in summary
     assert "validation μ of plans" in summary

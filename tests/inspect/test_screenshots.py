@@ -28,7 +28,8 @@ def test_default_layout_shows_the_scene(tmp_path_factory: pytest.TempPathFactory
     out = Path(os.environ.get("HAPDATA_SCREENSHOTS") or work / "shots")
     demo = screenshots.ensure_demo(work / "demo")
     shots = screenshots.demo_shots(demo, SHARED_DATA if SHARED_DATA.is_dir() else None)
-    assert [s.name for s in shots] == ["demo", "episode-results", "training-run"]
+    assert [s.name for s in shots] == ["demo", "per-episode", "episode-results", "pixels",
+                                      "training-run"]
     results = screenshots.run_shots(shots, out)
     failed = {c.name: {k: c.measured.get(k, "") for k in c.failed} for c in results}
     assert not any(failed.values()), f"{failed}; screenshots in {out}"

@@ -49,7 +49,8 @@ def test_folder_of_episodes_and_results(tmp_path: Path) -> None:
     assert [r["time"] for r in rows] == [0, 4 * FRAME_NS + gap, 6 * FRAME_NS + 2 * gap]
     people = rec.rows("/world/scene/people", "Points3D:positions")
     assert [len(r["Points3D:positions"]) for r in people] == [2, 3]
-    robot = rec.rows("/world/robot", "Transform3D:translation")
+    robot = [r for r in rec.rows("/world/robot", "Transform3D:translation")
+             if r.get("frame") is not None]
     assert [r["frame"] for r in robot] == [0, 1, 2, 3, 4, 5, 6, 7]
     # What ep-b and ep-c lack is cleared at their slot's start; ep-a's plan at ep-b's.
     clears = {(e, r["episode"]) for e in rec.entities
@@ -115,10 +116,14 @@ def test_plans_compared_in_their_colours(tmp_path: Path) -> None:
     for k, name in enumerate(report.contents.plans):
         color = rec.one(f"/world/plans/{name}/path", "LineStrips3D:colors")[0]
         assert color == int.from_bytes(bytes([*plan_color(k), 255]), "big")
-    table = rec.one("/info/plans", "TextDocument:text")[0]
+    # The table: a picture (a row per approach, its colour's swatch beside its name) and
+    # the same numbers as Markdown, a column per approach headed by its name and colour.
+    picture = bytes(rec.one("/info/plans", "EncodedImage:blob")[0])
+    assert picture.startswith(b"\x89PNG")
+    table = rec.one("/info/plan_details", "TextDocument:text")[0]
     header = next(line for line in table.splitlines() if "demonstration" in line)
     assert [c.strip() for c in header.strip("|").split("|")][2:] == [
-        plan_color_name(0), plan_color_name(1)]
+        f"{name} ({plan_color_name(k)})" for k, name in enumerate(report.contents.plans)]
     mu = measure_result(read_result(res), read_episode(ep)).values["mu_m"]
     mu_row = next(line for line in table.splitlines() if line.startswith("| μ"))
     assert f"{mu:.3f}" in mu_row

@@ -72,3 +72,23 @@ def test_result_brings_its_episode(tmp_path: Path) -> None:
     [slot] = plan_slots(find_sources([rel]))
     assert slot.episode is not None
     assert slot.episode.episode_id == "ep-c"
+
+
+def test_results_named_by_their_approach_folders(tmp_path: Path) -> None:
+    """Results laid out one folder per approach (``reproduce``'s ``results/<set>/<approach>``)
+    are named by the folder, on every slot alike; a planner's name otherwise."""
+    ep_a, _ = write_pair(tmp_path, "ep-a")
+    ep_b, _ = write_pair(tmp_path, "ep-b")
+    for approach, cost in (("fcn-rrtstar", "prediction"), ("rrtstar-length", "length")):
+        folder = tmp_path / "results" / "set3" / approach
+        folder.mkdir(parents=True)
+        for ep in (ep_a, ep_b):
+            write_result(make_result(ep.stem, episode_file=str(ep), cost=cost,
+                                     bias=0.7 if cost == "prediction" else 0.0),
+                         folder / ep.name)
+    slots = plan_slots(find_sources([tmp_path / "episodes", tmp_path / "results" / "set3"]))
+    assert [[r.name for r in s.results] for s in slots] == [["fcn-rrtstar", "rrtstar-length"]] * 2
+    # One of those folders alone: the planner's name.
+    [slot] = plan_slots(find_sources([tmp_path / "results" / "set3" / "rrtstar-length" /
+                                      "ep-a.mcap"]))
+    assert [r.name for r in slot.results] == ["rrtstar_length"]
