@@ -731,14 +731,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--only", default="", help="comma-separated shot names")
     parser.add_argument("--paths", nargs="+", type=Path, default=None,
                         help="just screenshot `hapdata inspect PATHS --web` (no checks)")
+    parser.add_argument("--open", default="scene", dest="opening",
+                        help="with --paths: what the layout opens on (hapdata inspect --open)")
+    parser.add_argument("--name", default="paths", help="with --paths: the PNG's name")
     args = parser.parse_args(argv)
     missing = missing_tools()
     if missing:
         print(f"cannot take screenshots: missing {missing}", file=sys.stderr)
         return 2
     if args.paths:
-        with virtual_display() as display, served(args.paths) as url:
-            screenshot(url, display, args.out / "paths.png", wait_s=args.wait)
+        with virtual_display() as display, \
+                served(args.paths, ["--open", args.opening, "--server-memory", "8GiB"]) as url:
+            screenshot(url, display, args.out / f"{args.name}.png", wait_s=args.wait)
         return 0
     demo = ensure_demo(args.demo or args.out / "demo")
     shots = demo_shots(demo, args.shared if args.shared.is_dir() else None)

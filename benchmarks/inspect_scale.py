@@ -1,0 +1,290 @@
+"""Benchmark: how the web viewer copes with a recording of 1, 5 and 50 episodes x 8 approaches.
+
+A researcher's real question is the paper's comparison over a test set: every test episode
+with the results of every approach (``hapdata reproduce``'s ``results/<set>/<approach>/``).
+This opens ``hapdata inspect`` recordings of the first 1, 5 and 50 episodes of such a set in
+Chromium (software GL, on a virtual X display: the project's screenshot harness,
+``tests/inspect/screenshots.py``) and times, from the screen itself:
+
+- ``open``: from starting the browser until the default layout is drawn and the screen has
+  stopped changing (the scene view's window found, then :data:`STILL_S` without a change);
+- ``switch``: from a step of the time cursor (the Right arrow key, sent with xdotool to the
+  viewer's window) until the screen has changed and stopped changing again. The layout opens
+  on the ``episode`` timeline, so the step is the next episode; a 1-episode recording has no
+  next episode, so it is timed as the step to its next frame on ``frame`` (what a step costs
+  to redraw whatever the number of episodes).
+
+Both include the viewer's own start-up (~30 MB of wasm compiled in software), so read them
+as ratios measured in the same run: each size is measured in turn, ``--repeat`` times.
+``log`` is the time ``hapdata inspect`` took to log the recording (before the browser opens).
+
+The test set: the real teleoperated bags of ``../shared/data`` ingested (synthetic episodes
+of the same size without them) and, per episode, 8 results named as ``reproduce``'s
+approaches, made from the episode (not planned: the viewer's cost is the data's shape, not
+how it was made): a planned path near the demonstration, a tree of ``--tree-edges`` edges
+(22,000 by default: a 30,000-iteration RRT* plan, ``reproduce``'s default budget, keeps about
+0.74 of its samples, measured on the demo's plans), the stats with a 60-point cost curve,
+and for the approaches that use a network or a learned cost map a 200 x 200 prediction.
+
+    python benchmarks/inspect_scale.py [--sizes 1,5,50] [--repeat 2] [--work DIR]
+
+Needs chromium, Xvfb and xdotool (``apt-get install -y chromium xvfb xdotool``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from hapdata.episode import Episode  # noqa: E402
+from tests.inspect import screenshots as shots  # noqa: E402
+
+DEFAULT_BAGS = REPO.parent / "shared" / "data" / "upo_real_trajs" / "bags"
+DEFAULT_WORK = Path(tempfile.gettempdir()) / "hapdata-bench-inspect-scale"
+APPROACHES: tuple[tuple[str, str, float, bool], ...] = (
+    ("fcn-rrtstar", "prediction", 0.7, True),
+    ("rrtstar-social", "social", 0.0, False),
+    ("rrtstar-length", "length", 0.0, False),
+    ("rtirl-rrtstar", "social", 0.0, False),
+    ("rlt-rrtstar", "social", 0.0, False),
+    ("medirl-rrtstar", "social", 0.0, True),
+    ("published-rrtstar", "prediction", 0.7, True),
+    ("oracle-social", "social", 0.0, False),
+)
+"""``reproduce upo-real``'s approaches (and the demo's oracle): name, cost, bias, and whether
+the result carries a prediction (a network's, or a learned cost map)."""
+STILL_S = 3.0
+"""How long the screen must stay unchanged to count as drawn."""
+POLL_S = 0.5
+TIMEOUT_S = 400.0
+"""Longest wait for a view to draw before the run is reported as timed out."""
+
+
+def _episodes(bags: Path, out: Path, n: int) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    have = sorted(out.glob("*.mcap"))
+    if len(have) >= n:
+        return have[:n]
+    found = sorted(bags.glob("*.bag"))[:n]
+    if len(found) >= n:
+        from hapdata.ingest import IngestOptions, ingest_rosbags, load_profile
+
+        report = ingest_rosbags(found, IngestOptions(out, load_profile("upo")), workers=2,
+                                progress="never")
+        if report.failures:
+            raise SystemExit(f"ingest failed: {report.failures[0]}")
+    else:
+        print(f"fewer than {n} bags in {bags}: synthesising episodes", flush=True)
+        sys.path.insert(0, str(REPO / "benchmarks"))
+        from inspect_rrd import _synthetic
+
+        _synthetic(out, n)
+    return sorted(out.glob("*.mcap"))[:n]
+
+
+def _result(episode: Episode, episode_file: Path, out: Path, k: int, *, name: str, cost: str,
+            bias: float, prediction: bool, edges: int) -> None:
+    from hapdata.mcapio import write_result
+    from hapdata.results import PlanResult, PlanStats, PredictionGrid, ResultMetadata, Tree
+    from hapdata.scene import Path2D
+
+    rng = np.random.default_rng(k)
+    demo = episode.path.xy_m if episode.path is not None else np.zeros((2, 2))
+    t = np.linspace(0.0, 1.0, len(demo))
+    wobble = 0.15 * (k + 1) * np.sin(np.pi * t)[:, None] * rng.normal(size=(1, 2))
+    path = demo + wobble
+    # A tree: nodes spread over the window, each joined to a node already in the tree.
+    nodes = np.concatenate([[[0.0, 0.0]], rng.uniform(-5.0, 5.0, (edges, 2))])
+    parents = (rng.random(edges) * np.arange(1, edges + 1)).astype(np.int64)
+    tips = nodes[parents] + 0.25 * (nodes[1:] - nodes[parents]) / np.maximum(
+        np.linalg.norm(nodes[1:] - nodes[parents], axis=1, keepdims=True), 1e-9)
+    segments = np.stack([nodes[parents], tips], axis=1)
+    times = np.concatenate([[0.0], np.sort(rng.uniform(0.01, 1.0, 59))])
+    costs = np.concatenate([[np.inf], 12.0 - np.cumsum(rng.uniform(0.0, 0.1, 59))])
+    stats = PlanStats(success=True, iterations=30_000, planning_time_s=1.0,
+                      time_to_first_solution_s=float(times[1]), final_cost=float(costs[-1]),
+                      path_length_m=float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()),
+                      cost_curve_time_s=times, cost_curve_cost=costs)
+    pred = None
+    if prediction:
+        label = (episode.label_grid > 127).astype(np.float32)
+        noise = rng.random(label.shape, dtype=np.float32) * 0.05
+        pred = PredictionGrid((0.8 * label + noise).astype(np.float32))
+    meta = ResultMetadata(episode_id=episode.episode_id, episode_file=str(episode_file),
+                          planner="rrtstar", cost=cost, bias=bias, seed=k,
+                          stamp_ns=episode.frames[0].stamp_ns if episode.frames else 0)
+    write_result(PlanResult(meta, stats, Path2D(path), Tree(segments), pred),
+                 out / name / episode_file.name)
+
+
+def prepare(bags: Path, work: Path, n: int, edges: int) -> tuple[list[Path], Path]:
+    """The test set's episodes and its ``results/`` folder (made once)."""
+    from hapdata.mcapio import read_episode
+
+    episodes = _episodes(bags, work / "episodes", n)
+    results = work / f"results-{edges}"
+    for name, *_ in APPROACHES:
+        (results / name).mkdir(parents=True, exist_ok=True)
+    for i, path in enumerate(episodes):
+        if all((results / a[0] / path.name).is_file() for a in APPROACHES):
+            continue
+        episode = read_episode(path)
+        for k, (name, cost, bias, prediction) in enumerate(APPROACHES):
+            _result(episode, path, results, 1000 * i + k, name=name, cost=cost, bias=bias,
+                    prediction=prediction, edges=edges)
+    return episodes, results
+
+
+@dataclass(frozen=True)
+class Timing:
+    episodes: int
+    log_s: float
+    open_s: float
+    switch_s: float
+    changed: bool
+    """Whether the step changed the screen at all."""
+
+
+def _grab(display: str) -> np.ndarray:
+    from PIL import ImageGrab
+
+    return np.asarray(ImageGrab.grab(xdisplay=display).convert("RGB"), np.uint8)
+
+
+def _differs(a: np.ndarray, b: np.ndarray) -> bool:
+    return float((a != b).any(axis=2).mean()) > 1e-4
+
+
+def _until_still(display: str, start: float, ready: shots.Ready, previous: np.ndarray | None
+                 ) -> tuple[float, np.ndarray, bool]:
+    """Seconds from ``start`` until the screen is ready and then unchanged for
+    :data:`STILL_S` (the time of the first capture of that still picture); the picture;
+    whether it got there before :data:`TIMEOUT_S`."""
+    last = previous if previous is not None else _grab(display)
+    since = time.monotonic()
+    while time.monotonic() - start < TIMEOUT_S:
+        time.sleep(POLL_S)
+        shot = _grab(display)
+        if _differs(shot, last):
+            last, since = shot, time.monotonic()
+        elif time.monotonic() - since >= STILL_S and ready(last):
+            return since - start, last, True
+    return time.monotonic() - start, last, False
+
+
+def drawn(image: np.ndarray) -> bool:
+    """Whether the default layout is drawn whole: the scene view's window and every
+    approach's colour (its plan, its row of the table)."""
+    from hapdata.inspect.palette import plan_color
+
+    return bool(shots.grid_boxes(image)) and all(
+        shots.has_colour(image, plan_color(k), min_pixels=20, tolerance=12)
+        for k in range(len(APPROACHES)))
+
+
+def measure(paths: list[Path], n: int, display: str, out: Path) -> Timing:
+    """Serve ``paths``, open them, step the cursor; the timings (screenshots in ``out``)."""
+    exe = shots.chromium()
+    if exe is None:
+        raise SystemExit("no chromium")
+    t0 = time.monotonic()
+    with shots.served(paths, ["--server-memory", "8GiB"]) as url:
+        log_s = time.monotonic() - t0
+        with tempfile.TemporaryDirectory(prefix="hapdata-chromium-") as profile:
+            args = [exe, f"--user-data-dir={profile}", "--no-first-run", "--test-type",
+                    "--no-default-browser-check", "--disable-extensions", "--noerrdialogs",
+                    "--disable-background-networking", "--disable-component-update",
+                    "--disable-sync", "--disable-quic", "--password-store=basic",
+                    "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                    "--window-position=0,0", f"--window-size={shots.SCREEN[0]},{shots.SCREEN[1]}",
+                    f"--app={url}"]
+            if os.geteuid() == 0:
+                args.insert(1, "--no-sandbox")
+            env = {**os.environ, "DISPLAY": display}
+            start = time.monotonic()
+            proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.DEVNULL)
+            try:
+                open_s, before, ok = _until_still(display, start, drawn, None)
+                shots.save_png(before, out / f"open-{n}.png")
+                if not ok:
+                    return Timing(n, log_s, float("nan"), float("nan"), False)
+                # A click in the scene view's margin (left of its window: no entity there)
+                # gives the viewer the keyboard; then the arrow key steps the time cursor.
+                box = shots.grid_boxes(before)[0]
+                subprocess.run(["xdotool", "mousemove", str(max(box.left // 2, 5)),
+                                str((box.top + box.bottom) // 2), "click", "1"], env=env,
+                               check=True)
+                time.sleep(STILL_S)
+                before = _grab(display)
+                subprocess.run(["xdotool", "key", "Right"], env=env, check=True)
+                pressed = time.monotonic()
+                switch_s, after, ok = _until_still(
+                    display, pressed, lambda im: _differs(im, before), before)
+                shots.save_png(after, out / f"switch-{n}.png")
+                return Timing(n, log_s, open_s, switch_s if ok else float("nan"),
+                              _differs(after, before))
+            finally:
+                shots.stop(proc)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--bags", type=Path, default=DEFAULT_BAGS)
+    parser.add_argument("--work", type=Path, default=DEFAULT_WORK)
+    parser.add_argument("--sizes", default="1,5,50")
+    parser.add_argument("--repeat", type=int, default=2)
+    parser.add_argument("--tree-edges", type=int, default=22_000)
+    parser.add_argument("--out", type=Path, default=None, help="screenshots (default: WORK/shots)")
+    args = parser.parse_args()
+    missing = shots.missing_tools() or ("" if shutil.which("xdotool") else "xdotool")
+    if missing:
+        raise SystemExit(f"cannot run: missing {missing}")
+    sizes = [int(s) for s in args.sizes.split(",")]
+    episodes, results = prepare(args.bags, args.work, max(sizes), args.tree_edges)
+    out = args.out or args.work / "shots"
+    load = os.getloadavg()
+    print(f"{len(episodes)} episodes x {len(APPROACHES)} approaches ({args.tree_edges} tree "
+          f"edges each); load average {load[0]:.2f} on {os.cpu_count()} CPUs", flush=True)
+    timings: dict[int, list[Timing]] = {n: [] for n in sizes}
+    with shots.virtual_display() as display:
+        for _ in range(args.repeat):
+            for n in sizes:
+                paths = [*episodes[:n], *(results / a[0] / e.name for a in APPROACHES
+                                          for e in episodes[:n])]
+                t = measure(paths, n, display, out)
+                timings[n].append(t)
+                print(f"{n:3d} episodes: log {t.log_s:6.1f} s  open {t.open_s:6.1f} s  "
+                      f"switch {t.switch_s:6.1f} s{'' if t.changed else ' (no change)'}",
+                      flush=True)
+    base = timings[sizes[0]]
+    summary = {}
+    for n in sizes:
+        med = {k: float(np.nanmedian([getattr(t, k) for t in timings[n]]))
+               for k in ("log_s", "open_s", "switch_s")}
+        ratio = {k: med[k] / float(np.nanmedian([getattr(t, k) for t in base]))
+                 for k in ("open_s", "switch_s")}
+        summary[n] = med | {f"{k}_ratio": v for k, v in ratio.items()}
+        print(f"{n:3d} episodes (median of {len(timings[n])}): open {med['open_s']:.1f} s "
+              f"({ratio['open_s']:.2f}x {sizes[0]}), switch {med['switch_s']:.1f} s "
+              f"({ratio['switch_s']:.2f}x), log {med['log_s']:.1f} s")
+    after = os.getloadavg()
+    print(f"load average after: {after[0]:.2f}")
+    (out / "timings.json").write_text(json.dumps(summary, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
