@@ -34,7 +34,7 @@ from hapdata.inspect.palette import plan_color, plan_color_name
 from hapdata.inspect.placement import Placement
 from hapdata.inspect.result import log_result
 from hapdata.inspect.run import log_run
-from hapdata.inspect.sources import Sources, find_sources, plan_slots
+from hapdata.inspect.sources import Slot, Sources, find_sources, plan_slots
 from hapdata.reports import Failure
 
 
@@ -143,19 +143,38 @@ class _Session:
         self.at = following
 
 
+def planned_contents(slots: Sequence[Slot], *, frames: bool = True) -> Contents:
+    """What the episode slots will hold, from the files' metadata and summaries alone (no
+    messages read): the layout, sent before the data (:func:`inspect_sources`)."""
+    plans: dict[str, None] = {}
+    predictions: dict[str, None] = {}
+    for slot in slots:
+        for result in slot.results:
+            plans.setdefault(result.name, None)
+            if result.prediction:
+                predictions.setdefault(result.name, None)
+    return Contents(episodes=bool(slots),
+                    frames=frames and any(s.episode is not None and s.episode.frames > 0
+                                          for s in slots),
+                    plans=tuple(plans), predictions=tuple(predictions), slots=len(slots))
+
+
 def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = True,
                 samples: int = 3, prefix: str = "", workers: int | None = None,
-                progress: Progress | None = None) -> InspectReport:
+                progress: Progress | None = None, slots: Sequence[Slot] | None = None
+                ) -> InspectReport:
     """Log what :func:`~hapdata.inspect.sources.find_sources` found into ``stream``.
 
     A file that cannot be read is reported in :attr:`InspectReport.failures` and the others
     are logged. ``frames=False`` leaves out the episodes' time series; ``samples`` is the
     number of sample predictions per training run; ``workers`` the reader processes
-    (:func:`~hapdata.inspect.loading.read_slots`; None: read in this process).
+    (:func:`~hapdata.inspect.loading.read_slots`; None: read in this process); ``slots``
+    the episode slots when already planned (:func:`~hapdata.inspect.sources.plan_slots`).
     """
     log_context(stream, prefix=prefix)
     session = _Session(stream, frames, prefix, progress, failures=list(sources.failures))
-    for data in read_slots(plan_slots(sources), frames=frames, workers=workers):
+    planned = plan_slots(sources) if slots is None else slots
+    for data in read_slots(planned, frames=frames, workers=workers):
         session.slot(data)
     approaches = [(name, plan_color(index)) for name, index in session.plans.items()]
     log_overview(session.rows, approaches, stream, prefix=prefix)
@@ -191,15 +210,27 @@ def inspect_sources(sources: Sources, stream: rr.RecordingStream, *, frames: boo
                     samples: int = 3, prefix: str = "", blueprint: bool = True,
                     workers: int | None = None, progress: Progress | None = None,
                     opening: str = "scene") -> InspectReport:
-    """:func:`log_sources`, then (with ``blueprint``) the default layout
-    (:func:`~hapdata.inspect.blueprint.default_blueprint`, open on ``opening``) for what was
-    logged, made active."""
-    report = log_sources(sources, stream, frames=frames, samples=samples, prefix=prefix,
-                         workers=workers, progress=progress)
-    if blueprint:
-        stream.send_blueprint(default_blueprint(report.contents, prefix=prefix,
-                                                opening=opening),
+    """:func:`log_sources` with (``blueprint``) the default layout
+    (:func:`~hapdata.inspect.blueprint.default_blueprint`, open on ``opening``), made active.
+
+    The layout goes first, made from the files' summaries (:func:`planned_contents`): a
+    viewer shows the first episode in it as soon as that episode has arrived, instead of
+    its own guess at a layout until the whole recording has arrived (where a blueprint
+    sent last leaves it). It is sent again at the end only where what was logged differs
+    (training runs, files that failed)."""
+    slots = plan_slots(sources)
+    planned = planned_contents(slots, frames=frames) if slots else None
+
+    def send(contents: Contents) -> None:
+        stream.send_blueprint(default_blueprint(contents, prefix=prefix, opening=opening),
                               make_active=True, make_default=True)
+
+    if blueprint and planned is not None:
+        send(planned)
+    report = log_sources(sources, stream, frames=frames, samples=samples, prefix=prefix,
+                         workers=workers, progress=progress, slots=slots)
+    if blueprint and report.contents != planned:
+        send(report.contents)
     return report
 
 

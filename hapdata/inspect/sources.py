@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from hapdata.errors import HapdataError
@@ -36,6 +36,8 @@ class EpisodeSource:
 
     path: Path
     episode_id: str
+    frames: int = 0
+    """Its frames, from the file's summary (what the layout is made for before reading)."""
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,8 @@ class ResultSource:
     name: str
     """Sub-tree name: the approach's folder (``fcn-rrtstar``) or the planner's name
     (``rrtstar_prediction_bias70``), unique within its slot (:func:`approach_names`)."""
+    prediction: bool = False
+    """Whether the file holds a prediction grid (from its summary)."""
 
 
 @dataclass(frozen=True)
@@ -100,8 +104,10 @@ class _Found:
             with McapFile(path) as file:
                 record = file.record
                 if file.kind == "episode":
-                    self.episodes.append(EpisodeSource(path, record.get("episode_id", "")))
+                    self.episodes.append(EpisodeSource(path, record.get("episode_id", ""),
+                                                       file.frame_count()))
                     return
+                prediction = file.has_prediction()
                 bias = float(record.get("bias", "0") or 0)
         except HapdataError as exc:
             self.failures.append(Failure(str(path), str(exc)))
@@ -112,7 +118,7 @@ class _Found:
         cost = "costmap" if _cost_map(record) else record.get("cost", "")
         name = plan_name(record.get("planner", ""), cost, bias)
         self.results.append(ResultSource(path, record.get("episode_id", ""),
-                                         record.get("episode_file", ""), name))
+                                         record.get("episode_file", ""), name, prediction))
 
 
 def _cost_map(record: dict[str, str]) -> bool:
@@ -157,8 +163,7 @@ def approach_names(results: Sequence[ResultSource]) -> list[ResultSource]:
     siblings = len({f.parent for f in folders}) == 1
     if len(folders) < 2 or not siblings or len(names) < len(folders):
         return list(results)
-    return [ResultSource(r.path, r.episode_id, r.episode_file,
-                         path_part(r.path.parent.resolve().name)) for r in results]
+    return [replace(r, name=path_part(r.path.parent.resolve().name)) for r in results]
 
 
 def _candidates(result: ResultSource) -> list[Path]:
@@ -185,7 +190,7 @@ def _unique_names(results: list[ResultSource]) -> tuple[ResultSource, ...]:
         n = taken.get(r.name, 0) + 1
         taken[r.name] = n
         name = r.name if n == 1 else f"{r.name}_{n}"
-        out.append(ResultSource(r.path, r.episode_id, r.episode_file, name))
+        out.append(replace(r, name=name))
     return tuple(out)
 
 
@@ -193,7 +198,8 @@ def _open_episode(path: Path) -> EpisodeSource | None:
     try:
         with McapFile(path) as file:
             if file.kind == "episode":
-                return EpisodeSource(path, file.record.get("episode_id", ""))
+                return EpisodeSource(path, file.record.get("episode_id", ""),
+                                     file.frame_count())
     except HapdataError:
         return None
     return None

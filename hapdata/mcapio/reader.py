@@ -203,6 +203,17 @@ class McapFile:
         except READ_ERRORS as exc:
             raise EpisodeFormatError(self.path, f"corrupt MCAP file: {exc}") from exc
 
+    def frame_count(self) -> int:
+        """An episode file's frames (messages on its per-frame robot topic), from the
+        summary: what a viewer lays out before reading the frames."""
+        found = self.channels().get(topics.FRAME_ROBOT)
+        return found.message_count if found is not None else 0
+
+    def has_prediction(self) -> bool:
+        """Whether a result file holds a prediction grid (from the summary)."""
+        found = self.channels().get(topics.RESULT_PREDICTION)
+        return found is not None and found.message_count > 0
+
     def _count_channels(self, reader: SeekingReader) -> dict[str, ChannelInfo]:
         """Channels of a file without a summary: read every message."""
         counts: dict[str, ChannelInfo] = {}

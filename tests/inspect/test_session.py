@@ -129,3 +129,37 @@ def test_plans_compared_in_their_colours(tmp_path: Path) -> None:
     assert f"{mu:.3f}" in mu_row
     png = bytes(rec.one("/info/cost_curves", "EncodedImage:blob")[0])
     assert png.startswith(b"\x89PNG")
+
+
+def test_layout_planned_from_the_summaries_goes_first(tmp_path: Path) -> None:
+    """The layout is made from the files' summaries before anything is read (which results
+    have a prediction, which episodes have frames), is the one what was logged calls for,
+    and is in the stream before the episodes' data: a viewer lays out the first episode as
+    soon as it arrives. Sent once: nothing differed."""
+    import subprocess
+
+    from hapdata.inspect.session import planned_contents
+    from hapdata.inspect.sources import plan_slots
+    from hapdata.mcapio import write_result
+    from tests.inspect.factories import make_result
+    from tests.inspect.recording import rerun_exe
+
+    ep, res = write_pair(tmp_path, "ep-a")
+    other = write_result(make_result("ep-a", episode_file=str(ep), cost="length", bias=0.0,
+                                     prediction=False), tmp_path / "results" / "length.mcap")
+    still = write_episode(make_episode("ep-b", frames=0), tmp_path / "episodes" / "ep-b.mcap")
+    paths = [ep, still, res, other]
+    planned = planned_contents(plan_slots(find_sources(paths)))
+    assert planned.plans == ("rrtstar_prediction_bias70", "rrtstar_length")
+    assert planned.predictions == ("rrtstar_prediction_bias70",)
+    assert (planned.frames, planned.slots) == (True, 2)
+    rec, report = _inspect(tmp_path, paths)
+    assert report.contents == planned
+    assert len(rec.blueprints) == 1
+    printed = subprocess.run([rerun_exe(), "rrd", "print", str(tmp_path / "out.rrd")],
+                             capture_output=True, text=True, timeout=120, check=True).stdout
+    chunks = [line for line in printed.splitlines() if line.startswith("Chunk(")]
+    first_view = next(i for i, line in enumerate(chunks) if " - /view/" in line)
+    first_grid = next(i for i, line in enumerate(chunks) if " - /world/input/grid " in line)
+    assert first_view < first_grid
+    assert not planned_contents(plan_slots(find_sources(paths)), frames=False).frames
