@@ -1,18 +1,18 @@
 """The default layout of a hapdata recording: :func:`default_blueprint`.
 
-What it must answer without a click (issue 14): where are the people and which way do they
-face, where is the goal, where did the demonstrator drive, where did each planner go, how
-far apart are they. Episodes and results, top row: the scene view (input grid, people,
-goal, demonstration and every plan in its colour; each result's tree in a tab of its own),
-one prediction view per result that has a prediction (scaled to its maximum, with its
-colour bar; a result without one gets no prediction view), and a column with the plans
-compared against the demonstration (μ, social metrics) above the episode's info. Bottom
-row: the episodes (each a named lane at its place on the timeline: which one is shown, and
-where each is), the distances (m) and the speed (m/s) over the episode; and in tabs, each result's
-best cost against planning time, the per-episode stats (one plot per quantity, so metres
-and iterations never share an axis) and each result's stats. Training runs: one tab each,
-the loss and MSE charts (readable on any timeline; the interactive plots on ``epoch`` are
-in tabs behind them) and the run's summary above its sample predictions.
+What it must answer without a click (issues 14 and 31): where are the people and which way
+do they face, where is the goal, where is the robot and where did the demonstrator drive,
+where did each approach go, how far apart are they. Episodes and results, top row: the
+scene view (input grid, people, goal, the robot, demonstration and every plan in its
+colour; the pixel view in a tab behind it), a prediction view for up to two results that
+have one (with its colour bar; all of them in a tab of their own when there are more), and
+the episode's info. Bottom row: the episode's distances and speed (a chart; the interactive
+plots in tabs behind it), the plans against the demonstration (a table, a row per approach
+named beside its colour; the planners' details behind it), and every result's best cost
+against its planning time (one chart). Tabs beside: the per-episode charts of the whole
+recording, the trees (one view per approach), the predictions. Training runs: one tab
+each, the loss and MSE charts (readable on any timeline; the interactive plots on ``epoch``
+are in tabs behind them) and the run's summary above its sample predictions.
 
 All metre views look straight down on the scene frame (+x right, +y up); the eye height is
 set for the view's expected shape (:func:`eye_height`), so the 10 m window, its title above
@@ -107,6 +107,8 @@ def _markers(prefix: str) -> list[str]:
 
 TOP_SHARE = 0.6
 """Share of the screen's height of the episodes' top row."""
+BOTTOM_WIDTHS = (0.34, 0.42, 0.24)
+"""Shares of the bottom row's width: the time series, the plan table, the cost chart."""
 
 
 def _prediction_kind(plan: str) -> str:
@@ -126,7 +128,7 @@ def _episode_views(c: Contents, prefix: str, opening: str = "scene") -> rrb.Cont
     predictions = [p for p in c.plans if p in c.predictions]
     beside = predictions[:MAX_SIDE_BY_SIDE]
     columns = 1 + len(beside)
-    text_share = 0.8 if c.plans else 1.0
+    text_share = 0.8
     width = 1.0 / (columns + text_share)
     aspect = _aspect(width, TOP_SHARE)
     scene = _markers(prefix)
@@ -139,17 +141,14 @@ def _episode_views(c: Contents, prefix: str, opening: str = "scene") -> rrb.Cont
     top: list[rrb.Container | rrb.View] = [
         rrb.Tabs(main, pixels, name="Scene", active_tab=1 if opening == "pixels" else 0)]
     top.extend(_prediction_view(prefix, name, aspect) for name in beside)
-    info = rrb.TextDocumentView(origin=ent.join(prefix, ent.EPISODE_INFO), name="Episode")
-    if c.plans:
-        top.append(rrb.Vertical(
-            rrb.Spatial2DView(origin=ent.join(prefix, ent.COMPARISON),
-                              name="Plans vs demonstration"), info,
-            row_shares=[1.3, 1.0]))
-    else:
-        top.append(info)
+    top.append(rrb.TextDocumentView(origin=ent.join(prefix, ent.EPISODE_INFO),
+                                    name="Episode"))
     shares = [1.0] * (len(top) - 1) + [text_share]
 
+    # The bottom row: the pictures that need width (the table: 8 columns of numbers) get
+    # it, each at about its own size in a 1600-pixel window, so their text stays readable.
     bottom: list[rrb.Container | rrb.View] = []
+    widths: list[float] = []
     if c.frames:
         bottom.append(rrb.Tabs(
             rrb.Spatial2DView(origin=ent.join(prefix, ent.SERIES_CHART),
@@ -161,16 +160,20 @@ def _episode_views(c: Contents, prefix: str, opening: str = "scene") -> rrb.Cont
                                name="Speed (m/s), on 'time'",
                                plot_legend=rrb.PlotLegend(visible=False)),
             name="Time series"))
+        widths.append(BOTTOM_WIDTHS[0])
     if c.plans:
         bottom.append(rrb.Tabs(
-            rrb.Spatial2DView(origin=ent.join(prefix, ent.COST_CHART),
-                              name="Best cost vs planning time"),
+            rrb.Spatial2DView(origin=ent.join(prefix, ent.COMPARISON),
+                              name="Plans vs demonstration"),
             rrb.TextDocumentView(origin=ent.join(prefix, ent.PLAN_DETAILS), name="Planners"),
-            name="Stats"))
+            name="Plans"))
+        bottom.append(rrb.Spatial2DView(origin=ent.join(prefix, ent.COST_CHART),
+                                        name="Best cost vs planning time"))
+        widths += list(BOTTOM_WIDTHS[1:])
     if not bottom:
         return rrb.Vertical(rrb.Horizontal(*top, column_shares=shares), name="Episodes")
     return rrb.Vertical(rrb.Horizontal(*top, column_shares=shares),
-                        rrb.Horizontal(*bottom),
+                        rrb.Horizontal(*bottom, column_shares=widths),
                         row_shares=[TOP_SHARE, 1.0 - TOP_SHARE], name="Episodes")
 
 

@@ -4,10 +4,10 @@ For one slot, what a researcher compares at a glance: a table of every result ag
 demonstration (μ, length, the closest person, the share of the path in the personal and
 intimate zones, the social cost, planning time), a row per approach headed by its name and
 a swatch of its colour in the views (a picture: Markdown has no colour); the planners'
-own numbers per approach, as Markdown (:func:`details_markdown`); and a chart of each
-result's best cost against planning time (a step curve per result, each on its own y axis:
-the planners' objectives are not on one scale). All logged at the slot's start, so they
-follow the episode shown.
+own numbers per approach, as Markdown (:func:`details_markdown`); and one chart of every
+result's best cost against planning time, each relative to its own final cost (the
+planners' objectives are not on one scale; relative, they share an axis and fall to 1).
+All logged at the slot's start, so they follow the episode shown.
 """
 
 from __future__ import annotations
@@ -16,17 +16,26 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import rerun as rr
 
 from hapdata.inspect import entities as ent
-from hapdata.inspect.chart import Cell, Series, draw_chart, draw_table, png, side_by_side
+from hapdata.inspect.chart import (
+    Cell,
+    Series,
+    draw_chart,
+    draw_table,
+    legend_strip,
+    png,
+    stacked,
+)
 from hapdata.inspect.palette import COLOR, Rgb
 from hapdata.inspect.placement import Logged, Placement, Sender
 from hapdata.inspect.result import cost_steps, details_rows
 from hapdata.results import PlanResult
 
-CHART_SIZE = (440, 280)
-"""Size of each result's cost chart, pixels (side by side, one per result)."""
+CHART_SIZE = (440, 270)
+"""Size of the cost chart (its legend below), pixels."""
 
 
 @dataclass(frozen=True)
@@ -116,19 +125,31 @@ def details_markdown(compared: Sequence[Compared]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def relative_costs(compared: Compared) -> tuple[np.ndarray, np.ndarray]:
+    """``(times s, best cost / final cost)`` of a result's cost curve: each planner's
+    objective on its own scale (a length, a social cost, a predicted-path cost), so several
+    share one axis, each falling to 1 (empty where there is no positive final cost)."""
+    t, cost = cost_steps(compared.result.stats.cost_curve_time_s,
+                         compared.result.stats.cost_curve_cost)
+    if not len(cost) or not cost[-1] > 0:
+        return np.zeros(0), np.zeros(0)
+    return t, cost / cost[-1]
+
+
 def cost_chart(compared: Sequence[Compared]) -> bytes:
-    """Each result's best cost against planning time, one step-curve panel per result."""
-    charts = []
+    """Every result's best cost against planning time, one chart: step curves of
+    :func:`relative_costs` in the approaches' colours, the legend under the chart."""
+    series = []
     for c in compared:
-        t, cost = cost_steps(c.result.stats.cost_curve_time_s,
-                             c.result.stats.cost_curve_cost)
+        t, relative = relative_costs(c)
         end = c.result.stats.planning_time_s
-        charts.append(draw_chart(
-            [Series(c.name, t, cost, c.color, step=True,
-                    until=end if math.isfinite(end) else None)],
-            title=f"{c.name}: best cost vs planning time", x_label="planning time (s)",
-            y_label=f"cost ({c.result.metadata.cost})", size=CHART_SIZE))
-    return side_by_side(charts)
+        series.append(Series(c.name, t, relative, c.color, step=True,
+                             until=end if math.isfinite(end) else None))
+    chart = draw_chart(series, title="best cost / its final cost", x_label="planning time (s)",
+                       y_label="cost / final cost", size=CHART_SIZE, legend=False)
+    legend = legend_strip([(c.name, c.color) for c in compared], width=CHART_SIZE[0],
+                          size=13)
+    return png(stacked([chart, legend]))
 
 
 def log_comparison(compared: Sequence[Compared], stream: rr.RecordingStream, *,

@@ -22,7 +22,7 @@ import rerun as rr
 from hapdata.episode import Episode
 from hapdata.grid import GridSpec, RasterStyle
 from hapdata.inspect import entities as ent
-from hapdata.inspect.chart import Series, draw_chart, side_by_side, text_strip
+from hapdata.inspect.chart import Series, draw_chart, png, stacked, text_strip
 from hapdata.inspect.compat import segmentation_image
 from hapdata.inspect.context import log_context
 from hapdata.inspect.geometry import (
@@ -289,14 +289,15 @@ def _frames(send: Sender, prefix: str, at: Placement, frames: tuple[Frame, ...],
     return end
 
 
-SERIES_CHART_SIZE = (520, 250)
+SERIES_CHART_SIZE = (480, 200)
 """Size of each panel of the episode's distances-and-speed chart, pixels."""
 
 
 def series_chart(t_s: npt.ArrayLike, to_goal_m: npt.ArrayLike, closest_m: npt.ArrayLike,
                  speed_m_s: npt.ArrayLike) -> bytes:
     """The episode's distances (to the goal, to the closest person) and the robot's speed
-    against its own time, two panels side by side with their legends above the curves."""
+    against its own time, two panels one above the other (the view beside the table is
+    taller than wide), their legends in the titles."""
     distances = draw_chart(
         [Series("to the goal", t_s, to_goal_m, COLOR["goal"]),
          Series("to the closest person", t_s, closest_m, COLOR["person"])],
@@ -307,7 +308,7 @@ def series_chart(t_s: npt.ArrayLike, to_goal_m: npt.ArrayLike, closest_m: npt.Ar
                        title="robot speed (m/s)", x_label="time in the episode (s)",
                        y_label="speed (m/s)", size=SERIES_CHART_SIZE, legend=False,
                        y_from_zero=True)
-    return side_by_side([distances, speed])
+    return png(stacked([distances, speed]))
 
 
 def _series_styles(send: Sender, prefix: str) -> None:

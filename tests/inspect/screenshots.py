@@ -421,16 +421,29 @@ def check_robot(image: Image, checks: Checks, box: Box, xy_m: npt.ArrayLike) -> 
     checks.check("robot drawn large enough to see", pixels >= 60, pixels)
 
 
-def check_table(image: Image, checks: Checks, box: Box, names: Sequence[str]) -> None:
-    """The plan table right of the scene view: a row per approach headed by a swatch of
-    its colour with its name (text) right of the swatch."""
+def table_columns(image: Image) -> tuple[int, int]:
+    """``[left, right)`` of the plan table's view: the middle of the bottom row
+    (:data:`hapdata.inspect.blueprint.BOTTOM_WIDTHS`)."""
+    from hapdata.inspect.blueprint import BOTTOM_WIDTHS
+
+    width = image.shape[1]
+    return (round(BOTTOM_WIDTHS[0] * width),
+            round((BOTTOM_WIDTHS[0] + BOTTOM_WIDTHS[1]) * width))
+
+
+def table_rows(image: Image, box: Box, names: Sequence[str]) -> list[bool]:
+    """For each approach, whether the plan table (below the scene view, ``box`` its
+    window; in the columns of :func:`table_columns`) has its row: a square swatch of its
+    colour with text (its name) right of it."""
     from hapdata.inspect.chart import TEXT
 
-    region = image[:, box.right:]
-    for k, name in enumerate(names):
+    left, right = table_columns(image)
+    region = image[box.bottom:, left:right]
+    found = []
+    for k in range(len(names)):
         mask = color_mask(region, plan_color(k), 10)
         rows = np.flatnonzero(mask.sum(axis=1) >= 4)
-        found = False
+        ok = False
         for r0, r1 in _runs(np.isin(np.arange(region.shape[0]), rows)):
             cols = np.flatnonzero(mask[r0:r1].any(axis=0))
             if r1 - r0 < 4 or not cols.size:
@@ -439,9 +452,17 @@ def check_table(image: Image, checks: Checks, box: Box, names: Sequence[str]) ->
             right = int(cols.max()) + 1
             text = color_mask(region[r0:r1, right:right + 12 * (r1 - r0)], TEXT, 60)
             if abs((cols.max() - cols.min() + 1) - (r1 - r0)) <= 3 and text.sum() >= 10:
-                found = True
+                ok = True
                 break
-        checks.check(f"table row named {name} with its colour", found)
+        found.append(ok)
+    return found
+
+
+def check_table(image: Image, checks: Checks, box: Box, names: Sequence[str]) -> None:
+    """The plan table under the scene view: a row per approach headed by a swatch of its
+    colour with its name (text) right of the swatch (:func:`table_rows`)."""
+    for name, ok in zip(names, table_rows(image, box, names), strict=True):
+        checks.check(f"table row named {name} with its colour", ok)
 
 
 def check_pixels(image: Image, checks: Checks, episode_file: Path) -> None:

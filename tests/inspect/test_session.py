@@ -163,3 +163,23 @@ def test_layout_planned_from_the_summaries_goes_first(tmp_path: Path) -> None:
     first_grid = next(i for i, line in enumerate(chunks) if " - /world/input/grid " in line)
     assert first_view < first_grid
     assert not planned_contents(plan_slots(find_sources(paths)), frames=False).frames
+
+
+def test_cost_curves_share_one_axis_relative_to_their_final_cost() -> None:
+    """The cost chart puts every result's curve on one axis: best cost over its final
+    cost (the factory's curve inf, 6, 5, 4.5: the infinite start left out, ending at 1);
+    a result without a positive final cost has no curve."""
+    import math
+    from dataclasses import replace
+
+    from hapdata.inspect.comparison import Compared, relative_costs
+    from tests.inspect.factories import make_result
+
+    result = make_result("ep-a")
+    t, rel = relative_costs(Compared("a", result, (0, 0, 0), "black", {}))
+    assert t.tolist() == [0.01, 0.05, 0.2]
+    assert np.allclose(rel, [6.0 / 4.5, 5.0 / 4.5, 1.0])
+    stats = replace(result.stats, cost_curve_cost=np.full(4, math.inf))
+    failed = replace(result, stats=stats)
+    t, rel = relative_costs(Compared("b", failed, (0, 0, 0), "black", {}))
+    assert len(t) == len(rel) == 0
