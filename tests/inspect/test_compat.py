@@ -2,8 +2,9 @@
 
 The lowest supported version (0.24, what LeRobot 0.4.4's ``>=0.24,<0.27`` admits) is tested
 where one is installed apart from this environment's: ``HAPDATA_RERUN_OLD=DIR`` names a
-folder made with ``pip install --no-deps --target DIR rerun-sdk==0.24.1`` (skipped
-without it; ``scripts/lerobot_roundtrip.sh`` runs the whole chain with LeRobot's).
+folder made with ``pip install --no-deps --target DIR rerun-sdk==0.24.1``, as ``.ci/run``
+makes it (skipped without it; ``scripts/lerobot_roundtrip.sh`` runs the whole chain with
+LeRobot's).
 """
 
 from __future__ import annotations
