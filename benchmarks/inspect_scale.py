@@ -21,7 +21,8 @@ as ratios measured in the same run: each size is measured in turn, ``--repeat`` 
 The test set: the real teleoperated bags of ``../shared/data`` ingested (synthetic episodes
 of the same size without them) and, per episode, 8 results named as ``reproduce``'s
 approaches, made from the episode (not planned: the viewer's cost is the data's shape, not
-how it was made): a planned path near the demonstration, a tree of ``--tree-edges`` edges
+how it was made): a planned path of :data:`PATH_POINTS` points near the demonstration, a tree
+of ``--tree-edges`` edges
 (22,000 by default: a 30,000-iteration RRT* plan, ``reproduce``'s default budget, keeps about
 0.74 of its samples, measured on the demo's plans), the stats with a 60-point cost curve,
 and for the approaches that use a network or a learned cost map a 200 x 200 prediction.
@@ -34,13 +35,17 @@ Needs chromium, Xvfb and xdotool (``apt-get install -y chromium xvfb xdotool``).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
 import time
+import urllib.parse
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -66,11 +71,14 @@ APPROACHES: tuple[tuple[str, str, float, bool], ...] = (
 )
 """``reproduce upo-real``'s approaches (and the demo's oracle): name, cost, bias, and whether
 the result carries a prediction (a network's, or a learned cost map)."""
+PATH_POINTS = 25
+"""Points of each made-up planned path."""
 STILL_S = 3.0
 """How long the screen must stay unchanged to count as drawn."""
 POLL_S = 0.5
-TIMEOUT_S = 400.0
-"""Longest wait for a view to draw before the run is reported as timed out."""
+TIMEOUT_S = 900.0
+"""Longest wait for the layout to draw (``--timeout``) before the run is reported as timed
+out."""
 
 
 def _episodes(bags: Path, out: Path, n: int) -> list[Path]:
@@ -103,6 +111,9 @@ def _result(episode: Episode, episode_file: Path, out: Path, k: int, *, name: st
 
     rng = np.random.default_rng(k)
     demo = episode.path.xy_m if episode.path is not None else np.zeros((2, 2))
+    # A planned path has the points an RRT* path has (~25: 23 on a real bag here), not the
+    # demonstration's hundreds (which would make measuring it, not viewing it, the cost).
+    demo = demo[np.unique(np.linspace(0, len(demo) - 1, PATH_POINTS).round().astype(int))]
     t = np.linspace(0.0, 1.0, len(demo))
     wobble = 0.15 * (k + 1) * np.sin(np.pi * t)[:, None] * rng.normal(size=(1, 2))
     path = demo + wobble
@@ -135,7 +146,7 @@ def prepare(bags: Path, work: Path, n: int, edges: int) -> tuple[list[Path], Pat
     from hapdata.mcapio import read_episode
 
     episodes = _episodes(bags, work / "episodes", n)
-    results = work / f"results-{edges}"
+    results = work / f"results-{edges}-{PATH_POINTS}pt"
     for name, *_ in APPROACHES:
         (results / name).mkdir(parents=True, exist_ok=True)
     for i, path in enumerate(episodes):
@@ -168,14 +179,14 @@ def _differs(a: np.ndarray, b: np.ndarray) -> bool:
     return float((a != b).any(axis=2).mean()) > 1e-4
 
 
-def _until_still(display: str, start: float, ready: shots.Ready, previous: np.ndarray | None
-                 ) -> tuple[float, np.ndarray, bool]:
+def _until_still(display: str, start: float, ready: shots.Ready, previous: np.ndarray | None,
+                 timeout_s: float = TIMEOUT_S) -> tuple[float, np.ndarray, bool]:
     """Seconds from ``start`` until the screen is ready and then unchanged for
     :data:`STILL_S` (the time of the first capture of that still picture); the picture;
-    whether it got there before :data:`TIMEOUT_S`."""
+    whether it got there within ``timeout_s``."""
     last = previous if previous is not None else _grab(display)
     since = time.monotonic()
-    while time.monotonic() - start < TIMEOUT_S:
+    while time.monotonic() - start < timeout_s:
         time.sleep(POLL_S)
         shot = _grab(display)
         if _differs(shot, last):
@@ -185,24 +196,108 @@ def _until_still(display: str, start: float, ready: shots.Ready, previous: np.nd
     return time.monotonic() - start, last, False
 
 
+def _picture_table() -> bool:
+    """Whether this hapdata draws the plan table as a picture (swatch and name per row);
+    before, it was Markdown (text only)."""
+    from hapdata.inspect import comparison
+
+    return hasattr(comparison, "comparison_table")
+
+
+def table_drawn(image: np.ndarray, box: shots.Box) -> bool:
+    """The plan table is drawn: every approach's row (its swatch and name), or, where the
+    table is Markdown (right of the scene view, before), a table's worth of text in its
+    column (not the viewer's "(empty)" or its loading dots: a few hundred dark pixels)."""
+    if _picture_table():
+        return all(shots.table_rows(image, box, [a[0] for a in APPROACHES]))
+    h, w = image.shape[:2]
+    column = image[int(0.07 * h):int(0.35 * h), int(0.72 * w):]
+    return int((column.max(axis=2) < 120).sum()) >= TABLE_INK
+
+
+TABLE_INK = 1500
+"""Dark pixels of a Markdown plan table with 8 approaches (its text), at least."""
+
+
+def cost_chart_drawn(image: np.ndarray) -> bool:
+    """The cost chart (bottom right, a picture on the charts' dark background) is drawn:
+    the background covers a tenth of its view at least (the viewer shows "No data
+    available" on its own light background until the picture arrives). Its view is right
+    of the table's (before, right of the middle)."""
+    from hapdata.inspect.chart import BACKGROUND
+
+    h, w = image.shape[:2]
+    left = shots.table_columns(image)[1] if _picture_table() else w // 2
+    view = image[int(0.64 * h):int(0.97 * h), left + 8:]
+    return float(shots.color_mask(view, BACKGROUND, 3).mean()) >= 0.1
+
+
 def drawn(image: np.ndarray) -> bool:
-    """Whether the default layout is drawn whole: the scene view's window and every
-    approach's colour (its plan, its row of the table)."""
+    """Whether the default layout is drawn whole: the scene view's window with every
+    approach's colour in it, a prediction view's colour bar beside it, the plan table
+    (:func:`table_drawn`) and the cost chart (:func:`cost_chart_drawn`)."""
     from hapdata.inspect.palette import plan_color
 
-    return bool(shots.grid_boxes(image)) and all(
-        shots.has_colour(image, plan_color(k), min_pixels=20, tolerance=12)
-        for k in range(len(APPROACHES)))
+    boxes = shots.grid_boxes(image)
+    if not boxes:
+        return False
+    box = boxes[0]
+    plans = all(shots.has_colour(box.crop(image), plan_color(k), min_pixels=20, tolerance=12)
+                for k in range(len(APPROACHES)))
+    beside = [(a, b) for a, b in shots.title_strips(image, box) if a > box.right]
+    bar = bool(beside) and shots.bar_below(image, *beside[0], box.bottom,
+                                           box.bottom + box.height // 6) is not None
+    return plans and bar and table_drawn(image, box) and cost_chart_drawn(image)
 
 
-def measure(paths: list[Path], n: int, display: str, out: Path) -> Timing:
-    """Serve ``paths``, open them, step the cursor; the timings (screenshots in ``out``)."""
+def save(paths: list[Path], out: Path) -> float:
+    """``hapdata inspect PATHS --save OUT`` (once per size); its seconds."""
+    t0 = time.monotonic()
+    subprocess.run([*shots.hapdata_command(), "inspect", *map(str, paths), "--save", str(out),
+                    "-q"], check=True, stdout=subprocess.DEVNULL)
+    return time.monotonic() - t0
+
+
+@contextlib.contextmanager
+def served_file(rrd: Path) -> Iterator[str]:
+    """A saved recording served as ``hapdata inspect --web`` serves one (the ``rerun``
+    executable's web and gRPC servers on the loopback interface, the recording in the
+    server's memory before a viewer connects); yields the viewer's URL."""
+    exe = shutil.which("rerun", path=str(Path(sys.executable).parent)) or "rerun"
+    grpc, web = shots.free_port(), shots.free_port()
+    proc = subprocess.Popen([exe, "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc),
+                             "--web-viewer-port", str(web), "--server-memory-limit", "8GiB",
+                             str(rrd)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            with socket.socket() as probe:
+                if probe.connect_ex(("127.0.0.1", web)) == 0:
+                    break
+            time.sleep(0.5)
+        proxy = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc}/proxy", safe="")
+        yield f"http://127.0.0.1:{web}/?url={proxy}"
+    finally:
+        shots.stop(proc)
+
+
+def measure(paths: list[Path], n: int, display: str, out: Path,
+            timeout_s: float = TIMEOUT_S, *, rrd: Path | None = None) -> Timing:
+    """Serve ``paths`` (``hapdata inspect --web``; or, with ``rrd``, that saved recording of
+    them, made when missing), open them, step the cursor; the timings (screenshots in
+    ``out``)."""
     exe = shots.chromium()
     if exe is None:
         raise SystemExit("no chromium")
     t0 = time.monotonic()
-    with shots.served(paths, ["--server-memory", "8GiB"]) as url:
-        log_s = time.monotonic() - t0
+    log_s = float("nan")
+    if rrd is not None and not rrd.is_file():
+        log_s = save(paths, rrd)
+    source = served_file(rrd) if rrd is not None else shots.served(paths,
+                                                                   ["--server-memory", "8GiB"])
+    with source as url:
+        if rrd is None:
+            log_s = time.monotonic() - t0
         with tempfile.TemporaryDirectory(prefix="hapdata-chromium-") as profile:
             args = [exe, f"--user-data-dir={profile}", "--no-first-run", "--test-type",
                     "--no-default-browser-check", "--disable-extensions", "--noerrdialogs",
@@ -218,7 +313,7 @@ def measure(paths: list[Path], n: int, display: str, out: Path) -> Timing:
             proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL,
                                     stderr=subprocess.DEVNULL)
             try:
-                open_s, before, ok = _until_still(display, start, drawn, None)
+                open_s, before, ok = _until_still(display, start, drawn, None, timeout_s)
                 shots.save_png(before, out / f"open-{n}.png")
                 if not ok:
                     return Timing(n, log_s, float("nan"), float("nan"), False)
@@ -233,7 +328,8 @@ def measure(paths: list[Path], n: int, display: str, out: Path) -> Timing:
                 subprocess.run(["xdotool", "key", "Right"], env=env, check=True)
                 pressed = time.monotonic()
                 switch_s, after, ok = _until_still(
-                    display, pressed, lambda im: _differs(im, before), before)
+                    display, pressed, lambda im: _differs(im, before) and drawn(im), before,
+                    timeout_s)
                 shots.save_png(after, out / f"switch-{n}.png")
                 return Timing(n, log_s, open_s, switch_s if ok else float("nan"),
                               _differs(after, before))
@@ -248,8 +344,21 @@ def main() -> None:
     parser.add_argument("--sizes", default="1,5,50")
     parser.add_argument("--repeat", type=int, default=2)
     parser.add_argument("--tree-edges", type=int, default=22_000)
+    parser.add_argument("--timeout", type=float, default=TIMEOUT_S,
+                        help="longest wait for a render, seconds")
     parser.add_argument("--out", type=Path, default=None, help="screenshots (default: WORK/shots)")
+    parser.add_argument("--saved", type=Path, default=None, metavar="DIR",
+                        help="log each size once to DIR/<size>.rrd (kept: `log` is then "
+                             "timed once) and serve that file for every repeat")
+    parser.add_argument("--prepare-only", action="store_true",
+                        help="make the test set in WORK and stop (no browser)")
     args = parser.parse_args()
+    if args.prepare_only:
+        episodes, results = prepare(args.bags, args.work, max(int(s) for s in
+                                                              args.sizes.split(",")),
+                                    args.tree_edges)
+        print(f"{len(episodes)} episodes, results in {results}")
+        return
     missing = shots.missing_tools() or ("" if shutil.which("xdotool") else "xdotool")
     if missing:
         raise SystemExit(f"cannot run: missing {missing}")
@@ -265,7 +374,8 @@ def main() -> None:
             for n in sizes:
                 paths = [*episodes[:n], *(results / a[0] / e.name for a in APPROACHES
                                           for e in episodes[:n])]
-                t = measure(paths, n, display, out)
+                rrd = args.saved / f"{n}.rrd" if args.saved is not None else None
+                t = measure(paths, n, display, out, args.timeout, rrd=rrd)
                 timings[n].append(t)
                 print(f"{n:3d} episodes: log {t.log_s:6.1f} s  open {t.open_s:6.1f} s  "
                       f"switch {t.switch_s:6.1f} s{'' if t.changed else ' (no change)'}",

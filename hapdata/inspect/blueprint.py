@@ -153,11 +153,10 @@ def _episode_views(c: Contents, prefix: str, opening: str = "scene") -> rrb.Cont
         bottom.append(rrb.Tabs(
             rrb.Spatial2DView(origin=ent.join(prefix, ent.SERIES_CHART),
                               name="Distances and speed"),
-            rrb.TimeSeriesView(origin=ent.join(prefix, ent.DISTANCES),
-                               name="Distances (m), on 'time'",
+            # (short names: the three tabs fit the view's tab strip, no overflow arrow)
+            rrb.TimeSeriesView(origin=ent.join(prefix, ent.DISTANCES), name="Distances (m)",
                                plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop)),
-            rrb.TimeSeriesView(origin=ent.join(prefix, ent.SPEED),
-                               name="Speed (m/s), on 'time'",
+            rrb.TimeSeriesView(origin=ent.join(prefix, ent.SPEED), name="Speed (m/s)",
                                plot_legend=rrb.PlotLegend(visible=False)),
             name="Time series"))
         widths.append(BOTTOM_WIDTHS[0])

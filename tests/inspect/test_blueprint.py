@@ -68,8 +68,8 @@ def test_episode_views(tmp_path: Path) -> None:
     # Charts (pictures) in front, the interactive series behind them; no time series of
     # the per-episode values (one static chart for the whole recording).
     assert views["Distances and speed"]["origin"] == "/info/series"
-    assert views["Distances (m), on 'time'"]["origin"] == "/timeseries/distance"
-    assert views["Speed (m/s), on 'time'"]["origin"] == "/timeseries/speed_m_s"
+    assert views["Distances (m)"]["origin"] == "/timeseries/distance"
+    assert views["Speed (m/s)"]["origin"] == "/timeseries/speed_m_s"
     per_episode = views["Per episode: every approach (episode on the x axis)"]
     assert (per_episode["class"], per_episode["origin"]) == ("2D", "/info/per_episode")
     assert views["Episodes"]["origin"] == "/info/episodes"
