@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib.util
 import json
 import os
 import shutil
@@ -71,6 +72,8 @@ APPROACHES: tuple[tuple[str, str, float, bool], ...] = (
 )
 """``reproduce upo-real``'s approaches (and the demo's oracle): name, cost, bias, and whether
 the result carries a prediction (a network's, or a learned cost map)."""
+PER_EPISODE_TAB = (160, 50)
+"""Where the "Per episode" tab's name is in the 1600 x 1000 window (read off a screenshot)."""
 PATH_POINTS = 25
 """Points of each made-up planned path."""
 STILL_S = 3.0
@@ -263,7 +266,10 @@ def served_file(rrd: Path) -> Iterator[str]:
     """A saved recording served as ``hapdata inspect --web`` serves one (the ``rerun``
     executable's web and gRPC servers on the loopback interface, the recording in the
     server's memory before a viewer connects); yields the viewer's URL."""
-    exe = shutil.which("rerun", path=str(Path(sys.executable).parent)) or "rerun"
+    # The binary itself: the `rerun` script runs it as a child and, stopped, leaves it serving.
+    spec = importlib.util.find_spec("rerun_cli")
+    binary = Path(spec.origin).parent / "rerun" if spec is not None and spec.origin else None
+    exe = str(binary) if binary is not None and binary.is_file() else "rerun"
     grpc, web = shots.free_port(), shots.free_port()
     proc = subprocess.Popen([exe, "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc),
                              "--web-viewer-port", str(web), "--server-memory-limit", "8GiB",
@@ -282,10 +288,11 @@ def served_file(rrd: Path) -> Iterator[str]:
 
 
 def measure(paths: list[Path], n: int, display: str, out: Path,
-            timeout_s: float = TIMEOUT_S, *, rrd: Path | None = None) -> Timing:
+            timeout_s: float = TIMEOUT_S, *, rrd: Path | None = None,
+            tab_shot: bool = False) -> Timing:
     """Serve ``paths`` (``hapdata inspect --web``; or, with ``rrd``, that saved recording of
     them, made when missing), open them, step the cursor; the timings (screenshots in
-    ``out``)."""
+    ``out``; with ``tab_shot``, the per-episode tab's too, after the timings)."""
     exe = shots.chromium()
     if exe is None:
         raise SystemExit("no chromium")
@@ -331,8 +338,17 @@ def measure(paths: list[Path], n: int, display: str, out: Path,
                     display, pressed, lambda im: _differs(im, before) and drawn(im), before,
                     timeout_s)
                 shots.save_png(after, out / f"switch-{n}.png")
-                return Timing(n, log_s, open_s, switch_s if ok else float("nan"),
-                              _differs(after, before))
+                timing = Timing(n, log_s, open_s, switch_s if ok else float("nan"),
+                                _differs(after, before))
+                if tab_shot:
+                    # Then the per-episode tab, as a user opens it: a click on its name.
+                    subprocess.run(["xdotool", "mousemove", *map(str, PER_EPISODE_TAB),
+                                    "click", "1"], env=env, check=True)
+                    _, shown, _ = _until_still(display, time.monotonic(),
+                                               lambda im: _differs(im, after), after,
+                                               timeout_s)
+                    shots.save_png(shown, out / f"per-episode-{n}.png")
+                return timing
             finally:
                 shots.stop(proc)
 
@@ -350,6 +366,8 @@ def main() -> None:
     parser.add_argument("--saved", type=Path, default=None, metavar="DIR",
                         help="log each size once to DIR/<size>.rrd (kept: `log` is then "
                              "timed once) and serve that file for every repeat")
+    parser.add_argument("--tab-shots", action="store_true",
+                        help="after each run's timings, screenshot the per-episode tab")
     parser.add_argument("--prepare-only", action="store_true",
                         help="make the test set in WORK and stop (no browser)")
     args = parser.parse_args()
@@ -375,7 +393,8 @@ def main() -> None:
                 paths = [*episodes[:n], *(results / a[0] / e.name for a in APPROACHES
                                           for e in episodes[:n])]
                 rrd = args.saved / f"{n}.rrd" if args.saved is not None else None
-                t = measure(paths, n, display, out, args.timeout, rrd=rrd)
+                t = measure(paths, n, display, out, args.timeout, rrd=rrd,
+                            tab_shot=args.tab_shots)
                 timings[n].append(t)
                 print(f"{n:3d} episodes: log {t.log_s:6.1f} s  open {t.open_s:6.1f} s  "
                       f"switch {t.switch_s:6.1f} s{'' if t.changed else ' (no change)'}",

@@ -57,9 +57,10 @@ SCREEN = (1600, 1000)
 """Size of the virtual display and of the browser window, pixels."""
 DEFAULT_WAIT_S = 40.0
 """How long the viewer gets to load its wasm, receive the recording and draw, at least."""
-SETTLE_S = 90.0
-"""After that, how much longer to wait for the screen to stop changing (two captures
-5 s apart alike): on a busy machine the software renderer takes longer than 40 s."""
+SETTLE_S = 240.0
+"""After that, how much longer to wait for the screen to be ready and stop changing (two
+captures 5 s apart alike): on a busy machine (load 10 on 2 cores) the software renderer
+took over 2 minutes to draw a recording with its results."""
 FREE: Rgb = COLOR["free"]
 TOLERANCE = 40
 """Largest per-channel difference of a pixel that counts as a colour."""
@@ -618,21 +619,9 @@ class Shot:
     """Episode slots in the recording (the per-episode tab's marks)."""
 
 
-def take(shot: Shot, display: str, out_dir: Path, wait_s: float) -> Checks:
-    """Serve ``shot``, screenshot it to ``out_dir/<name>.png`` and check it."""
+def check(shot: Shot, image: Image) -> Checks:
+    """Every check of ``shot`` on ``image``."""
     checks = Checks(shot.name)
-
-    def ready(image: Image) -> bool:
-        if shot.episode is None:
-            return has_colour(image, CURVE_COLORS["train"], min_pixels=40, tolerance=25)
-        if shot.opening == "per-episode":
-            return all(has_colour(image, plan_color(k), min_pixels=20, tolerance=12)
-                       for k in range(len(shot.plans)))
-        return bool(grid_boxes(image))
-
-    with served(shot.paths, ["--open", shot.opening]) as url:
-        image = screenshot(url, display, out_dir / f"{shot.name}.png", wait_s=wait_s,
-                           ready=ready)
     if shot.episode is None:
         check_run(image, checks, shot.samples)
     elif shot.opening == "pixels":
@@ -644,6 +633,23 @@ def take(shot: Shot, display: str, out_dir: Path, wait_s: float) -> Checks:
         if shot.predictions and box is not None:
             check_prediction(image, checks, box, shot.predictions)
     return checks
+
+
+def take(shot: Shot, display: str, out_dir: Path, wait_s: float) -> Checks:
+    """Serve ``shot``, screenshot it to ``out_dir/<name>.png`` once its checks pass (or
+    the wait is over) and the screen is still, and check it.
+
+    Waiting for the checks, not for the first sign of the layout: the layout goes first
+    (before the data), so a screen with the grid alone can be still for seconds while the
+    plans, the table and the charts are on their way."""
+
+    def ready(image: Image) -> bool:
+        return not check(shot, image).failed
+
+    with served(shot.paths, ["--open", shot.opening]) as url:
+        image = screenshot(url, display, out_dir / f"{shot.name}.png", wait_s=wait_s,
+                           ready=ready)
+    return check(shot, image)
 
 
 def plan_slots_of(paths: Sequence[Path]) -> list[object]:

@@ -20,6 +20,9 @@ from tests.inspect import screenshots
 
 
 @pytest.mark.slow
+# A tiny demo (3 min on a quiet machine, 10 on one at load 10) and five browser shots of 1-4
+# min each: measured over pyproject's 900 s for slow tests on the loaded 2-core machine.
+@pytest.mark.timeout(2400)
 def test_default_layout_shows_the_scene(tmp_path_factory: pytest.TempPathFactory) -> None:
     missing = screenshots.missing_tools()
     if missing:
