@@ -230,7 +230,9 @@ def cost_chart_drawn(image: np.ndarray) -> bool:
     from hapdata.inspect.chart import BACKGROUND
 
     h, w = image.shape[:2]
-    left = shots.table_columns(image)[1] if _picture_table() else w // 2
+    from hapdata.inspect.blueprint import BOTTOM_WIDTHS
+
+    left = round((BOTTOM_WIDTHS[0] + BOTTOM_WIDTHS[1]) * w) if _picture_table() else w // 2
     view = image[int(0.64 * h):int(0.97 * h), left + 8:]
     return float(shots.color_mask(view, BACKGROUND, 3).mean()) >= 0.1
 

@@ -49,13 +49,14 @@ from hapdata.results import PlanResult
 TREE_RADIUS_UI = -0.3
 """Half the width of a tree edge: 0.3 UI points (Rerun reads negative radii as screen
 units), so 100k edges stay hairlines at any zoom rather than a grey carpet."""
-PLANNED_PATH_RADIUS_UI = -1.75
-"""Half the width of the first result's planned path: 1.75 UI points (3.5 wide)."""
-LAYER_THINNING_UI = 0.4
+PLANNED_PATH_RADIUS_UI = -2.0
+"""Half the width of the first result's planned path: 2 UI points (4 wide)."""
+LAYER_THINNING_UI = 1.0
 LAYER_HEIGHT_M = 0.005
 """Each later result's path is this much thinner and higher than the one before (down to
-0.6 UI points): two planners that took the same way show as nested lines, both colours
-visible, rather than one hiding the other."""
+0.6 UI points): two planners that took the same way show as nested lines, a rim of the
+lower one's colour a point wide on each side of the upper one (seen in Chromium: with
+0.4-point steps, a plan under an identical one did not show at all)."""
 
 
 def path_radius_ui(layer: int) -> float:

@@ -422,41 +422,40 @@ def check_robot(image: Image, checks: Checks, box: Box, xy_m: npt.ArrayLike) -> 
     checks.check("robot drawn large enough to see", pixels >= 60, pixels)
 
 
-def table_columns(image: Image) -> tuple[int, int]:
-    """``[left, right)`` of the plan table's view: the middle of the bottom row
-    (:data:`hapdata.inspect.blueprint.BOTTOM_WIDTHS`)."""
-    from hapdata.inspect.blueprint import BOTTOM_WIDTHS
+def _swatches(region: Image, color: Rgb) -> list[tuple[int, int]]:
+    """``(left, top)`` of each square block of ``color`` in ``region`` with text (a name)
+    just right of it."""
+    from hapdata.inspect.chart import TEXT
 
-    width = image.shape[1]
-    return (round(BOTTOM_WIDTHS[0] * width),
-            round((BOTTOM_WIDTHS[0] + BOTTOM_WIDTHS[1]) * width))
+    mask = color_mask(region, color, 10)
+    rows = np.flatnonzero(mask.sum(axis=1) >= 4)
+    found = []
+    for r0, r1 in _runs(np.isin(np.arange(region.shape[0]), rows)):
+        if r1 - r0 < 4:
+            continue
+        for c0, c1 in _runs(np.asarray(mask[r0:r1].any(axis=0), bool)):
+            text = color_mask(region[r0:r1, c1:c1 + 12 * (r1 - r0)], TEXT, 60)
+            if abs((c1 - c0) - (r1 - r0)) <= 3 and text.sum() >= 10:
+                found.append((c0, r0))
+    return found
 
 
 def table_rows(image: Image, box: Box, names: Sequence[str]) -> list[bool]:
-    """For each approach, whether the plan table (below the scene view, ``box`` its
-    window; in the columns of :func:`table_columns`) has its row: a square swatch of its
-    colour with text (its name) right of it."""
-    from hapdata.inspect.chart import TEXT
+    """For each approach, whether the plan table (in the row of views below the scene view,
+    ``box`` its window) has its row: a square swatch of its colour with text (its name)
+    right of it, the swatches of all rows one above the other in one column (which tells
+    the table from the cost chart's legend, whose swatches sit side by side)."""
+    region = image[box.bottom:]
+    found = [_swatches(region, plan_color(k)) for k in range(len(names))]
+    lefts = [left for spots in found for left, _ in spots]
+    if not lefts:
+        return [False] * len(names)
 
-    left, right = table_columns(image)
-    region = image[box.bottom:, left:right]
-    found = []
-    for k in range(len(names)):
-        mask = color_mask(region, plan_color(k), 10)
-        rows = np.flatnonzero(mask.sum(axis=1) >= 4)
-        ok = False
-        for r0, r1 in _runs(np.isin(np.arange(region.shape[0]), rows)):
-            cols = np.flatnonzero(mask[r0:r1].any(axis=0))
-            if r1 - r0 < 4 or not cols.size:
-                continue
-            # A square swatch, then the name's text in the same rows just right of it.
-            right = int(cols.max()) + 1
-            text = color_mask(region[r0:r1, right:right + 12 * (r1 - r0)], TEXT, 60)
-            if abs((cols.max() - cols.min() + 1) - (r1 - r0)) <= 3 and text.sum() >= 10:
-                ok = True
-                break
-        found.append(ok)
-    return found
+    def near(spots: list[tuple[int, int]], left: int) -> bool:
+        return any(abs(x - left) <= 3 for x, _ in spots)
+
+    column = max(lefts, key=lambda left: sum(near(spots, left) for spots in found))
+    return [near(spots, column) for spots in found]
 
 
 def check_table(image: Image, checks: Checks, box: Box, names: Sequence[str]) -> None:
