@@ -246,7 +246,7 @@ def _log_samples(send: Sender, prefix: str, run: str, run_dir: Path,
                     prediction_legend(scale, float(np.nanmax(pred.values)), pred.grid))
         if episode.scene is not None:
             log_scene(send, ent.run_entity(prefix, run, f"{base}/scene"), None,
-                      episode.scene, episode.style)
+                      episode.scene, episode.style, grid=episode.grid)  # (the window only)
         if episode.path is not None:
             send.static(ent.run_entity(prefix, run, f"{base}/path"), rr.LineStrips3D(
                 [xyz(episode.path.xy_m, Z_MARKS)], radii=PATH_RADIUS_UI,

@@ -465,6 +465,24 @@ def check_table(image: Image, checks: Checks, box: Box, names: Sequence[str]) ->
         checks.check(f"table row named {name} with its colour", ok)
 
 
+def _linear(channel: int) -> float:
+    c = channel / 255.0
+    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+
+
+def _srgb(linear: float) -> int:
+    c = linear * 12.92 if linear <= 0.0031308 else 1.055 * linear ** (1 / 2.4) - 0.055
+    return round(255 * c)
+
+
+def half_over(top: Rgb, under: Rgb) -> Rgb:
+    """``top`` at half opacity over ``under`` as the viewer blends them: in linear light
+    (measured: the label's white over the free cells shows (181, 181, 182), not the sRGB
+    average (135, 137, 144))."""
+    a, b, c = (_srgb((_linear(t) + _linear(u)) / 2) for t, u in zip(top, under, strict=True))
+    return a, b, c
+
+
 def check_pixels(image: Image, checks: Checks, episode_file: Path) -> None:
     """The pixel tab: the input image whole, and the label over it at half opacity (the
     path's cells a blend of the label's colour and the input's)."""
@@ -483,24 +501,48 @@ def check_pixels(image: Image, checks: Checks, episode_file: Path) -> None:
     ids = class_ids(episode.label_grid, episode.style)
     cells = label_points(ids, episode.grid)
     checks.check("label has path cells", len(cells) > 0, len(cells))
-    path, free = COLOR["path"], FREE
-    blend: Rgb = ((path[0] + free[0]) // 2, (path[1] + free[1]) // 2, (path[2] + free[2]) // 2)
-    share = colour_near(image, box, _along(cells, 30), blend, radius_m=0.1, tolerance=30)
+    blend = half_over(COLOR["path"], FREE)
+    # At each label cell's own pixel, the blend exactly: not a nearby shade (the anti-aliased
+    # edge of the demonstration's white line in the scene view has every grey near it).
+    centres = [box.pixel(float(x), float(y)) for x, y in _along(cells, 60)]
+    hits = [bool(color_mask(image[row:row + 1, col:col + 1], blend, 8).all())
+            for col, row in centres]
+    share = sum(hits) / max(len(hits), 1)
     checks.check("label over the input at half opacity", share >= 0.7, share)
     off_path = color_mask(box.crop(image), blend, 20).mean()
     checks.check("input visible through the label (not covered)", off_path < 0.2,
                  f"{off_path:.3f}")
 
 
+def dots(mask: npt.NDArray[np.bool_], *, largest: int = 120) -> int:
+    """Connected blobs (8-neighbours) of ``mask`` of at most ``largest`` pixels: marks, not
+    lines (a path or a curve is one long blob, a legend swatch one square)."""
+    todo = {(int(r), int(c)) for r, c in zip(*np.nonzero(mask), strict=True)}
+    count = 0
+    while todo:
+        stack = [todo.pop()]
+        size = 0
+        while stack:
+            r, c = stack.pop()
+            size += 1
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    n = (r + dr, c + dc)
+                    if n in todo:
+                        todo.remove(n)
+                        stack.append(n)
+        count += size <= largest
+    return count
+
+
 def check_per_episode(image: Image, checks: Checks, names: Sequence[str],
                       episodes: int) -> None:
-    """The per-episode tab: every approach's marks (one per episode and panel, so at least
-    ``episodes`` of them) in its colour, and its legend."""
+    """The per-episode tab: every approach's marks in its colour, a dot per panel and
+    episode (six panels; with many episodes some dots touch, so at least half of them, up
+    to 50 episodes' worth counted)."""
     for k, name in enumerate(names):
-        pixels = int(color_mask(image, plan_color(k), 12).sum())
-        # A mark is a 7-pixel dot, drawn smaller when the chart is scaled to the view.
-        checks.check(f"per-episode marks of {name}", pixels >= 12 * min(episodes, 6) + 20,
-                     pixels)
+        found = dots(color_mask(image, plan_color(k), 12))
+        checks.check(f"per-episode marks of {name}", found >= 3 * min(episodes, 50), found)
 
 
 def _levels(image: Image, row: int, left: int, right: int) -> npt.NDArray[np.float64]:
