@@ -230,9 +230,11 @@ def cost_chart_drawn(image: np.ndarray) -> bool:
     from hapdata.inspect.chart import BACKGROUND
 
     h, w = image.shape[:2]
-    from hapdata.inspect.blueprint import BOTTOM_WIDTHS
+    left = w // 2
+    if _picture_table():
+        from hapdata.inspect.blueprint import BOTTOM_WIDTHS
 
-    left = round((BOTTOM_WIDTHS[0] + BOTTOM_WIDTHS[1]) * w) if _picture_table() else w // 2
+        left = round((BOTTOM_WIDTHS[0] + BOTTOM_WIDTHS[1]) * w)
     view = image[int(0.64 * h):int(0.97 * h), left + 8:]
     return float(shots.color_mask(view, BACKGROUND, 3).mean()) >= 0.1
 
@@ -289,6 +291,20 @@ def served_file(rrd: Path) -> Iterator[str]:
         shots.stop(proc)
 
 
+def time_cursor(image: np.ndarray) -> tuple[int, int]:
+    """``(x, y)`` of the time cursor's head in the collapsed time panel (a dark triangle
+    over the ruler at the bottom of the window; the ruler's row found as the longest dark
+    row there)."""
+    h = image.shape[0]
+    bottom = image[h - 60:].astype(np.int16).mean(axis=2) < 100
+    ruler = int(np.argmax(bottom[:-2].sum(axis=1)))
+    for row in range(ruler - 14, ruler):
+        cols = np.flatnonzero(bottom[row, :-2])
+        if 0 < len(cols) < 30:
+            return int(cols.mean()), h - 60 + row
+    return image.shape[1] // 2, h - 60 + ruler
+
+
 def measure(paths: list[Path], n: int, display: str, out: Path,
             timeout_s: float = TIMEOUT_S, *, rrd: Path | None = None,
             tab_shot: bool = False) -> Timing:
@@ -326,12 +342,12 @@ def measure(paths: list[Path], n: int, display: str, out: Path,
                 shots.save_png(before, out / f"open-{n}.png")
                 if not ok:
                     return Timing(n, log_s, float("nan"), float("nan"), False)
-                # A click in the scene view's margin (left of its window: no entity there)
-                # gives the viewer the keyboard; then the arrow key steps the time cursor.
-                box = shots.grid_boxes(before)[0]
-                subprocess.run(["xdotool", "mousemove", str(max(box.left // 2, 5)),
-                                str((box.top + box.bottom) // 2), "click", "1"], env=env,
-                               check=True)
+                # The keyboard to the time panel: a click on its ruler just right of the
+                # cursor (the sequence timeline snaps back to the cursor's step; a click in
+                # a view's margin, tried first, left the arrow key to that view: no step).
+                x, y = time_cursor(before)
+                subprocess.run(["xdotool", "mousemove", str(x + 6), str(y), "click", "1"],
+                               env=env, check=True)
                 time.sleep(STILL_S)
                 before = _grab(display)
                 subprocess.run(["xdotool", "key", "Right"], env=env, check=True)
