@@ -19,13 +19,13 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from hapdata.command_report import Failure
 from hapdata.errors import HapdataError
 from hapdata.files import walk_mcap
-from hapdata.inspect.entities import plan_name
+from hapdata.inspect.entities import path_part, plan_name
 from hapdata.inspect.run import is_run_dir
 from hapdata.mcapio import McapFile
 
@@ -36,6 +36,8 @@ class EpisodeSource:
 
     path: Path
     episode_id: str
+    frames: int = 0
+    """Its frames, from the file's summary (what the layout is made for before reading)."""
 
 
 @dataclass(frozen=True)
@@ -47,7 +49,10 @@ class ResultSource:
     episode_file: str
     """The episode file the plan was made on, as recorded (may be relative or gone)."""
     name: str
-    """Sub-tree name (``rrtstar_prediction_bias70``), unique within its slot."""
+    """Sub-tree name: the approach's folder (``fcn-rrtstar``) or the planner's name
+    (``rrtstar_prediction_bias70``), unique within its slot (:func:`approach_names`)."""
+    prediction: bool = False
+    """Whether the file holds a prediction grid (from its summary)."""
 
 
 @dataclass(frozen=True)
@@ -99,8 +104,10 @@ class _Found:
             with McapFile(path) as file:
                 record = file.record
                 if file.kind == "episode":
-                    self.episodes.append(EpisodeSource(path, record.get("episode_id", "")))
+                    self.episodes.append(EpisodeSource(path, record.get("episode_id", ""),
+                                                       file.frame_count()))
                     return
+                prediction = file.has_prediction()
                 bias = float(record.get("bias", "0") or 0)
         except HapdataError as exc:
             self.failures.append(Failure(str(path), str(exc)))
@@ -111,7 +118,7 @@ class _Found:
         cost = "costmap" if _cost_map(record) else record.get("cost", "")
         name = plan_name(record.get("planner", ""), cost, bias)
         self.results.append(ResultSource(path, record.get("episode_id", ""),
-                                         record.get("episode_file", ""), name))
+                                         record.get("episode_file", ""), name, prediction))
 
 
 def _cost_map(record: dict[str, str]) -> bool:
@@ -140,8 +147,23 @@ def find_sources(paths: Sequence[str | os.PathLike[str]]) -> Sources:
                 found.add(item)
         else:
             found.add(path)
-    return Sources(tuple(found.episodes), tuple(found.results), tuple(found.runs),
-                   tuple(found.failures))
+    return Sources(tuple(found.episodes), tuple(approach_names(found.results)),
+                   tuple(found.runs), tuple(found.failures))
+
+
+def approach_names(results: Sequence[ResultSource]) -> list[ResultSource]:
+    """The results named by their approach where the folders say it: results laid out one
+    folder per approach (``hapdata reproduce``'s ``results/<set>/<approach>/``, the demo's)
+    take their folder's name (``fcn-rrtstar``), which is what the report calls them: when
+    they lie in two or more sibling folders and nowhere else. Otherwise (one folder, or
+    folders that are not siblings) each keeps the planner's name
+    (``rrtstar_prediction_bias70``)."""
+    folders = {r.path.parent.resolve() for r in results}
+    names = {path_part(f.name) for f in folders}
+    siblings = len({f.parent for f in folders}) == 1
+    if len(folders) < 2 or not siblings or len(names) < len(folders):
+        return list(results)
+    return [replace(r, name=path_part(r.path.parent.resolve().name)) for r in results]
 
 
 def _candidates(result: ResultSource) -> list[Path]:
@@ -168,7 +190,7 @@ def _unique_names(results: list[ResultSource]) -> tuple[ResultSource, ...]:
         n = taken.get(r.name, 0) + 1
         taken[r.name] = n
         name = r.name if n == 1 else f"{r.name}_{n}"
-        out.append(ResultSource(r.path, r.episode_id, r.episode_file, name))
+        out.append(replace(r, name=name))
     return tuple(out)
 
 
@@ -176,7 +198,8 @@ def _open_episode(path: Path) -> EpisodeSource | None:
     try:
         with McapFile(path) as file:
             if file.kind == "episode":
-                return EpisodeSource(path, file.record.get("episode_id", ""))
+                return EpisodeSource(path, file.record.get("episode_id", ""),
+                                     file.frame_count())
     except HapdataError:
         return None
     return None

@@ -57,9 +57,10 @@ SCREEN = (1600, 1000)
 """Size of the virtual display and of the browser window, pixels."""
 DEFAULT_WAIT_S = 40.0
 """How long the viewer gets to load its wasm, receive the recording and draw, at least."""
-SETTLE_S = 90.0
-"""After that, how much longer to wait for the screen to stop changing (two captures
-5 s apart alike): on a busy machine the software renderer takes longer than 40 s."""
+SETTLE_S = 240.0
+"""After that, how much longer to wait for the screen to be ready and stop changing (two
+captures 5 s apart alike): on a busy machine (load 10 on 2 cores) the software renderer
+took over 2 minutes to draw a recording with its results."""
 FREE: Rgb = COLOR["free"]
 TOLERANCE = 40
 """Largest per-channel difference of a pixel that counts as a colour."""
@@ -101,6 +102,17 @@ def _stop(proc: subprocess.Popen[bytes] | subprocess.Popen[str], sig: int = sign
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
+
+
+stop = _stop
+
+
+def save_png(image: Image, out: Path) -> None:
+    """Write a capture to ``out`` (PNG, its folder made)."""
+    from PIL import Image as PilImage
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    PilImage.fromarray(image).save(out, optimize=True)
 
 
 @contextlib.contextmanager
@@ -389,7 +401,148 @@ def check_scene(image: Image, checks: Checks, episode_file: Path,
         share = colour_near(image, box, _along(result.path.xy_m), plan_color(k),
                             radius_m=0.15)
         checks.check(f"plan {name} along its path", share >= 0.6, share)
+    if episode.scene is not None:
+        check_robot(image, checks, box, episode.scene.robot.xy_m)
+    if plans:
+        check_table(image, checks, box, [name for name, _ in plans])
     return box
+
+
+def check_robot(image: Image, checks: Checks, box: Box, xy_m: npt.ArrayLike) -> None:
+    """The robot at the slot's start: its colour (used by nothing else) all round its
+    footprint, enough of it to see (a ring of the footprint's radius, 3 points wide)."""
+    from hapdata.inspect.episode import ROBOT_RADIUS_M
+
+    centre = np.asarray(xy_m, np.float64).reshape(2)
+    angles = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    ring = centre + ROBOT_RADIUS_M * np.column_stack([np.cos(angles), np.sin(angles)])
+    share = colour_near(image, box, ring, COLOR["robot"], radius_m=0.08)
+    checks.check("robot's footprint round its position", share >= 0.9, share)
+    pixels = int(color_mask(box.crop(image), COLOR["robot"]).sum())
+    checks.check("robot drawn large enough to see", pixels >= 60, pixels)
+
+
+def _swatches(region: Image, color: Rgb) -> list[tuple[int, int]]:
+    """``(left, top)`` of each square block of ``color`` in ``region`` with text (a name)
+    just right of it."""
+    from hapdata.inspect.chart import TEXT
+
+    mask = color_mask(region, color, 10)
+    rows = np.flatnonzero(mask.sum(axis=1) >= 4)
+    found = []
+    for r0, r1 in _runs(np.isin(np.arange(region.shape[0]), rows)):
+        if r1 - r0 < 4:
+            continue
+        for c0, c1 in _runs(np.asarray(mask[r0:r1].any(axis=0), bool)):
+            text = color_mask(region[r0:r1, c1:c1 + 12 * (r1 - r0)], TEXT, 60)
+            if abs((c1 - c0) - (r1 - r0)) <= 3 and text.sum() >= 10:
+                found.append((c0, r0))
+    return found
+
+
+def table_rows(image: Image, box: Box, names: Sequence[str]) -> list[bool]:
+    """For each approach, whether the plan table (in the row of views below the scene view,
+    ``box`` its window) has its row: a square swatch of its colour with text (its name)
+    right of it, the swatches of all rows one above the other in one column (which tells
+    the table from the cost chart's legend, whose swatches sit side by side)."""
+    region = image[box.bottom:]
+    found = [_swatches(region, plan_color(k)) for k in range(len(names))]
+    lefts = [left for spots in found for left, _ in spots]
+    if not lefts:
+        return [False] * len(names)
+
+    def near(spots: list[tuple[int, int]], left: int) -> bool:
+        return any(abs(x - left) <= 3 for x, _ in spots)
+
+    column = max(lefts, key=lambda left: sum(near(spots, left) for spots in found))
+    return [near(spots, column) for spots in found]
+
+
+def check_table(image: Image, checks: Checks, box: Box, names: Sequence[str]) -> None:
+    """The plan table under the scene view: a row per approach headed by a swatch of its
+    colour with its name (text) right of the swatch (:func:`table_rows`)."""
+    for name, ok in zip(names, table_rows(image, box, names), strict=True):
+        checks.check(f"table row named {name} with its colour", ok)
+
+
+def _linear(channel: int) -> float:
+    c = channel / 255.0
+    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+
+
+def _srgb(linear: float) -> int:
+    c = linear * 12.92 if linear <= 0.0031308 else 1.055 * linear ** (1 / 2.4) - 0.055
+    return round(255 * c)
+
+
+def half_over(top: Rgb, under: Rgb) -> Rgb:
+    """``top`` at half opacity over ``under`` as the viewer blends them: in linear light
+    (measured: the label's white over the free cells shows (181, 181, 182), not the sRGB
+    average (135, 137, 144))."""
+    a, b, c = (_srgb((_linear(t) + _linear(u)) / 2) for t, u in zip(top, under, strict=True))
+    return a, b, c
+
+
+def check_pixels(image: Image, checks: Checks, episode_file: Path) -> None:
+    """The pixel tab: the input image whole, and the label over it at half opacity (the
+    path's cells a blend of the label's colour and the input's)."""
+    from hapdata.inspect.episode import label_points
+    from hapdata.inspect.palette import class_ids
+    from hapdata.mcapio import read_episode
+
+    boxes = grid_boxes(image)
+    checks.check("pixel image found", bool(boxes), len(boxes))
+    if not boxes:
+        return
+    box = boxes[0]
+    checks.check("pixel image whole (square)", 0.9 < box.width / box.height < 1.1,
+                 f"{box.width / box.height:.2f}")
+    episode = read_episode(episode_file, frames=False)
+    ids = class_ids(episode.label_grid, episode.style)
+    cells = label_points(ids, episode.grid)
+    checks.check("label has path cells", len(cells) > 0, len(cells))
+    blend = half_over(COLOR["path"], FREE)
+    # At each label cell's own pixel, the blend exactly: not a nearby shade (the anti-aliased
+    # edge of the demonstration's white line in the scene view has every grey near it).
+    centres = [box.pixel(float(x), float(y)) for x, y in _along(cells, 60)]
+    hits = [bool(color_mask(image[row:row + 1, col:col + 1], blend, 8).all())
+            for col, row in centres]
+    share = sum(hits) / max(len(hits), 1)
+    checks.check("label over the input at half opacity", share >= 0.7, share)
+    off_path = color_mask(box.crop(image), blend, 20).mean()
+    checks.check("input visible through the label (not covered)", off_path < 0.2,
+                 f"{off_path:.3f}")
+
+
+def dots(mask: npt.NDArray[np.bool_], *, largest: int = 120) -> int:
+    """Connected blobs (8-neighbours) of ``mask`` of at most ``largest`` pixels: marks, not
+    lines (a path or a curve is one long blob, a legend swatch one square)."""
+    todo = {(int(r), int(c)) for r, c in zip(*np.nonzero(mask), strict=True)}
+    count = 0
+    while todo:
+        stack = [todo.pop()]
+        size = 0
+        while stack:
+            r, c = stack.pop()
+            size += 1
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    n = (r + dr, c + dc)
+                    if n in todo:
+                        todo.remove(n)
+                        stack.append(n)
+        count += size <= largest
+    return count
+
+
+def check_per_episode(image: Image, checks: Checks, names: Sequence[str],
+                      episodes: int) -> None:
+    """The per-episode tab: every approach's marks in its colour, a dot per panel and
+    episode (six panels; with many episodes some dots touch, so at least half of them, up
+    to 50 episodes' worth counted)."""
+    for k, name in enumerate(names):
+        found = dots(color_mask(image, plan_color(k), 12))
+        checks.check(f"per-episode marks of {name}", found >= 3 * min(episodes, 50), found)
 
 
 def _levels(image: Image, row: int, left: int, right: int) -> npt.NDArray[np.float64]:
@@ -500,27 +653,51 @@ class Shot:
     """Prediction views expected in the default layout."""
     samples: int = 0
     """Sample predictions of the run (for a run alone)."""
+    opening: str = "scene"
+    """What the layout opens on (``hapdata inspect --open``): ``scene``, ``pixels``,
+    ``per-episode``, ``run``."""
+    episodes: int = 1
+    """Episode slots in the recording (the per-episode tab's marks)."""
 
 
-def take(shot: Shot, display: str, out_dir: Path, wait_s: float) -> Checks:
-    """Serve ``shot``, screenshot it to ``out_dir/<name>.png`` and check it."""
+def check(shot: Shot, image: Image) -> Checks:
+    """Every check of ``shot`` on ``image``."""
     checks = Checks(shot.name)
-
-    def ready(image: Image) -> bool:
-        if shot.episode is None:
-            return has_colour(image, CURVE_COLORS["train"], min_pixels=40, tolerance=25)
-        return bool(grid_boxes(image))
-
-    with served(shot.paths) as url:
-        image = screenshot(url, display, out_dir / f"{shot.name}.png", wait_s=wait_s,
-                           ready=ready)
     if shot.episode is None:
         check_run(image, checks, shot.samples)
+    elif shot.opening == "pixels":
+        check_pixels(image, checks, shot.episode)
+    elif shot.opening == "per-episode":
+        check_per_episode(image, checks, [n for n, _ in shot.plans], shot.episodes)
     else:
         box = check_scene(image, checks, shot.episode, shot.plans)
         if shot.predictions and box is not None:
             check_prediction(image, checks, box, shot.predictions)
     return checks
+
+
+def take(shot: Shot, display: str, out_dir: Path, wait_s: float) -> Checks:
+    """Serve ``shot``, screenshot it to ``out_dir/<name>.png`` once its checks pass (or
+    the wait is over) and the screen is still, and check it.
+
+    Waiting for the checks, not for the first sign of the layout: the layout goes first
+    (before the data), so a screen with the grid alone can be still for seconds while the
+    plans, the table and the charts are on their way."""
+
+    def ready(image: Image) -> bool:
+        return not check(shot, image).failed
+
+    with served(shot.paths, ["--open", shot.opening]) as url:
+        image = screenshot(url, display, out_dir / f"{shot.name}.png", wait_s=wait_s,
+                           ready=ready)
+    return check(shot, image)
+
+
+def plan_slots_of(paths: Sequence[Path]) -> list[object]:
+    """The slots ``hapdata inspect`` makes of ``paths``."""
+    from hapdata.inspect.sources import find_sources, plan_slots
+
+    return list(plan_slots(find_sources(paths)))
 
 
 def _first_slot(paths: Sequence[Path]) -> tuple[Path, tuple[tuple[str, Path], ...], int]:
@@ -564,15 +741,20 @@ def demo_shots(demo: Path, shared: Path | None = None) -> list[Shot]:
     paths = tuple(Path(p) for p in record["params"]["paths"])
     model = paths[-1]
     episode, plans, predictions = _first_slot(paths[:-1])
-    shots = [Shot("demo", paths, episode, plans, predictions)]
+    slots = len(plan_slots_of(paths[:-1]))
+    shots = [Shot("demo", paths, episode, plans, predictions, episodes=slots),
+             Shot("per-episode", paths, episode, plans, opening="per-episode",
+                  episodes=slots)]
     real = real_episode(shared, model, demo.parent / f"{demo.name}-real") if shared else None
     if real is not None:
         shots.append(Shot("episode-results", real, real[0],
                           (("rrtstar_prediction_bias70", real[1]),), 1))
+        shots.append(Shot("pixels", real, real[0], opening="pixels"))
     else:
         fcn = tuple((n, f) for n, f in plans if "prediction" in n)
         shots.append(Shot("episode-results", (episode, *(f for _, f in fcn)), episode, fcn,
                           len(fcn)))
+        shots.append(Shot("pixels", (episode,), episode, opening="pixels"))
     config = json.loads((model / "config.json").read_text())
     # A run records its dataset relative to the run folder (hapdata.references).
     dataset = Path(resolve_entry(config["config"]["data"]["dataset_dir"], model))
@@ -617,14 +799,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--only", default="", help="comma-separated shot names")
     parser.add_argument("--paths", nargs="+", type=Path, default=None,
                         help="just screenshot `hapdata inspect PATHS --web` (no checks)")
+    parser.add_argument("--open", default="scene", dest="opening",
+                        help="with --paths: what the layout opens on (hapdata inspect --open)")
+    parser.add_argument("--name", default="paths", help="with --paths: the PNG's name")
     args = parser.parse_args(argv)
     missing = missing_tools()
     if missing:
         print(f"cannot take screenshots: missing {missing}", file=sys.stderr)
         return 2
     if args.paths:
-        with virtual_display() as display, served(args.paths) as url:
-            screenshot(url, display, args.out / "paths.png", wait_s=args.wait)
+        with virtual_display() as display, \
+                served(args.paths, ["--open", args.opening, "--server-memory", "8GiB"]) as url:
+            screenshot(url, display, args.out / f"{args.name}.png", wait_s=args.wait)
         return 0
     demo = ensure_demo(args.demo or args.out / "demo")
     shots = demo_shots(demo, args.shared if args.shared.is_dir() else None)

@@ -20,6 +20,9 @@ from tests.inspect import screenshots
 
 
 @pytest.mark.slow
+# A tiny demo (3 min on a quiet machine, 10 on one at load 10) and five browser shots of 1-4
+# min each: measured over pyproject's 900 s for slow tests on the loaded 2-core machine.
+@pytest.mark.timeout(2400)
 def test_default_layout_shows_the_scene(tmp_path_factory: pytest.TempPathFactory) -> None:
     missing = screenshots.missing_tools()
     if missing:
@@ -28,7 +31,8 @@ def test_default_layout_shows_the_scene(tmp_path_factory: pytest.TempPathFactory
     out = Path(os.environ.get("HAPDATA_SCREENSHOTS") or work / "shots")
     demo = screenshots.ensure_demo(work / "demo")
     shots = screenshots.demo_shots(demo, SHARED_DATA if SHARED_DATA.is_dir() else None)
-    assert [s.name for s in shots] == ["demo", "episode-results", "training-run"]
+    assert [s.name for s in shots] == ["demo", "per-episode", "episode-results", "pixels",
+                                      "training-run"]
     results = screenshots.run_shots(shots, out)
     failed = {c.name: {k: c.measured.get(k, "") for k in c.failed} for c in results}
     assert not any(failed.values()), f"{failed}; screenshots in {out}"

@@ -49,7 +49,8 @@ def test_folder_of_episodes_and_results(tmp_path: Path) -> None:
     assert [r["time"] for r in rows] == [0, 4 * FRAME_NS + gap, 6 * FRAME_NS + 2 * gap]
     people = rec.rows("/world/scene/people", "Points3D:positions")
     assert [len(r["Points3D:positions"]) for r in people] == [2, 3]
-    robot = rec.rows("/world/robot", "Transform3D:translation")
+    robot = [r for r in rec.rows("/world/robot", "Transform3D:translation")
+             if r.get("frame") is not None]
     assert [r["frame"] for r in robot] == [0, 1, 2, 3, 4, 5, 6, 7]
     # What ep-b and ep-c lack is cleared at their slot's start; ep-a's plan at ep-b's.
     clears = {(e, r["episode"]) for e in rec.entities
@@ -115,12 +116,70 @@ def test_plans_compared_in_their_colours(tmp_path: Path) -> None:
     for k, name in enumerate(report.contents.plans):
         color = rec.one(f"/world/plans/{name}/path", "LineStrips3D:colors")[0]
         assert color == int.from_bytes(bytes([*plan_color(k), 255]), "big")
-    table = rec.one("/info/plans", "TextDocument:text")[0]
+    # The table: a picture (a row per approach, its colour's swatch beside its name) and
+    # the same numbers as Markdown, a column per approach headed by its name and colour.
+    picture = bytes(rec.one("/info/plans", "EncodedImage:blob")[0])
+    assert picture.startswith(b"\x89PNG")
+    table = rec.one("/info/plan_details", "TextDocument:text")[0]
     header = next(line for line in table.splitlines() if "demonstration" in line)
     assert [c.strip() for c in header.strip("|").split("|")][2:] == [
-        plan_color_name(0), plan_color_name(1)]
+        f"{name} ({plan_color_name(k)})" for k, name in enumerate(report.contents.plans)]
     mu = measure_result(read_result(res), read_episode(ep)).values["mu_m"]
     mu_row = next(line for line in table.splitlines() if line.startswith("| μ"))
     assert f"{mu:.3f}" in mu_row
     png = bytes(rec.one("/info/cost_curves", "EncodedImage:blob")[0])
     assert png.startswith(b"\x89PNG")
+
+
+def test_layout_planned_from_the_summaries_goes_first(tmp_path: Path) -> None:
+    """The layout is made from the files' summaries before anything is read (which results
+    have a prediction, which episodes have frames), is the one what was logged calls for,
+    and is in the stream before the episodes' data: a viewer lays out the first episode as
+    soon as it arrives. Sent once: nothing differed."""
+    import subprocess
+
+    from hapdata.inspect.session import planned_contents
+    from hapdata.inspect.sources import plan_slots
+    from hapdata.mcapio import write_result
+    from tests.inspect.factories import make_result
+    from tests.inspect.recording import rerun_exe
+
+    ep, res = write_pair(tmp_path, "ep-a")
+    other = write_result(make_result("ep-a", episode_file=str(ep), cost="length", bias=0.0,
+                                     prediction=False), tmp_path / "results" / "length.mcap")
+    still = write_episode(make_episode("ep-b", frames=0), tmp_path / "episodes" / "ep-b.mcap")
+    paths = [ep, still, res, other]
+    planned = planned_contents(plan_slots(find_sources(paths)))
+    assert planned.plans == ("rrtstar_prediction_bias70", "rrtstar_length")
+    assert planned.predictions == ("rrtstar_prediction_bias70",)
+    assert (planned.frames, planned.slots) == (True, 2)
+    rec, report = _inspect(tmp_path, paths)
+    assert report.contents == planned
+    assert len(rec.blueprints) == 1
+    printed = subprocess.run([rerun_exe(), "rrd", "print", str(tmp_path / "out.rrd")],
+                             capture_output=True, text=True, timeout=120, check=True).stdout
+    chunks = [line for line in printed.splitlines() if line.startswith("Chunk(")]
+    first_view = next(i for i, line in enumerate(chunks) if " - /view/" in line)
+    first_grid = next(i for i, line in enumerate(chunks) if " - /world/input/grid " in line)
+    assert first_view < first_grid
+    assert not planned_contents(plan_slots(find_sources(paths)), frames=False).frames
+
+
+def test_cost_curves_share_one_axis_relative_to_their_final_cost() -> None:
+    """The cost chart puts every result's curve on one axis: best cost over its final
+    cost (the factory's curve inf, 6, 5, 4.5: the infinite start left out, ending at 1);
+    a result without a positive final cost has no curve."""
+    import math
+    from dataclasses import replace
+
+    from hapdata.inspect.comparison import Compared, relative_costs
+    from tests.inspect.factories import make_result
+
+    result = make_result("ep-a")
+    t, rel = relative_costs(Compared("a", result, (0, 0, 0), "black", {}))
+    assert t.tolist() == [0.01, 0.05, 0.2]
+    assert np.allclose(rel, [6.0 / 4.5, 5.0 / 4.5, 1.0])
+    stats = replace(result.stats, cost_curve_cost=np.full(4, math.inf))
+    failed = replace(result, stats=stats)
+    t, rel = relative_costs(Compared("b", failed, (0, 0, 0), "black", {}))
+    assert len(t) == len(rel) == 0
