@@ -106,13 +106,15 @@ def _episodes(bags: Path, out: Path, n: int) -> list[Path]:
     return sorted(out.glob("*.mcap"))[:n]
 
 
-def _result(episode: Episode, episode_file: Path, out: Path, k: int, *, name: str, cost: str,
-            bias: float, prediction: bool, edges: int) -> None:
+def _result(episode: Episode, episode_file: Path, out: Path, k: int, seed: int, *, name: str,
+            cost: str, bias: float, prediction: bool, edges: int) -> None:
+    """Approach ``k``'s result on the episode (its path ``0.15 (k + 1)`` m at most off the
+    demonstration), drawn from ``seed``."""
     from hapdata.mcapio import write_result
     from hapdata.results import PlanResult, PlanStats, PredictionGrid, ResultMetadata, Tree
     from hapdata.scene import Path2D
 
-    rng = np.random.default_rng(k)
+    rng = np.random.default_rng(seed)
     demo = episode.path.xy_m if episode.path is not None else np.zeros((2, 2))
     # A planned path has the points an RRT* path has (~25: 23 on a real bag here), not the
     # demonstration's hundreds (which would make measuring it, not viewing it, the cost).
@@ -138,7 +140,7 @@ def _result(episode: Episode, episode_file: Path, out: Path, k: int, *, name: st
         noise = rng.random(label.shape, dtype=np.float32) * 0.05
         pred = PredictionGrid((0.8 * label + noise).astype(np.float32))
     meta = ResultMetadata(episode_id=episode.episode_id, episode_file=str(episode_file),
-                          planner="rrtstar", cost=cost, bias=bias, seed=k,
+                          planner="rrtstar", cost=cost, bias=bias, seed=seed,
                           stamp_ns=episode.frames[0].stamp_ns if episode.frames else 0)
     write_result(PlanResult(meta, stats, Path2D(path), Tree(segments), pred),
                  out / name / episode_file.name)
@@ -149,7 +151,7 @@ def prepare(bags: Path, work: Path, n: int, edges: int) -> tuple[list[Path], Pat
     from hapdata.mcapio import read_episode
 
     episodes = _episodes(bags, work / "episodes", n)
-    results = work / f"results-{edges}-{PATH_POINTS}pt"
+    results = work / f"results-{edges}-{PATH_POINTS}pt-v2"
     for name, *_ in APPROACHES:
         (results / name).mkdir(parents=True, exist_ok=True)
     for i, path in enumerate(episodes):
@@ -157,7 +159,9 @@ def prepare(bags: Path, work: Path, n: int, edges: int) -> tuple[list[Path], Pat
             continue
         episode = read_episode(path)
         for k, (name, cost, bias, prediction) in enumerate(APPROACHES):
-            _result(episode, path, results, 1000 * i + k, name=name, cost=cost, bias=bias,
+            # (the wobble grows with the approach's index, never the episode's: with the
+            # seed, episode 49's paths were kilometres off and measuring them took minutes)
+            _result(episode, path, results, k, 1000 * i + k, name=name, cost=cost, bias=bias,
                     prediction=prediction, edges=edges)
     return episodes, results
 

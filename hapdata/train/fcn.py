@@ -39,7 +39,13 @@ from hapdata.model.network import MSFCN8, build_model, set_memory_format
 from hapdata.model.reference import resolve_model
 from hapdata.model.runtime import Runtime, resolve_runtime, set_threads
 from hapdata.progress import Progress, ProgressMode
-from hapdata.train.config import TrainConfig, config_record, load_config
+from hapdata.train.config import (
+    DataConfig,
+    RuntimeConfig,
+    TrainConfig,
+    config_record,
+    load_config,
+)
 from hapdata.train.data import augment
 from hapdata.train.data.dataset import GridDataset, Parts, episode_files, resolve_parts
 from hapdata.train.data.sampling import Step, global_steps, rank_seed, shard_steps
@@ -272,7 +278,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: ProgressMode =
                           epoch_log=epoch_log)
         from hapdata.train.parallel.launch import run_ranks
 
-        _build_store(config, files, progress)  # once, here, before the ranks start
+        _build_store(config.data, files, progress)  # once, here, before the ranks start
         return run_ranks(_rank_main, dataclasses.replace(job, config=config), nproc,
                          on_message=on_epoch)
 
@@ -290,18 +296,16 @@ class _RankJob:
     """Whether the weights start from ``config.init_from``."""
 
 
-def _build_store(config: TrainConfig, files: dict[str, str], progress: ProgressMode) -> None:
+def _build_store(data: DataConfig, files: dict[str, str], progress: ProgressMode) -> None:
     """Build (or check) the run's grid store with every core, so the ranks only open it."""
-    data = config.data
     with open_store(data.dataset_dir, files, cache_dir=data.cache_dir or None,
                     progress=progress, shards=data.shards, workers=default_workers()):
         pass
 
 
-def _rank_runtime(config: TrainConfig, world: World) -> Runtime:
+def _rank_runtime(rt: RuntimeConfig, world: World) -> Runtime:
     """This rank's runtime: its GPU (local rank), and its share of the machine's CPU threads
     (``--threads``, else the cores split evenly between the ranks of this machine)."""
-    rt = config.runtime
     runtime = resolve_runtime(rt.device, rt.precision, rt.channels_last,
                               warn=False)  # (train() has said it, once)
     configure_process(runtime.device)
@@ -318,7 +322,7 @@ def _rank_main(world: World, init_method: str, job: _RankJob,
     """One rank of ``hapdata train --nproc N`` (in a process of
     :mod:`hapdata.train.parallel.launch`; the launcher holds the run folder, prepared, and
     built the store)."""
-    runtime = _rank_runtime(job.config, world)
+    runtime = _rank_runtime(job.config.runtime, world)
     with process_group(world, backend_for(runtime.device), init_method):
         return _train(job.config, job.parts, job.files, runtime, world=world,
                       initial=_initial_weights(job.config) if job.init else None,
@@ -330,7 +334,7 @@ def _torchrun_rank(job: _RankJob, world: World,
                    on_epoch: Callable[[EpochRecord], None] | None) -> TrainResult:
     """This process's rank of a run that torchrun started: rank 0 locks and prepares the
     run folder and builds the store while the others wait."""
-    runtime = _rank_runtime(job.config, world)
+    runtime = _rank_runtime(job.config.runtime, world)
     initial = _initial_weights(job.config) if job.init else None
     with process_group(world, backend_for(runtime.device)):
         if not world.main:
@@ -340,7 +344,7 @@ def _torchrun_rank(job: _RankJob, world: World,
                           on_epoch=None)
         with run_folder_lock(job.config.run_dir, run_kind(job.config)):
             config = prepare_run_dir(job.config, job.resume)
-            _build_store(config, job.files, job.progress)
+            _build_store(config.data, job.files, job.progress)
             barrier(world)
             return _train(config, job.parts, job.files, runtime, world=world,
                           initial=initial, resume=job.resume, progress=job.progress,

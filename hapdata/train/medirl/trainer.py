@@ -54,7 +54,14 @@ from hapdata.model.encoding import GridEncoder, encoding_channels
 from hapdata.model.network import MSFCN8, build_model, set_memory_format
 from hapdata.model.runtime import resolve_runtime, set_threads
 from hapdata.progress import Progress, ProgressMode
-from hapdata.train.config import Mass, TrainConfig, config_record, load_config
+from hapdata.train.config import (
+    Mass,
+    MedirlConfig,
+    OptimConfig,
+    TrainConfig,
+    config_record,
+    load_config,
+)
 from hapdata.train.data import augment
 from hapdata.train.data.dataset import (
     GridDataset,
@@ -93,18 +100,19 @@ def validation_seed(seed: int, episode_id: str) -> int:
     return _seed(seed, "validate", episode_id)
 
 
-def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.Optimizer:
-    """Adam at ``optim.lr``, or AdamW with ``config.medirl.weight_decay`` when it is set."""
-    decay, lr = config.medirl.weight_decay, config.optim.lr
+def make_optimizer(model: torch.nn.Module, optim: OptimConfig,
+                   medirl: MedirlConfig) -> torch.optim.Optimizer:
+    """Adam at ``optim.lr``, or AdamW with ``medirl.weight_decay`` when it is set."""
+    decay, lr = medirl.weight_decay, optim.lr
     if decay > 0:
         return torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=decay)
     return torch.optim.Adam(model.parameters(), lr=lr)
 
 
-def epoch_lr(config: TrainConfig, epoch: int) -> float:
+def epoch_lr(optim: OptimConfig, medirl: MedirlConfig, epoch: int) -> float:
     """The learning rate of epoch ``epoch`` (0-based): a half cosine from ``optim.lr`` at the
     first epoch to ``optim.lr · medirl.lr_final`` at the last."""
-    final, lr, epochs = config.medirl.lr_final, config.optim.lr, config.optim.epochs
+    final, lr, epochs = medirl.lr_final, optim.lr, optim.epochs
     if final == 1.0 or epochs < 2:
         return lr
     t = epoch / (epochs - 1)
@@ -238,7 +246,7 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], paths: dict
     if resume_from is not None:
         model.load_state_dict(resume_from.model_state)
     set_memory_format(model, config.runtime.channels_last)
-    optimizer = make_optimizer(model, config)
+    optimizer = make_optimizer(model, config.optim, config.medirl)
     if resume_from is not None and resume_from.optimizer_state is not None:
         optimizer.load_state_dict(resume_from.optimizer_state)
     train_dict = config_record(config)
@@ -250,7 +258,7 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], paths: dict
         val_set = GridDataset(store, parts.val, encoder)
 
         def epoch(e: int) -> Row:
-            lr = epoch_lr(config, e)
+            lr = epoch_lr(config.optim, config.medirl, e)
             for group in optimizer.param_groups:
                 group["lr"] = lr
             row = _epoch(model, train_set, paths, planner, optimizer, config=config,

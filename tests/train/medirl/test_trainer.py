@@ -121,14 +121,14 @@ def test_learning_rate_follows_a_half_cosine_to_its_final_share() -> None:
     config = TrainConfig.build(dataset_dir="d", split="s", run_dir="r", objective="medirl",
                          model=ModelConfig(head="cost"), lr=1e-3, epochs=5,
                          medirl=MedirlConfig(lr_final=0.1))
-    rates = [epoch_lr(config, e) for e in range(5)]
+    rates = [epoch_lr(config.optim, config.medirl, e) for e in range(5)]
     assert rates[0] == pytest.approx(1e-3)
     assert rates[-1] == pytest.approx(1e-4)
     assert rates[2] == pytest.approx(5.5e-4)  # halfway down the cosine
     assert all(a > b for a, b in itertools.pairwise(rates))
     constant = TrainConfig.build(dataset_dir="d", split="s", run_dir="r", objective="medirl",
                            model=ModelConfig(head="cost"), lr=1e-3, epochs=5)
-    assert {epoch_lr(constant, e) for e in range(5)} == {1e-3}
+    assert {epoch_lr(constant.optim, constant.medirl, e) for e in range(5)} == {1e-3}
     with pytest.raises(ConfigError, match="lr_final"):
         MedirlConfig(lr_final=0.0)
 
@@ -137,9 +137,9 @@ def test_weight_decay_switches_to_adamw() -> None:
     model = build_model(ModelConfig(head="cost"))
     base = TrainConfig.build(dataset_dir="d", split="s", run_dir="r", objective="medirl",
                              model=ModelConfig(head="cost"), lr=1e-3)
-    plain = make_optimizer(model, base)
+    plain = make_optimizer(model, base.optim, base.medirl)
     assert type(plain) is torch.optim.Adam
-    decayed = make_optimizer(model, base.with_fields(medirl=MedirlConfig(weight_decay=1e-2)))
+    decayed = make_optimizer(model, base.optim, MedirlConfig(weight_decay=1e-2))
     assert type(decayed) is torch.optim.AdamW
     assert decayed.param_groups[0]["weight_decay"] == 1e-2
     with pytest.raises(ConfigError, match="weight_decay"):
