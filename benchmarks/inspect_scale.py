@@ -261,11 +261,11 @@ def drawn(image: np.ndarray) -> bool:
     return plans and bar and table_drawn(image, box) and cost_chart_drawn(image)
 
 
-def save(paths: list[Path], out: Path) -> float:
+def save(paths: list[Path], out: Path, extra: tuple[str, ...] = ()) -> float:
     """``hapdata inspect PATHS --save OUT`` (once per size); its seconds."""
     t0 = time.monotonic()
     subprocess.run([*shots.hapdata_command(), "inspect", *map(str, paths), "--save", str(out),
-                    "-q"], check=True, stdout=subprocess.DEVNULL)
+                    "-q", *extra], check=True, stdout=subprocess.DEVNULL)
     return time.monotonic() - t0
 
 
@@ -311,7 +311,7 @@ def time_cursor(image: np.ndarray) -> tuple[int, int]:
 
 def measure(paths: list[Path], n: int, display: str, out: Path,
             timeout_s: float = TIMEOUT_S, *, rrd: Path | None = None,
-            tab_shot: bool = False) -> Timing:
+            tab_shot: bool = False, extra: tuple[str, ...] = ()) -> Timing:
     """Serve ``paths`` (``hapdata inspect --web``; or, with ``rrd``, that saved recording of
     them, made when missing), open them, step the cursor; the timings (screenshots in
     ``out``; with ``tab_shot``, the per-episode tab's too, after the timings)."""
@@ -321,9 +321,9 @@ def measure(paths: list[Path], n: int, display: str, out: Path,
     t0 = time.monotonic()
     log_s = float("nan")
     if rrd is not None and not rrd.is_file():
-        log_s = save(paths, rrd)
-    source = served_file(rrd) if rrd is not None else shots.served(paths,
-                                                                   ["--server-memory", "8GiB"])
+        log_s = save(paths, rrd, extra)
+    source = served_file(rrd) if rrd is not None else shots.served(
+        paths, ["--server-memory", "8GiB", *extra])
     with source as url:
         if rrd is None:
             log_s = time.monotonic() - t0
@@ -390,6 +390,8 @@ def main() -> None:
                              "timed once) and serve that file for every repeat")
     parser.add_argument("--tab-shots", action="store_true",
                         help="after each run's timings, screenshot the per-episode tab")
+    parser.add_argument("--no-trees", action="store_true",
+                        help="hapdata inspect --no-trees (the recording without the trees)")
     parser.add_argument("--prepare-only", action="store_true",
                         help="make the test set in WORK and stop (no browser)")
     args = parser.parse_args()
@@ -407,7 +409,8 @@ def main() -> None:
     out = args.out or args.work / "shots"
     load = os.getloadavg()
     print(f"{len(episodes)} episodes x {len(APPROACHES)} approaches ({args.tree_edges} tree "
-          f"edges each); load average {load[0]:.2f} on {os.cpu_count()} CPUs", flush=True)
+          f"edges each{', not logged: --no-trees' if args.no_trees else ''}); "
+          f"load average {load[0]:.2f} on {os.cpu_count()} CPUs", flush=True)
     timings: dict[int, list[Timing]] = {n: [] for n in sizes}
     with shots.virtual_display() as display:
         for _ in range(args.repeat):
@@ -416,7 +419,8 @@ def main() -> None:
                                           for e in episodes[:n])]
                 rrd = args.saved / f"{n}.rrd" if args.saved is not None else None
                 t = measure(paths, n, display, out, args.timeout, rrd=rrd,
-                            tab_shot=args.tab_shots)
+                            tab_shot=args.tab_shots,
+                            extra=("--no-trees",) if args.no_trees else ())
                 timings[n].append(t)
                 print(f"{n:3d} episodes: log {t.log_s:6.1f} s  open {t.open_s:6.1f} s  "
                       f"switch {t.switch_s:6.1f} s{'' if t.changed else ' (no change)'}",

@@ -64,6 +64,9 @@ class Contents:
     slots: int = 0
     """Episode slots in the recording (several: the layout opens on the ``episode``
     timeline)."""
+    trees: bool = True
+    """Whether the results' trees are logged (``hapdata inspect --no-trees``: no Trees
+    tab)."""
     run_charts: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = ()
     """``(run name, its charts' (metric, label))`` where a run's charts are not the FCN's
     loss and MSE (a medirl run: validation μ and visitation MSE, whose samples are cost
@@ -266,7 +269,7 @@ def default_blueprint(contents: Contents, *, prefix: str = "", opening: str = "s
         if contents.plans or contents.slots > 1:
             tabs.append(_overview(contents, prefix))
             names.append("per-episode")
-        if contents.plans:
+        if contents.plans and contents.trees:
             tabs.append(_per_approach(contents.plans, "Trees", _tree_view(prefix)))
             names.append("trees")
         predictions = [p for p in contents.plans if p in contents.predictions]

@@ -163,7 +163,7 @@ def measure(result: PlanResult, episode: Episode | None) -> dict[str, float]:
 def log_result(result: PlanResult, stream: rr.RecordingStream, *, prefix: str = "",
                at: Placement | None = None, name: str | None = None,
                color: Rgb | None = None, layer: int = 0, episode: Episode | None = None,
-               context: bool = True) -> Logged:
+               context: bool = True, tree: bool = True) -> Logged:
     """Log one planning result to ``stream`` in the slot ``at`` (its episode's slot).
 
     ``name`` (default :func:`result_name`, e.g. ``rrtstar_prediction_bias70``) names the
@@ -182,7 +182,8 @@ def log_result(result: PlanResult, stream: rr.RecordingStream, *, prefix: str = 
     if context:
         log_context(stream, prefix=prefix)
     start = at.start()
-    counts = {"tree_segments": len(result.tree), "path_points": 0, "prediction": 0}
+    counts = {"tree_segments": len(result.tree) if tree else 0, "path_points": 0,
+              "prediction": 0}
     if result.prediction is not None:
         pred = result.prediction
         scale = prediction_scale(pred.values)
@@ -191,11 +192,12 @@ def log_result(result: PlanResult, stream: rr.RecordingStream, *, prefix: str = 
         send.row(ent.plan_entity(prefix, name, "legend"), start,
                  prediction_legend(scale, float(np.nanmax(pred.values)), pred.grid))
         counts["prediction"] = 1
-    segments = result.tree.segments_xy_m
-    strips = np.concatenate([segments, np.full((len(segments), 2, 1), Z_MARKS)], axis=2)
-    send.row(ent.plan_entity(prefix, name, "tree"), start, rr.LineStrips3D(
-        strips, radii=TREE_RADIUS_UI, class_ids=CLASS_ID["tree"], colors=[COLOR["tree"]],
-        show_labels=False))
+    if tree:  # (``tree=False``: a test set's trees are most of its recording, unseen)
+        segments = result.tree.segments_xy_m
+        strips = np.concatenate([segments, np.full((len(segments), 2, 1), Z_MARKS)], axis=2)
+        send.row(ent.plan_entity(prefix, name, "tree"), start, rr.LineStrips3D(
+            strips, radii=TREE_RADIUS_UI, class_ids=CLASS_ID["tree"],
+            colors=[COLOR["tree"]], show_labels=False))
     if result.path is not None:
         send.row(ent.plan_entity(prefix, name, "path"), start, rr.LineStrips3D(
             [xyz(result.path.xy_m, Z_PLANS + LAYER_HEIGHT_M * layer)],

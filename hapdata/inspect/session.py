@@ -81,6 +81,7 @@ class _Session:
     stream: rr.RecordingStream
     frames: bool
     prefix: str
+    trees: bool
     progress: Progress | None
     failures: list[Failure] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
@@ -121,7 +122,7 @@ class _Session:
             index = self.plans.setdefault(source.name, len(self.plans))
             logged = log_result(result, self.stream, prefix=self.prefix, at=self.at,
                                 name=source.name, color=plan_color(index), layer=index,
-                                episode=data.episode, context=False)
+                                episode=data.episode, context=False, tree=self.trees)
             entities |= logged.entities
             _add(self.counts, logged.counts)
             if result.prediction is not None:
@@ -144,7 +145,8 @@ class _Session:
         self.at = following
 
 
-def planned_contents(slots: Sequence[Slot], *, frames: bool = True) -> Contents:
+def planned_contents(slots: Sequence[Slot], *, frames: bool = True,
+                     trees: bool = True) -> Contents:
     """What the episode slots will hold, from the files' metadata and summaries alone (no
     messages read): the layout, sent before the data (:func:`inspect_sources`)."""
     plans: dict[str, None] = {}
@@ -157,23 +159,26 @@ def planned_contents(slots: Sequence[Slot], *, frames: bool = True) -> Contents:
     return Contents(episodes=bool(slots),
                     frames=frames and any(s.episode is not None and s.episode.frames > 0
                                           for s in slots),
-                    plans=tuple(plans), predictions=tuple(predictions), slots=len(slots))
+                    plans=tuple(plans), predictions=tuple(predictions), slots=len(slots),
+                    trees=trees)
 
 
 def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = True,
                 samples: int = 3, prefix: str = "", workers: int | None = None,
-                progress: Progress | None = None, slots: Sequence[Slot] | None = None
-                ) -> InspectReport:
+                progress: Progress | None = None, slots: Sequence[Slot] | None = None,
+                trees: bool = True) -> InspectReport:
     """Log what :func:`~hapdata.inspect.sources.find_sources` found into ``stream``.
 
     A file that cannot be read is reported in :attr:`InspectReport.failures` and the others
-    are logged. ``frames=False`` leaves out the episodes' time series; ``samples`` is the
+    are logged. ``frames=False`` leaves out the episodes' time series, ``trees=False`` the
+    results' planner trees (and the Trees tab); ``samples`` is the
     number of sample predictions per training run; ``workers`` the reader processes
     (:func:`~hapdata.inspect.loading.read_slots`; None: read in this process); ``slots``
     the episode slots when already planned (:func:`~hapdata.inspect.sources.plan_slots`).
     """
     log_context(stream, prefix=prefix)
-    session = _Session(stream, frames, prefix, progress, failures=list(sources.failures))
+    session = _Session(stream, frames, prefix, trees, progress,
+                       failures=list(sources.failures))
     planned = plan_slots(sources) if slots is None else slots
     for data in read_slots(planned, frames=frames, workers=workers):
         session.slot(data)
@@ -201,7 +206,7 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
                         frames=session.with_frames, plans=tuple(session.plans),
                         slots=len(session.rows),
                         predictions=tuple(session.predictions), runs=tuple(runs),
-                        run_charts=tuple(charts))
+                        run_charts=tuple(charts), trees=trees)
     return InspectReport(session.episodes, session.results, len(runs),
                          tuple(session.failures), tuple(session.notes), contents,
                          session.counts)
@@ -210,7 +215,7 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
 def inspect_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = True,
                     samples: int = 3, prefix: str = "", blueprint: bool = True,
                     workers: int | None = None, progress: Progress | None = None,
-                    opening: str = "scene") -> InspectReport:
+                    opening: str = "scene", trees: bool = True) -> InspectReport:
     """:func:`log_sources` with (``blueprint``) the default layout
     (:func:`~hapdata.inspect.blueprint.default_blueprint`, open on ``opening``), made active.
 
@@ -220,7 +225,7 @@ def inspect_sources(sources: Sources, stream: rr.RecordingStream, *, frames: boo
     sent last leaves it). It is sent again at the end only where what was logged differs
     (training runs, files that failed)."""
     slots = plan_slots(sources)
-    planned = planned_contents(slots, frames=frames) if slots else None
+    planned = planned_contents(slots, frames=frames, trees=trees) if slots else None
 
     def send(contents: Contents) -> None:
         stream.send_blueprint(default_blueprint(contents, prefix=prefix, opening=opening),
@@ -229,7 +234,7 @@ def inspect_sources(sources: Sources, stream: rr.RecordingStream, *, frames: boo
     if blueprint and planned is not None:
         send(planned)
     report = log_sources(sources, stream, frames=frames, samples=samples, prefix=prefix,
-                         workers=workers, progress=progress, slots=slots)
+                         workers=workers, progress=progress, slots=slots, trees=trees)
     if blueprint and report.contents != planned:
         send(report.contents)
     return report

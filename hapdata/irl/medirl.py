@@ -22,8 +22,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -107,6 +108,18 @@ def plan_visits(task: VisitTask) -> Visits:
                   time.process_time() - cpu0)
 
 
+def run_visits(fn: Callable[[Any], Visits], tasks: Sequence[Any], pool: WorkerPool,
+               failed: str) -> list[Visits]:
+    """Every task's :class:`Visits` in order (one task per sample on ``pool``), or one
+    :class:`HapdataError` naming how many samples ``failed`` and the first reason."""
+    report = run_batch(fn, list(tasks), pool=pool, desc="visitations", progress="never")
+    if not report.ok:
+        first = report.failed[0]
+        raise HapdataError(f"medirl: {report.n_failed} of {len(report)} samples {failed}; "
+                           f"first: {first.describe()}")
+    return list(report.done)
+
+
 class RRTStarVisitations:
     """:class:`hapdata.train.planners.VisitationPlanner` on a :class:`WorkerPool`."""
 
@@ -125,12 +138,7 @@ class RRTStarVisitations:
         tasks = [VisitTask(f, np.ascontiguousarray(c, np.float32), tuple(s), iterations,
                            self.robot_radius_m, measure, bias)
                  for f, c, s in zip(files, costs, seeds, strict=True)]
-        report = run_batch(plan_visits, tasks, pool=self.pool, desc="plan", progress="never")
-        if not report.ok:
-            first = report.failed[0]
-            raise HapdataError(f"medirl: {report.n_failed} of {len(report)} samples could not "
-                               f"be planned on; first: {first.describe()}")
-        done = report.done
+        done = run_visits(plan_visits, tasks, self.pool, "could not be planned on")
         self.cpu_s += sum(v.cpu_s for v in done)
         return (np.stack([v.visitation for v in done]),
                 np.array([v.solved for v in done], np.int64),
@@ -219,13 +227,7 @@ class ExactVisitations:
         tasks = [ExactTask(f, np.ascontiguousarray(c, np.float32), self.beta,
                            self.robot_radius_m, len(s))
                  for f, c, s in zip(files, costs, seeds, strict=True)]
-        report = run_batch(exact_visits, tasks, pool=self.pool, desc="visitations",
-                           progress="never")
-        if not report.ok:
-            first = report.failed[0]
-            raise HapdataError(f"medirl: {report.n_failed} of {len(report)} samples' "
-                               f"visitations failed; first: {first.describe()}")
-        done = report.done
+        done = run_visits(exact_visits, tasks, self.pool, "had no visitations")
         self.cpu_s += sum(v.cpu_s for v in done)
         return (np.stack([v.visitation for v in done]),
                 np.array([v.solved for v in done], np.int64),

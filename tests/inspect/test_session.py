@@ -183,3 +183,24 @@ def test_cost_curves_share_one_axis_relative_to_their_final_cost() -> None:
     failed = replace(result, stats=stats)
     t, rel = relative_costs(Compared("b", failed, (0, 0, 0), "black", {}))
     assert len(t) == len(rel) == 0
+
+
+def test_no_trees_leaves_the_trees_and_their_tab_out(tmp_path: Path) -> None:
+    """``hapdata inspect --no-trees``: a test set's trees are most of its recording and none
+    is in the default tab; without them it is smaller and opens sooner (BENCHMARKS.md)."""
+    from hapdata.cli.main import main
+
+    write_pair(tmp_path, "ep-a")
+    with_trees, without = tmp_path / "with.rrd", tmp_path / "without.rrd"
+    assert main(["inspect", str(tmp_path / "episodes"), str(tmp_path / "results"), "--save",
+                 str(with_trees), "-q"]) == 0
+    assert main(["inspect", str(tmp_path / "episodes"), str(tmp_path / "results"), "--save",
+                 str(without), "--no-trees", "-q"]) == 0
+    verify(without)
+    full, lean = Recording(with_trees), Recording(without)
+    tree = "/world/plans/rrtstar_prediction_bias70/tree"
+    assert tree in full.entities and tree not in lean.entities
+    assert "/world/plans/rrtstar_prediction_bias70/path" in lean.entities
+    assert any(v.startswith("Tree: ") for v in full.views)
+    assert not any(v.startswith("Tree: ") for v in lean.views)
+    assert without.stat().st_size < with_trees.stat().st_size

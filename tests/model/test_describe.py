@@ -68,3 +68,16 @@ def test_a_published_file_says_which_of_the_authors_it_is(tmp_path: Path) -> Non
     assert (info["source"], info["encoding"]) == ("published", "five")
     assert info["network"]["pool_origin"] == -1
     assert "not one of the authors' four files" in info["licence"]
+
+
+@pytest.mark.parametrize("command", [["plan"], ["train"]])
+def test_the_help_lists_the_shipped_models(command: list[str],
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    from hapdata.model.pretrained import pretrained_names
+
+    with pytest.raises(SystemExit) as done:
+        main([*command, "--help"])
+    assert done.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())  # (argparse wraps the help)
+    for name in pretrained_names():
+        assert f"pretrained:{name}" in text, name
