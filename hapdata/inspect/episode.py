@@ -51,8 +51,8 @@ OUTLINE_RADIUS_UI = -1.0
 thin at any zoom, so the raster's filled disc under it stays visible."""
 OBSTACLE_RADIUS_M = 0.025
 """Radius of an obstacle point (half a cell)."""
-PATH_RADIUS_UI = -3.0
-"""Half the width of the demonstrated path: 3 UI points, wider than any plan drawn over it,
+PATH_RADIUS_UI = -4.0
+"""Half the width of the demonstrated path: 4 UI points, wider than any plan drawn over it,
 so a plan that follows it leaves its white edges visible."""
 ROBOT_ARROW_M = 0.4
 GOAL_ARROW_M = 0.4

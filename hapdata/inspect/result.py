@@ -49,14 +49,18 @@ from hapdata.results import PlanResult
 TREE_RADIUS_UI = -0.3
 """Half the width of a tree edge: 0.3 UI points (Rerun reads negative radii as screen
 units), so 100k edges stay hairlines at any zoom rather than a grey carpet."""
-PLANNED_PATH_RADIUS_UI = -2.0
-"""Half the width of the first result's planned path: 2 UI points (4 wide)."""
+PLANNED_PATH_RADIUS_UI = -3.0
+"""Half the width of the first result's planned path: 3 UI points (6 wide)."""
 LAYER_THINNING_UI = 1.0
 LAYER_HEIGHT_M = 0.005
 """Each later result's path is this much thinner and higher than the one before (down to
 0.6 UI points): two planners that took the same way show as nested lines, a rim of the
 lower one's colour a point wide on each side of the upper one (seen in Chromium: with
-0.4-point steps, a plan under an identical one did not show at all)."""
+0.4-point steps, a plan under an identical one did not show at all). The first three
+results nest so (6, 4 and 2 points wide); from the fourth on every path is 1.2 points
+wide, and a fourth path identical to a fifth is hidden under it (measured: with the first
+path 4 points wide, the second of the demo's two identical plans was hidden under the
+third's 1.2)."""
 
 
 def path_radius_ui(layer: int) -> float:
