@@ -390,8 +390,9 @@ def main() -> None:
                              "timed once) and serve that file for every repeat")
     parser.add_argument("--tab-shots", action="store_true",
                         help="after each run's timings, screenshot the per-episode tab")
-    parser.add_argument("--no-trees", action="store_true",
-                        help="hapdata inspect --no-trees (the recording without the trees)")
+    parser.add_argument("--inspect-arg", action="append", default=[], metavar="ARG",
+                        help="an option for hapdata inspect (repeatable), e.g. --no-trees "
+                             "or --no-frames: what a recording without that part costs")
     parser.add_argument("--prepare-only", action="store_true",
                         help="make the test set in WORK and stop (no browser)")
     args = parser.parse_args()
@@ -409,7 +410,7 @@ def main() -> None:
     out = args.out or args.work / "shots"
     load = os.getloadavg()
     print(f"{len(episodes)} episodes x {len(APPROACHES)} approaches ({args.tree_edges} tree "
-          f"edges each{', not logged: --no-trees' if args.no_trees else ''}); "
+          f"edges each; inspect {' '.join(args.inspect_arg) or 'as default'}); "
           f"load average {load[0]:.2f} on {os.cpu_count()} CPUs", flush=True)
     timings: dict[int, list[Timing]] = {n: [] for n in sizes}
     with shots.virtual_display() as display:
@@ -420,7 +421,7 @@ def main() -> None:
                 rrd = args.saved / f"{n}.rrd" if args.saved is not None else None
                 t = measure(paths, n, display, out, args.timeout, rrd=rrd,
                             tab_shot=args.tab_shots,
-                            extra=("--no-trees",) if args.no_trees else ())
+                            extra=tuple(args.inspect_arg))
                 timings[n].append(t)
                 print(f"{n:3d} episodes: log {t.log_s:6.1f} s  open {t.open_s:6.1f} s  "
                       f"switch {t.switch_s:6.1f} s{'' if t.changed else ' (no change)'}",
