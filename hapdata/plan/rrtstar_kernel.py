@@ -167,174 +167,10 @@ def _now() -> float:
     return t  # noqa: RET504 (objmode hands values out only through assigned names)
 
 
-# The steps of an iteration, each its own function, take the arrays they use (not the
-# named tuples they come in): an array taken out of a tuple inside a function called every
-# iteration costs a reference count each time (measured: 25-30 % of the iteration rate when
-# the steps took the tuples, even inlined); arrays passed in cost nothing once inlined.
-
-
-@numba.njit(cache=True, inline="always")
-def _sample(uk: F64, cdf: F64, has_cdf: bool, p_pred: float, goal_bias: float,  # noqa: PLR0917
-            goal_x: float, goal_y: float, half_w: float, half_h: float, res: float,
-            rows: int, cols: int) -> tuple[float, float]:
-    """The point of one iteration: the goal (``u0 < goal_bias``), a cell drawn from the
-    prediction by inverse CDF (``u1``; ``u2, u3`` place the point in it), or a uniform point
-    of the window (``u2, u3``)."""
-    if uk[0] < goal_bias:
-        return goal_x, goal_y
-    if uk[0] < p_pred and has_cdf:
-        cell = np.searchsorted(cdf, uk[1], side="right")
-        cell = min(cell, rows * cols - 1)
-        row = cell // cols
-        col = cell - row * cols
-        return -half_w + (col + uk[2]) * res, half_h - (row + uk[3]) * res
-    return -half_w + uk[2] * 2.0 * half_w, -half_h + uk[3] * 2.0 * half_h
-
-
-@numba.njit(cache=True, inline="always")
-def _steer(sx: float, sy: float, ax: float, ay: float, step: float, blocked: Arr,  # noqa: PLR0917
-           cost: F64, use_cost: bool, half_w: float, half_h: float, res: float
-           ) -> tuple[bool, float, float, float]:
-    """From the node at ``(ax, ay)`` towards the sample by at most ``step``: ``(ok, qx, qy,
-    cost)``, ok when the sample is not the node itself and the edge is free."""
-    ddx = sx - ax
-    ddy = sy - ay
-    d = math.sqrt(ddx * ddx + ddy * ddy)
-    if d == 0.0:
-        return False, 0.0, 0.0, 0.0
-    if d > step:
-        qx = ax + ddx * (step / d)
-        qy = ay + ddy * (step / d)
-    else:
-        qx = sx
-        qy = sy
-    ok, c = segment(ax, ay, qx, qy, blocked, cost, use_cost, half_w, half_h, res)
-    return ok, qx, qy, c
-
-
-@numba.njit(cache=True, inline="always")
-def _choose_parent(qx: float, qy: float, nn: int, c_nn: float, m: int,  # noqa: PLR0917
-                   nx: F64, ny: F64, cc: F64, near_idx: I64, near_state: I8, near_c: F64,
-                   near_lb: F64, lb_per_m: float, blocked: Arr, cost: F64, use_cost: bool,
-                   half_w: float, half_h: float, res: float) -> tuple[int, float]:
-    """The cheapest free parent of the new point among the ``m`` near nodes (the nearest
-    one, ``nn``, is always a candidate): ``(parent, cost from the root)``. On a tie the
-    nearest node wins, then the lowest index: a rule that does not depend on the order of
-    the near set. Fills the near set's edge states, costs and lower bounds for the rewiring."""
-    best_p = nn
-    best_c = cc[nn] + c_nn
-    for a in range(m):
-        j = near_idx[a]
-        if j == nn:
-            near_state[a] = _FREE
-            near_c[a] = c_nn
-            continue
-        ddx = qx - nx[j]
-        ddy = qy - ny[j]
-        near_lb[a] = math.sqrt(ddx * ddx + ddy * ddy) * lb_per_m
-        near_state[a] = _UNKNOWN
-        # An edge costs at least its lower bound: skip the traversal when even that
-        # loses (float addition is monotone, so the bound never loses wrongly).
-        if cc[j] + near_lb[a] > best_c:
-            continue
-        okj, cj = segment(nx[j], ny[j], qx, qy, blocked, cost, use_cost, half_w, half_h, res)
-        near_state[a] = _FREE if okj else _BLOCKED
-        near_c[a] = cj
-        if okj:
-            c = cc[j] + cj
-            if c < best_c or (c == best_c and best_p != nn and j < best_p):
-                best_c = c
-                best_p = j
-    return best_p, best_c
-
-
-@numba.njit(cache=True, inline="always")
-def _link(q: int, p: int, parent: I64, first_child: I64, next_sib: I64,  # noqa: PLR0917
-          prev_sib: I64) -> None:
-    """Node ``q`` first in ``p``'s child list."""
-    parent[q] = p
-    prev_sib[q] = -1
-    next_sib[q] = first_child[p]
-    if first_child[p] >= 0:
-        prev_sib[first_child[p]] = q
-    first_child[p] = q
-
-
-@numba.njit(cache=True, inline="always")
-def _reparent(j: int, q: int, edge: float, parent: I64, cc: F64, inc: F64,  # noqa: PLR0917
-              first_child: I64, next_sib: I64, prev_sib: I64, is_goal: I8, stack: I64,
-              best: int, best_cost: float) -> tuple[int, float]:
-    """Move node ``j`` under ``q`` (edge cost ``edge``) and recompute the costs below it from
-    their parents (no drift from deltas); the best goal node after it (only goal nodes met
-    here can become the best one: all costs only fall)."""
-    pj = parent[j]
-    if prev_sib[j] >= 0:
-        next_sib[prev_sib[j]] = next_sib[j]
-    else:
-        first_child[pj] = next_sib[j]
-    if next_sib[j] >= 0:
-        prev_sib[next_sib[j]] = prev_sib[j]
-    _link(j, q, parent, first_child, next_sib, prev_sib)
-    inc[j] = edge
-    cc[j] = cc[q] + edge
-    stack[0] = j
-    top = 1
-    while top > 0:
-        top -= 1
-        v = stack[top]
-        if v != j:
-            cc[v] = cc[parent[v]] + inc[v]
-        if is_goal[v] and (cc[v] < best_cost or (cc[v] == best_cost and v < best)):
-            best = v
-            best_cost = cc[v]
-        ch = first_child[v]
-        while ch >= 0:
-            stack[top] = ch
-            top += 1
-            ch = next_sib[ch]
-    return best, best_cost
-
-
-@numba.njit(cache=True, inline="always")
-def _rewire(q: int, best_p: int, m: int, nx: F64, ny: F64, cc: F64,  # noqa: PLR0917
-            near_idx: I64, near_state: I8, near_c: F64, near_lb: F64, cand: I64,
-            blocked: Arr, cost: F64, use_cost: bool, half_w: float, half_h: float,
-            res: float) -> int:
-    """The near nodes that rewiring through the new node ``q`` may make cheaper, in index
-    order, into ``cand`` (``node << 31 | slot``); their count. Costs only fall during the
-    rewiring, so a near node whose bound fails now never rewires: keep the others, and visit
-    them in index order (rewiring one can lower another's cost, so the order matters; index
-    order is the reference's). Edges not traversed yet are traversed here, when needed."""
-    qx, qy = nx[q], ny[q]
-    mc = 0
-    for a in range(m):
-        j = near_idx[a]
-        if j == best_p or near_state[a] == _BLOCKED:
-            continue
-        if near_state[a] == _FREE:
-            if cc[q] + near_c[a] >= cc[j]:
-                continue
-        elif cc[q] + near_lb[a] >= cc[j]:
-            continue
-        cand[mc] = (j << 31) | a
-        mc += 1
-    cand[:mc].sort()
-    kept = 0
-    for e in range(mc):
-        j = cand[e] >> 31
-        a = cand[e] & 0x7FFFFFFF
-        if near_state[a] == _UNKNOWN:
-            okj, cj = segment(nx[j], ny[j], qx, qy, blocked, cost, use_cost, half_w, half_h,
-                              res)
-            near_state[a] = _FREE if okj else _BLOCKED
-            near_c[a] = cj
-            if not okj:
-                continue
-        cand[kept] = cand[e]
-        kept += 1
-    return kept
-
-
+# One function, 263 lines, on purpose: split into its steps (sample, steer, choose a parent,
+# link, rewire) as @njit(inline="always") helpers taking arrays, the same iterations ran
+# 5-8 % slower (benchmarks/revisions.py plan, and 60,000-iteration plans alternated with
+# this version in fresh processes, 2026-12-23); with named tuples as their arguments 25-30 %.
 @numba.njit(cache=True)
 def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PLR0917
          record: Record, scratch: Scratch, ist: I64, fst: F64) -> int:
@@ -344,26 +180,26 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
     improvement record likewise. A root is placed at the start on the first call.
     Returns :data:`CHUNK_DONE`, :data:`TIME_UP` or :data:`CONVERGED`.
 
-    Per iteration: sample (``_sample``), steer from the nearest node by at most ``step``
-    (``_steer``), keep the new node if that edge is free, choose the cheapest free parent
-    among the nodes within ``r = min(r_cap, r_rrt sqrt(log n / n))`` (``_choose_parent``),
-    then rewire each near node through the new one when that is strictly cheaper
-    (``_rewire``, ``_reparent``). Edges whose cost bound (``lb_per_m`` x length) already
-    loses are not traversed. Each step is its own function, inlined into this one
-    (``inline="always"``; the plan benchmark measures the rate of the one-body loop it
-    replaced, BENCHMARKS.md).
+    Per iteration: sample (``u0`` picks goal / prediction / uniform; ``u1`` picks the
+    prediction cell by inverse CDF; ``u2, u3`` place the point), steer from the nearest node
+    by at most ``step``, keep the new node if that edge is free, choose the cheapest free
+    parent among the nodes within ``r = min(r_cap, r_rrt sqrt(log n / n))``, then rewire
+    each near node through the new one when that is strictly cheaper. Edges whose cost
+    bound (``lb_per_m`` x length) already loses are not traversed.
     """
     blocked, cost, use_cost, lb_per_m, cdf = (search.blocked, search.cost, search.use_cost,
                                               search.lb_per_m, search.cdf)
     half_w, half_h, res = search.half_w, search.half_h, search.res
+    start_x, start_y = search.start_x, search.start_y
     goal_x, goal_y, goal_r = search.goal_x, search.goal_y, search.goal_r
-    goal_bias, step = search.goal_bias, search.step
-    r_rrt, r_cap, conv_iters, conv_tol = (search.r_rrt, search.r_cap, search.conv_iters,
-                                          search.conv_tol)
+    goal_bias, bias, step = search.goal_bias, search.bias, search.step
+    r_rrt, r_cap, max_time_s = search.r_rrt, search.r_cap, search.max_time_s
+    conv_iters, conv_tol = search.conv_iters, search.conv_tol
     nx, ny, parent, cc, inc = tree.nx, tree.ny, tree.parent, tree.cc, tree.inc
     first_child, next_sib, prev_sib, is_goal = (tree.first_child, tree.next_sib,
                                                 tree.prev_sib, tree.is_goal)
     bhead, bnext, ccount = buckets.bhead, buckets.bnext, buckets.ccount
+    imp_iter, imp_time, imp_cost = record.imp_iter, record.imp_time, record.imp_cost
     near_idx, near_state, near_c, near_lb, cand, stack = (
         scratch.near_idx, scratch.near_state, scratch.near_c, scratch.near_lb, scratch.cand,
         scratch.stack)
@@ -374,7 +210,7 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
     height = 2.0 * half_h
     rows, cols = blocked.shape
     has_cdf = cdf.shape[0] > 0
-    p_pred = goal_bias + (1.0 - goal_bias) * search.bias
+    p_pred = goal_bias + (1.0 - goal_bias) * bias
     gr2 = goal_r * goal_r
 
     bsize = fst[F_BSIZE]
@@ -383,21 +219,21 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
     if fst[F_T0] < 0.0:
         fst[F_T0] = _now()
     t0 = fst[F_T0]
-    deadline = t0 + search.max_time_s if search.max_time_s > 0.0 else math.inf
+    deadline = t0 + max_time_s if max_time_s > 0.0 else math.inf
 
     if ist[I_NODES] == 0:
-        nx[0] = search.start_x
-        ny[0] = search.start_y
+        nx[0] = start_x
+        ny[0] = start_y
         parent[0] = -1
         cc[0] = 0.0
         inc[0] = 0.0
         first_child[0] = -1
         next_sib[0] = -1
         prev_sib[0] = -1
-        bucket_insert(0, nx[0], ny[0], bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
+        bucket_insert(0, start_x, start_y, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
         ist[I_NODES] = 1
-        ddx = nx[0] - goal_x
-        ddy = ny[0] - goal_y
+        ddx = start_x - goal_x
+        ddy = start_y - goal_y
         is_goal[0] = ddx * ddx + ddy * ddy <= gr2
         if is_goal[0]:
             ist[I_GOALS] = 1
@@ -411,15 +247,42 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
             ist[I_ITER] = it
             return TIME_UP
 
-        sx, sy = _sample(u[k], cdf, has_cdf, p_pred, goal_bias, goal_x, goal_y, half_w,
-                         half_h, res, rows, cols)
+        # --- sample
+        u0 = u[k, 0]
+        if u0 < goal_bias:
+            sx = goal_x
+            sy = goal_y
+        elif u0 < p_pred and has_cdf:
+            cell = np.searchsorted(cdf, u[k, 1], side="right")
+            cell = min(cell, rows * cols - 1)
+            row = cell // cols
+            col = cell - row * cols
+            sx = x0 + (col + u[k, 2]) * res
+            sy = half_h - (row + u[k, 3]) * res
+        else:
+            sx = x0 + u[k, 2] * width
+            sy = y0 + u[k, 3] * height
+
+        # --- extend
         n_nodes = ist[I_NODES]
         nn = bucket_nearest(sx, sy, nx, ny, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
-        ok, qx, qy, c_nn = _steer(sx, sy, nx[nn], ny[nn], step, blocked, cost, use_cost,
-                                  half_w, half_h, res)
+        ddx = sx - nx[nn]
+        ddy = sy - ny[nn]
+        d = math.sqrt(ddx * ddx + ddy * ddy)
+        if d == 0.0:
+            continue
+        if d > step:
+            qx = nx[nn] + ddx * (step / d)
+            qy = ny[nn] + ddy * (step / d)
+        else:
+            qx = sx
+            qy = sy
+        ok, c_nn = segment(nx[nn], ny[nn], qx, qy, blocked, cost, use_cost, half_w,
+                           half_h, res)
         if not ok:
             continue
 
+        # --- choose parent among the near nodes (the nearest one is always a candidate)
         card = float(n_nodes + 1)
         radius = min(r_cap, r_rrt * math.sqrt(math.log(card) / card))
         if bsize > 0.5 * radius and n_nodes >= nbx * nby and \
@@ -436,18 +299,47 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
             ist[I_NBX] = nbx
             ist[I_NBY] = nby
         m = bucket_near(qx, qy, radius, nx, ny, bhead, bnext, x0, y0, bsize, nbx, nby, near_idx)
-        best_p, best_c = _choose_parent(qx, qy, nn, c_nn, m, nx, ny, cc, near_idx, near_state,
-                                        near_c, near_lb, lb_per_m, blocked, cost, use_cost,
-                                        half_w, half_h, res)
+        # The winner is the cheapest candidate; on a tie the nearest node, then the lowest
+        # index: a rule that does not depend on the order of the near set.
+        best_p = nn
+        best_c = cc[nn] + c_nn
+        for a in range(m):
+            j = near_idx[a]
+            if j == nn:
+                near_state[a] = _FREE
+                near_c[a] = c_nn
+                continue
+            ddx = qx - nx[j]
+            ddy = qy - ny[j]
+            near_lb[a] = math.sqrt(ddx * ddx + ddy * ddy) * lb_per_m
+            near_state[a] = _UNKNOWN
+            # An edge costs at least its lower bound: skip the traversal when even that
+            # loses (float addition is monotone, so the bound never loses wrongly).
+            if cc[j] + near_lb[a] > best_c:
+                continue
+            okj, cj = segment(nx[j], ny[j], qx, qy, blocked, cost, use_cost, half_w,
+                              half_h, res)
+            near_state[a] = _FREE if okj else _BLOCKED
+            near_c[a] = cj
+            if okj:
+                c = cc[j] + cj
+                if c < best_c or (c == best_c and best_p != nn and j < best_p):
+                    best_c = c
+                    best_p = j
 
         # --- add the node
         q = n_nodes
         nx[q] = qx
         ny[q] = qy
+        parent[q] = best_p
         cc[q] = best_c
         inc[q] = best_c - cc[best_p]
         first_child[q] = -1
-        _link(q, best_p, parent, first_child, next_sib, prev_sib)
+        prev_sib[q] = -1
+        next_sib[q] = first_child[best_p]
+        if first_child[best_p] >= 0:
+            prev_sib[first_child[best_p]] = q
+        first_child[best_p] = q
         bucket_insert(q, qx, qy, bhead, bnext, ccount, x0, y0, bsize, nbx, nby)
         ist[I_NODES] = n_nodes + 1
         best = ist[I_BEST]
@@ -461,24 +353,76 @@ def grow(u: F64, search: Search, tree: TreeArrays, buckets: Buckets,  # noqa: PL
                 best = q
                 best_cost = cc[q]
 
-        mc = _rewire(q, best_p, m, nx, ny, cc, near_idx, near_state, near_c, near_lb, cand,
-                     blocked, cost, use_cost, half_w, half_h, res)
+        # --- rewire. Costs only fall during the loop, so a near node whose bound fails
+        # now never rewires: keep the others, and visit them in index order (rewiring one
+        # can lower another's cost, so the order matters; index order is the reference's).
+        mc = 0
+        for a in range(m):
+            j = near_idx[a]
+            if j == best_p or near_state[a] == _BLOCKED:
+                continue
+            if near_state[a] == _FREE:
+                if cc[q] + near_c[a] >= cc[j]:
+                    continue
+            elif cc[q] + near_lb[a] >= cc[j]:
+                continue
+            cand[mc] = (j << 31) | a
+            mc += 1
+        cand[:mc].sort()
         for e in range(mc):
             j = cand[e] >> 31
             a = cand[e] & 0x7FFFFFFF
-            if cc[q] + near_c[a] < cc[j]:
-                best, best_cost = _reparent(j, q, near_c[a], parent, cc, inc, first_child,
-                                            next_sib, prev_sib, is_goal, stack, best,
-                                            best_cost)
+            if near_state[a] == _UNKNOWN:
+                okj, cj = segment(nx[j], ny[j], qx, qy, blocked, cost, use_cost, half_w,
+                                  half_h, res)
+                near_state[a] = _FREE if okj else _BLOCKED
+                near_c[a] = cj
+                if not okj:
+                    continue
+            new_c = cc[q] + near_c[a]
+            if new_c < cc[j]:
+                # Detach j from its parent's child list, attach it under q.
+                pj = parent[j]
+                if prev_sib[j] >= 0:
+                    next_sib[prev_sib[j]] = next_sib[j]
+                else:
+                    first_child[pj] = next_sib[j]
+                if next_sib[j] >= 0:
+                    prev_sib[next_sib[j]] = prev_sib[j]
+                parent[j] = q
+                inc[j] = near_c[a]
+                cc[j] = new_c
+                prev_sib[j] = -1
+                next_sib[j] = first_child[q]
+                if first_child[q] >= 0:
+                    prev_sib[first_child[q]] = j
+                first_child[q] = j
+                # Recompute the costs below j from their parents (no drift from deltas);
+                # only goal nodes met here can become the best one (all costs only fall).
+                stack[0] = j
+                top = 1
+                while top > 0:
+                    top -= 1
+                    v = stack[top]
+                    if v != j:
+                        cc[v] = cc[parent[v]] + inc[v]
+                    if is_goal[v] and (cc[v] < best_cost or (cc[v] == best_cost and v < best)):
+                        best = v
+                        best_cost = cc[v]
+                    ch = first_child[v]
+                    while ch >= 0:
+                        stack[top] = ch
+                        top += 1
+                        ch = next_sib[ch]
 
         # --- best goal node
         if best_cost < fst[F_BEST]:
             ist[I_BEST] = best
             fst[F_BEST] = best_cost
             e = ist[I_IMPROVED]
-            record.imp_iter[e] = it + 1
-            record.imp_time[e] = _now() - t0
-            record.imp_cost[e] = best_cost
+            imp_iter[e] = it + 1
+            imp_time[e] = _now() - t0
+            imp_cost[e] = best_cost
             ist[I_IMPROVED] = e + 1
             if best_cost < fst[F_PROGRESS_COST] * (1.0 - conv_tol) or \
                     fst[F_PROGRESS_COST] == math.inf:
