@@ -199,7 +199,8 @@ def test_no_trees_leaves_the_trees_and_their_tab_out(tmp_path: Path) -> None:
     verify(without)
     full, lean = Recording(with_trees), Recording(without)
     tree = "/world/plans/rrtstar_prediction_bias70/tree"
-    assert tree in full.entities and tree not in lean.entities
+    assert tree in full.entities
+    assert tree not in lean.entities
     assert "/world/plans/rrtstar_prediction_bias70/path" in lean.entities
     assert any(v.startswith("Tree: ") for v in full.views)
     assert not any(v.startswith("Tree: ") for v in lean.views)
