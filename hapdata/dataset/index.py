@@ -15,6 +15,8 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import pyarrow.fs as pafs
+import pyarrow.parquet as pq
 
 from hapdata.command_report import Failure
 from hapdata.dataset.rows import COLUMNS, episode_row
@@ -110,10 +112,12 @@ def load_index(folder: str | Path) -> pd.DataFrame:
     if not path.is_file():
         raise ConfigError(f"{path}: no index; run 'hapdata index {folder}' first")
     try:
-        # Opened here, given as a file: pyarrow takes a path string for a URI when it has a
-        # colon ("ds:1/index.parquet": "Unrecognized filesystem type"); a user's path is a
-        # local path, whatever it holds.
-        with path.open("rb") as stream:
-            return pd.read_parquet(stream)
+        # The local file system named: pyarrow takes a bare path string for a URI when it
+        # has a colon ("ds:1/index.parquet": "Unrecognized filesystem type"); a user's path
+        # is a local path, whatever it holds. (Not a Python file object: reading parquet
+        # through one, a process aborted at exit, "terminate called without an active
+        # exception", in about 1 run of 5, measured.)
+        table = pq.read_table(str(path), filesystem=pafs.LocalFileSystem())
+        return table.to_pandas()
     except (OSError, ValueError) as exc:
         raise FileError(path, f"cannot read the index: {exc}") from exc

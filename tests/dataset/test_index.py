@@ -78,3 +78,29 @@ def test_index_of_not_a_folder(tmp_path: Path) -> None:
         index_dataset(tmp_path / "nope")
     with pytest.raises(ConfigError, match="run 'hapdata index"):
         load_index(tmp_path)
+
+
+def test_a_process_that_read_the_index_exits_cleanly(tmp_path: Path) -> None:
+    """Read through a Python file object (the first fix for paths with a colon), parquet
+    made some processes abort at exit ("terminate called without an active exception",
+    exit 134: 3 of 30 runs of experiments/parts.py on the authors' 245-episode index, 8 of
+    30 reads of a 2,450-row one, by hand); the index is now read by path, on the local file
+    system. (This synthetic index did not make the old reader abort in 16 runs: the test
+    guards the clean exit, the runs by hand showed the abort.)"""
+    import subprocess
+    import sys
+
+    root = tmp_path / "ds:1"  # (a colon: the path is still a local one)
+    write_dataset(root, [("a", "s1"), ("b", "s1"), ("c", "s2")])
+    table = index_dataset(root).table
+    # A test set's size of rows, distinct ids (the abort came more often with more rows).
+    big = pd.concat([table] * 800, ignore_index=True)
+    rng = np.random.default_rng(0)
+    big["episode_id"] = [f"ep{i:05d}-{rng.integers(1 << 62):x}" for i in range(len(big))]
+    big["path_length_m"] = rng.random(len(big))
+    big.to_parquet(root / "index.parquet", index=False)
+    code = "import sys; from hapdata.dataset import load_index; print(len(load_index(sys.argv[1])))"
+    for _ in range(8):
+        done = subprocess.run([sys.executable, "-c", code, str(root)], capture_output=True,
+                              text=True, timeout=120, check=False)
+        assert (done.returncode, done.stdout.strip()) == (0, "2400"), done.stderr

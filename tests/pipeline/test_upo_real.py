@@ -138,7 +138,7 @@ def test_no_bags_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str])
                  str(tmp_path / "o"), "--no-progress"])
     assert code == 1
     err = capsys.readouterr().err.strip()
-    assert err.startswith("hapdata reproduce: error: ")
+    assert err.startswith("hapdata reproduce upo-real: error: ")
     assert len(err.splitlines()) == 1
 
 

@@ -45,7 +45,7 @@ def test_init_from_takes_the_network_of_that_run(trained_run: Path, tiny_dataset
 
 def test_train_usage_errors(tiny_dataset: Path, tmp_path: Path,
                             capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["train", str(tiny_dataset), "-o", str(tmp_path / "r")]) == 1
+    assert main(["train", str(tiny_dataset), "-o", str(tmp_path / "r")]) == 2  # a usage error
     assert "--split NAME is required" in capsys.readouterr().err
     assert main(["train", str(tiny_dataset), "--split", "nope", "-o", str(tmp_path / "r")]) == 1
     assert "no split 'nope'" in capsys.readouterr().err
