@@ -116,8 +116,9 @@ def load_index(folder: str | Path) -> pd.DataFrame:
         # has a colon ("ds:1/index.parquet": "Unrecognized filesystem type"); a user's path
         # is a local path, whatever it holds. (Not a Python file object: reading parquet
         # through one, a process aborted at exit, "terminate called without an active
-        # exception", in about 1 run of 5, measured.)
+        # exception", in about 1 run of 10, measured.)
         table = pq.read_table(str(path), filesystem=pafs.LocalFileSystem())
-        return table.to_pandas()
     except (OSError, ValueError) as exc:
         raise FileError(path, f"cannot read the index: {exc}") from exc
+    frame: pd.DataFrame = table.to_pandas()
+    return frame
