@@ -112,12 +112,12 @@ def load_index(folder: str | Path) -> pd.DataFrame:
     if not path.is_file():
         raise ConfigError(f"{path}: no index; run 'hapdata index {folder}' first")
     try:
-        # The local file system named: pyarrow takes a bare path string for a URI when it
+        # An absolute path on the local file system: pyarrow takes a path string for a URI when it
         # has a colon ("ds:1/index.parquet": "Unrecognized filesystem type"); a user's path
         # is a local path, whatever it holds. (Not a Python file object: reading parquet
         # through one, a process aborted at exit, "terminate called without an active
         # exception", in about 1 run of 10, measured.)
-        table = pq.read_table(str(path), filesystem=pafs.LocalFileSystem())
+        table = pq.read_table(str(path.resolve()), filesystem=pafs.LocalFileSystem())
     except (OSError, ValueError) as exc:
         raise FileError(path, f"cannot read the index: {exc}") from exc
     frame: pd.DataFrame = table.to_pandas()

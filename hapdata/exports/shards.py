@@ -93,9 +93,9 @@ class ShardWriter:
             self._path = self.folder / self.name(len(self.files))
             try:
                 self._path.parent.mkdir(parents=True, exist_ok=True)
-                # The local file system named: a path with a colon (".ds:1.tmp-...") is
-                # never taken for a URI.
-                self._writer = pq.ParquetWriter(str(self._path), self.schema,
+                # The local file system named and the path absolute: a path with a colon
+                # (".ds:1.tmp-...") is never taken for a URI (a relative one still is).
+                self._writer = pq.ParquetWriter(str(self._path.resolve()), self.schema,
                                                 compression=PARQUET_COMPRESSION,
                                                 filesystem=pafs.LocalFileSystem())
             except OSError as exc:
