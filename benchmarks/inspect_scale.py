@@ -174,6 +174,22 @@ class Timing:
     switch_s: float
     changed: bool
     """Whether the step changed the screen at all."""
+    chunks: int = 0
+    """Chunks in the saved recording (0: served live, not counted)."""
+    mb: float = float("nan")
+    """Size of the saved recording, MB."""
+    drawn_s: float = float("nan")
+    """Seconds until every view of the layout was first drawn (``open_s`` waits, besides,
+    for the screen to stop changing)."""
+
+
+def structure(rrd: Path) -> tuple[int, float]:
+    """``(chunks, MB)`` of a saved recording: what the viewer takes in (its first render
+    grows with the number of chunks; see hapdata.inspect.batching)."""
+    from rerun.chunk import RrdReader
+
+    chunks = sum(1 for _ in RrdReader(rrd).stream().to_chunks())
+    return chunks, rrd.stat().st_size / 1e6
 
 
 def _grab(display: str) -> np.ndarray:
@@ -187,15 +203,20 @@ def _differs(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 def _until_still(display: str, start: float, ready: shots.Ready, previous: np.ndarray | None,
-                 timeout_s: float = TIMEOUT_S) -> tuple[float, np.ndarray, bool]:
+                 timeout_s: float = TIMEOUT_S, *, first_ready: list[float] | None = None
+                 ) -> tuple[float, np.ndarray, bool]:
     """Seconds from ``start`` until the screen is ready and then unchanged for
     :data:`STILL_S` (the time of the first capture of that still picture); the picture;
-    whether it got there within ``timeout_s``."""
+    whether it got there within ``timeout_s``. With ``first_ready``, the seconds until a
+    capture was first ready (every view drawn, though something, e.g. the time panel's
+    ruler as more episodes arrive, may still change) are appended to it."""
     last = previous if previous is not None else _grab(display)
     since = time.monotonic()
     while time.monotonic() - start < timeout_s:
         time.sleep(POLL_S)
         shot = _grab(display)
+        if first_ready is not None and not first_ready and ready(shot):
+            first_ready.append(time.monotonic() - start)
         if _differs(shot, last):
             last, since = shot, time.monotonic()
         elif time.monotonic() - since >= STILL_S and ready(last):
@@ -342,7 +363,9 @@ def measure(paths: list[Path], n: int, display: str, out: Path,
             proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL,
                                     stderr=subprocess.DEVNULL)
             try:
-                open_s, before, ok = _until_still(display, start, drawn, None, timeout_s)
+                first: list[float] = []
+                open_s, before, ok = _until_still(display, start, drawn, None, timeout_s,
+                                                  first_ready=first)
                 shots.save_png(before, out / f"open-{n}.png")
                 if not ok:
                     return Timing(n, log_s, float("nan"), float("nan"), False)
@@ -361,7 +384,9 @@ def measure(paths: list[Path], n: int, display: str, out: Path,
                     timeout_s)
                 shots.save_png(after, out / f"switch-{n}.png")
                 timing = Timing(n, log_s, open_s, switch_s if ok else float("nan"),
-                                _differs(after, before))
+                                _differs(after, before),
+                                *(structure(rrd) if rrd is not None else (0, float("nan"))),
+                                drawn_s=first[0] if first else float("nan"))
                 if tab_shot:
                     # Then the per-episode tab, as a user opens it: a click on its name.
                     subprocess.run(["xdotool", "mousemove", *map(str, PER_EPISODE_TAB),
@@ -423,18 +448,21 @@ def main() -> None:
                             tab_shot=args.tab_shots,
                             extra=tuple(args.inspect_arg))
                 timings[n].append(t)
-                print(f"{n:3d} episodes: log {t.log_s:6.1f} s  open {t.open_s:6.1f} s  "
-                      f"switch {t.switch_s:6.1f} s{'' if t.changed else ' (no change)'}",
+                print(f"{n:3d} episodes: log {t.log_s:6.1f} s  drawn {t.drawn_s:6.1f} s  "
+                      f"open {t.open_s:6.1f} s  "
+                      f"switch {t.switch_s:6.1f} s{'' if t.changed else ' (no change)'}"
+                      + (f"  ({t.chunks} chunks, {t.mb:.0f} MB)" if t.chunks else ""),
                       flush=True)
     base = timings[sizes[0]]
     summary = {}
     for n in sizes:
         med = {k: float(np.nanmedian([getattr(t, k) for t in timings[n]]))
-               for k in ("log_s", "open_s", "switch_s")}
+               for k in ("log_s", "drawn_s", "open_s", "switch_s")}
         ratio = {k: med[k] / float(np.nanmedian([getattr(t, k) for t in base]))
-                 for k in ("open_s", "switch_s")}
+                 for k in ("drawn_s", "open_s", "switch_s")}
         summary[n] = med | {f"{k}_ratio": v for k, v in ratio.items()}
-        print(f"{n:3d} episodes (median of {len(timings[n])}): open {med['open_s']:.1f} s "
+        print(f"{n:3d} episodes (median of {len(timings[n])}): drawn {med['drawn_s']:.1f} s "
+              f"({ratio['drawn_s']:.2f}x), open {med['open_s']:.1f} s "
               f"({ratio['open_s']:.2f}x {sizes[0]}), switch {med['switch_s']:.1f} s "
               f"({ratio['switch_s']:.2f}x), log {med['log_s']:.1f} s")
     after = os.getloadavg()

@@ -56,9 +56,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                              "per-episode, trees, predictions or run")
     parser.add_argument("--no-frames", action="store_true",
                         help="leave out the episodes' time series (first-frame scene only)")
-    parser.add_argument("--no-trees", action="store_true",
-                        help="leave out the planners' trees (and the Trees tab): most of a "
-                             "test set's recording, so it opens sooner (docs/inspect.md)")
+    trees = parser.add_mutually_exclusive_group()
+    trees.add_argument("--trees", action="store_true", dest="with_trees",
+                       help="put the planners' trees in whatever the number of episodes "
+                            "(default: up to 20 episodes, or with --open trees)")
+    trees.add_argument("--no-trees", action="store_true",
+                       help="leave out the planners' trees (and the Trees tab): most of a "
+                            "test set's recording, so it opens sooner (docs/inspect.md)")
     parser.add_argument("--samples", type=int, default=3, metavar="N",
                         help="sample predictions per training run (default 3; 0: none)")
     parser.add_argument("--workers", type=int, default=None, metavar="N",
@@ -171,7 +175,8 @@ def _log(args: argparse.Namespace, sources: Sources, save: Path | None) -> int:
         report = inspect_sources(sources, viewer.stream, frames=not args.no_frames,
                                  samples=args.samples, workers=args.workers,
                                  progress=progress, opening=args.opening,
-                                 trees=not args.no_trees)
+                                 trees=True if args.with_trees else
+                                 False if args.no_trees else None)
         viewer.flush()
     except BaseException:
         viewer.stream.disconnect()

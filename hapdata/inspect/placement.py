@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 import rerun as rr
 
+from hapdata.inspect import batching
 from hapdata.inspect.entities import (
     EPISODE_GAP_NS,
     EPISODE_TIMELINE,
@@ -105,8 +106,13 @@ class Sender:
 
     def columns(self, entity: str, indexes: Sequence[rr.TimeColumn],
                 columns: Iterable[rr.ComponentColumn]) -> None:
-        """Columns (one row per index value) sent in one call."""
-        self.stream.send_columns(entity, indexes, list(columns))
+        """Columns (one row per index value) sent in one call, or held by the stream's
+        :class:`~hapdata.inspect.batching.Batcher` while one is active."""
+        batcher = batching.active(self.stream)
+        if batcher is not None:
+            batcher.send(entity, indexes, list(columns))
+        else:
+            self.stream.send_columns(entity, indexes, list(columns))
         self.entities.add(entity)
 
     def put(self, entity: str, indexes: Sequence[rr.TimeColumn] | None,
@@ -119,5 +125,9 @@ class Sender:
             self.row(entity, indexes, archetype)
 
     def static(self, entity: str, archetype: rr.AsComponents) -> None:
-        """Static data (the annotation context, view coordinates, series styles)."""
+        """Static data (the annotation context, view coordinates, series styles), not sent
+        again while a batcher is active and the entity already has exactly it."""
+        batcher = batching.active(self.stream)
+        if batcher is not None and batcher.repeated_static(entity, archetype):
+            return
         self.stream.log(entity, archetype, static=True)

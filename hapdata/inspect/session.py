@@ -5,8 +5,11 @@ One recording for all the paths: each episode gets a slot (``episode`` index, it
 entities a slot does not log are cleared at its start, so a scrub never shows the previous
 episode's leftovers. Training runs go under ``runs/<name>/`` on the ``epoch`` timeline.
 Episodes are read (optionally by reader processes, a few slots ahead) and logged one at a
-time, and the stream writes as it goes, so memory stays near a few episodes whatever the
-number of files.
+time. The rows of consecutive episodes go out joined, one chunk per entity for many
+episodes (:mod:`hapdata.inspect.batching`: a web viewer's first render grows with the number
+of chunks, far more than with their bytes); the first episode goes at once, so a watching
+viewer shows it while the rest is read, and memory stays under the batches' bound (192 MiB
+held) plus a few episodes whatever the number of files.
 
 Why one recording rather than one per episode: Rerun 0.41 writes one recording per file
 sink, and two recordings do not go into one ``.rrd`` by appending (concatenated ``.rrd``
@@ -16,6 +19,7 @@ measured). Merging per-episode files (``rerun rrd merge``) would hold them all i
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -24,6 +28,7 @@ import rerun as rr
 
 from hapdata.command_report import Failure
 from hapdata.errors import HapdataError
+from hapdata.inspect.batching import batched
 from hapdata.inspect.blueprint import Contents, default_blueprint
 from hapdata.inspect.comparison import Compared, log_comparison
 from hapdata.inspect.context import log_context
@@ -32,10 +37,15 @@ from hapdata.inspect.episode import log_episode
 from hapdata.inspect.loading import SlotData, read_slots
 from hapdata.inspect.overview import EpisodeRow, log_overview
 from hapdata.inspect.palette import plan_color, plan_color_name
-from hapdata.inspect.placement import Placement
+from hapdata.inspect.placement import Placement, Sender
 from hapdata.inspect.result import log_result
 from hapdata.inspect.run import log_run
 from hapdata.inspect.sources import Slot, Sources, find_sources, plan_slots
+
+TREES_MAX_EPISODES = 20
+"""By default the planners' trees go in up to this many episodes: past it they are most of the
+recording's bytes (22,000-edge trees of 8 approaches: 200 of 240 MB at 50 episodes) and the
+web viewer's first render waits on them (``benchmarks/inspect_scale.py``, BENCHMARKS.md)."""
 
 
 @dataclass(frozen=True)
@@ -97,6 +107,8 @@ class _Session:
     previous: frozenset[str] = frozenset()
     rows: list[EpisodeRow] = field(default_factory=list)
     """Each slot's episode and its results' measured values (the per-episode charts)."""
+    sent_first: bool = False
+    """Whether the first slot with data has been sent (not held for a batch)."""
 
     def tell(self, path: os.PathLike[str]) -> None:
         if self.progress is not None:
@@ -139,8 +151,9 @@ class _Session:
         self.rows.append(EpisodeRow(self.at.episode, episode_id,
                                     {c.name: dict(c.metrics) for c in compared}))
         start = self.at.start()
+        clear = Sender(self.stream)
         for entity in sorted(self.previous - entities):
-            self.stream.send_columns(entity, start, rr.Clear.columns(is_recursive=[False]))
+            clear.columns(entity, start, rr.Clear.columns(is_recursive=[False]))
         self.previous = frozenset(entities)
         self.at = following
 
@@ -180,8 +193,15 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
     session = _Session(stream, frames, prefix, trees, progress,
                        failures=list(sources.failures))
     planned = plan_slots(sources) if slots is None else slots
-    for data in read_slots(planned, frames=frames, workers=workers):
-        session.slot(data)
+    with batched(stream) as batcher:
+        for data in read_slots(planned, frames=frames, workers=workers):
+            session.slot(data)
+            batcher.next_slot()
+            if session.episodes + session.results and not session.sent_first:
+                # The first episode at once: a viewer that is watching shows it while the
+                # others are read and sent in larger batches.
+                batcher.flush()
+                session.sent_first = True
     approaches = [(name, plan_color(index)) for name, index in session.plans.items()]
     log_overview(session.rows, approaches, stream, prefix=prefix)
     runs: list[tuple[str, tuple[str, ...]]] = []
@@ -215,9 +235,12 @@ def log_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = 
 def inspect_sources(sources: Sources, stream: rr.RecordingStream, *, frames: bool = True,
                     samples: int = 3, prefix: str = "", blueprint: bool = True,
                     workers: int | None = None, progress: Progress | None = None,
-                    opening: str = "scene", trees: bool = True) -> InspectReport:
+                    opening: str = "scene", trees: bool | None = None) -> InspectReport:
     """:func:`log_sources` with (``blueprint``) the default layout
     (:func:`~hapdata.inspect.blueprint.default_blueprint`, open on ``opening``), made active.
+
+    ``trees``: whether the results' planner trees go in; None (the default) includes them
+    up to :data:`TREES_MAX_EPISODES` episodes and says so in the report's notes past that.
 
     The layout goes first, made from the files' summaries (:func:`planned_contents`): a
     viewer shows the first episode in it as soon as that episode has arrived, instead of
@@ -225,6 +248,13 @@ def inspect_sources(sources: Sources, stream: rr.RecordingStream, *, frames: boo
     sent last leaves it). It is sent again at the end only where what was logged differs
     (training runs, files that failed)."""
     slots = plan_slots(sources)
+    notes: tuple[str, ...] = ()
+    if trees is None:
+        trees = len(slots) <= TREES_MAX_EPISODES or opening == "trees"
+        if not trees and any(slot.results for slot in slots):
+            notes = (f"the planners' trees are left out: {len(slots)} episodes, more than "
+                     f"{TREES_MAX_EPISODES} (--trees puts them in; the recording then opens "
+                     "about twice as slowly, docs/inspect.md)",)
     planned = planned_contents(slots, frames=frames, trees=trees) if slots else None
 
     def send(contents: Contents) -> None:
@@ -237,7 +267,7 @@ def inspect_sources(sources: Sources, stream: rr.RecordingStream, *, frames: boo
                          workers=workers, progress=progress, slots=slots, trees=trees)
     if blueprint and report.contents != planned:
         send(report.contents)
-    return report
+    return dataclasses.replace(report, notes=(*notes, *report.notes)) if notes else report
 
 
 def inspect_paths(paths: Sequence[str | os.PathLike[str]], stream: rr.RecordingStream, *,

@@ -6,6 +6,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import pytest
 import rerun as rr
 
 from hapdata.inspect import InspectReport, find_sources, inspect_paths, log_sources
@@ -205,3 +206,32 @@ def test_no_trees_leaves_the_trees_and_their_tab_out(tmp_path: Path) -> None:
     assert any(v.startswith("Tree: ") for v in full.views)
     assert not any(v.startswith("Tree: ") for v in lean.views)
     assert without.stat().st_size < with_trees.stat().st_size
+
+
+def test_trees_are_left_out_past_the_limit_unless_asked_for(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """By default a recording of more than ``TREES_MAX_EPISODES`` episodes has no trees (they
+    are most of its bytes, and the web viewer's first render waits on them) and says so;
+    ``--trees`` or ``--open trees`` puts them in."""
+    from hapdata.cli.main import main
+    from hapdata.inspect import session
+
+    monkeypatch.setattr(session, "TREES_MAX_EPISODES", 2)
+    for name in ("ep-a", "ep-b", "ep-c"):
+        write_pair(tmp_path, name)
+    tree = "/world/plans/rrtstar_prediction_bias70/tree"
+    paths = [str(tmp_path / "episodes"), str(tmp_path / "results")]
+    outs = {}
+    for name, extra in (("auto", []), ("trees", ["--trees"]), ("open", ["--open", "trees"])):
+        outs[name] = tmp_path / f"{name}.rrd"
+        assert main(["inspect", *paths, "--save", str(outs[name]), "-q", *extra]) == 0
+        err = capsys.readouterr().err
+        assert ("trees are left out: 3 episodes, more than 2" in err) == (name == "auto")
+    assert tree not in Recording(outs["auto"]).entities
+    assert tree in Recording(outs["trees"]).entities
+    assert tree in Recording(outs["open"]).entities
+    monkeypatch.setattr(session, "TREES_MAX_EPISODES", 3)
+    assert main(["inspect", *paths, "--save", str(tmp_path / "three.rrd"), "-q"]) == 0
+    assert tree in Recording(tmp_path / "three.rrd").entities
+    assert "left out" not in capsys.readouterr().err
