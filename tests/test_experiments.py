@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -154,3 +155,19 @@ def test_parts_refuses_a_missing_split_or_part_in_one_line(
     code, out, err = _parts(capsys, str(tiny_dataset), "novalid", "learning")
     assert code == 2
     assert "usage" in err
+
+
+def test_agree_keeps_the_plan_the_members_agree_on_most() -> None:
+    """experiments/agree.py: the medoid by μ, a failed plan never chosen."""
+    spec = importlib.util.spec_from_file_location("experiments_agree", EXPERIMENTS / "agree.py")
+    assert spec is not None
+    assert spec.loader is not None
+    agree = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(agree)
+    x = np.linspace(0.0, 4.0, 9)
+    line = [np.stack([x, np.full_like(x, y)], axis=1) for y in (0.0, 0.4, 1.5)]
+    index, pairs = agree.choose(line)
+    assert index == 1  # 0.4 m from one, 1.1 m from the other: the least summed μ
+    assert pairs == pytest.approx([0.4, 1.5, 1.1], abs=1e-6)
+    assert agree.choose([None, line[2], line[0]])[0] == 1  # (ties: the first given)
+    assert agree.choose([None, None, line[2]])[0] == 2
