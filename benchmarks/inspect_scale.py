@@ -6,8 +6,11 @@ This opens ``hapdata inspect`` recordings of the first 1, 5 and 50 episodes of s
 Chromium (software GL, on a virtual X display: the project's screenshot harness,
 ``tests/inspect/screenshots.py``) and times, from the screen itself:
 
-- ``open``: from starting the browser until the default layout is drawn and the screen has
-  stopped changing (the scene view's window found, then :data:`STILL_S` without a change);
+- ``drawn``: from starting the browser until every view of the default layout is first drawn
+  (:func:`drawn`);
+- ``open``: until the layout is drawn and the screen has stopped changing (then
+  :data:`STILL_S` without a change: the rest of the recording still arriving moves the time
+  panel's ruler);
 - ``switch``: from a step of the time cursor (the Right arrow key, sent with xdotool to the
   viewer's window) until the screen has changed and stopped changing again. The layout opens
   on the ``episode`` timeline, so the step is the next episode; a 1-episode recording has no
@@ -16,7 +19,10 @@ Chromium (software GL, on a virtual X display: the project's screenshot harness,
 
 Both include the viewer's own start-up (~30 MB of wasm compiled in software), so read them
 as ratios measured in the same run: each size is measured in turn, ``--repeat`` times.
-``log`` is the time ``hapdata inspect`` took to log the recording (before the browser opens).
+``log`` is the time ``hapdata inspect`` took to log the recording (before the browser opens);
+with ``--saved``, the saved recording's chunks and size are printed too (what the viewer's
+first render grows with: ``hapdata.inspect.batching``). By default ``hapdata inspect`` leaves
+the trees out past 20 episodes; ``--inspect-arg=--trees`` measures them in.
 
 The test set: the real teleoperated bags of ``../shared/data`` ingested (synthetic episodes
 of the same size without them) and, per episode, 8 results named as ``reproduce``'s
