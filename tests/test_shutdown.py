@@ -72,6 +72,17 @@ def test_nothing_is_raised_where_the_signal_lands(monkeypatch: pytest.MonkeyPatc
 
 
 def test_ctrl_c_too_and_take_request_clears_it() -> None:
+    # Python's own SIGINT handler first: a test process a script started in the background
+    # inherits SIGINT ignored, which handling_signals() keeps by design
+    # (test_an_ignored_ctrl_c_stays_ignored_unless_asked).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_then_take()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _ctrl_c_then_take() -> None:
     with shutdown.handling_signals():
         _deliver(signal.SIGINT)
         assert shutdown.take_request() == signal.SIGINT
