@@ -171,3 +171,23 @@ def test_agree_keeps_the_plan_the_members_agree_on_most() -> None:
     assert pairs == pytest.approx([0.4, 1.5, 1.1], abs=1e-6)
     assert agree.choose([None, line[2], line[0]])[0] == 1  # (ties: the first given)
     assert agree.choose([None, None, line[2]])[0] == 2
+
+
+def test_seeds_gives_the_spread_of_a_score_over_planner_seeds(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """experiments/seeds.py: per-episode sd across seeds and each seed's mean."""
+    spec = importlib.util.spec_from_file_location("experiments_seeds", EXPERIMENTS / "seeds.py")
+    assert spec is not None
+    assert spec.loader is not None
+    seeds = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(seeds)
+    rows = ["approach,episode_id,mu_m", "s0,a,0.1", "s1,a,0.3", "s0,b,0.2", "s1,b,0.2",
+            "s0,c,0.5", "s1,c,"]  # c: no μ under s1, left out
+    (tmp_path / "metrics.csv").write_text("\n".join(rows) + "\n")
+    assert seeds.main(["seeds.py", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "2 episodes, seeds s0 0.150, s1 0.250" in out
+    table = (tmp_path / "seeds.csv").read_text().splitlines()
+    assert table[0] == "episode,s0,s1,mean,sd"
+    assert table[1] == "a,0.1000,0.3000,0.2000,0.1414"
+    assert len(table) == 3
