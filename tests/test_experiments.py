@@ -108,7 +108,13 @@ def test_script_parses_and_runs_as_the_docs_say(script: Path) -> None:
 
 
 def _load_parts() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("experiments_parts", EXPERIMENTS / "parts.py")
+    return _load("parts")
+
+
+def _load(name: str) -> ModuleType:
+    """``experiments/NAME.py`` as a module (the folder is not a package)."""
+    spec = importlib.util.spec_from_file_location(f"experiments_{name}",
+                                                  EXPERIMENTS / f"{name}.py")
     assert spec is not None
     assert spec.loader is not None
     module = importlib.util.module_from_spec(spec)
@@ -159,11 +165,7 @@ def test_parts_refuses_a_missing_split_or_part_in_one_line(
 
 def test_agree_keeps_the_plan_the_members_agree_on_most() -> None:
     """experiments/agree.py: the medoid by μ, a failed plan never chosen."""
-    spec = importlib.util.spec_from_file_location("experiments_agree", EXPERIMENTS / "agree.py")
-    assert spec is not None
-    assert spec.loader is not None
-    agree = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(agree)
+    agree = _load("agree")
     x = np.linspace(0.0, 4.0, 9)
     line = [np.stack([x, np.full_like(x, y)], axis=1) for y in (0.0, 0.4, 1.5)]
     index, pairs = agree.choose(line)
@@ -176,11 +178,7 @@ def test_agree_keeps_the_plan_the_members_agree_on_most() -> None:
 def test_seeds_gives_the_spread_of_a_score_over_planner_seeds(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """experiments/seeds.py: per-episode sd across seeds and each seed's mean."""
-    spec = importlib.util.spec_from_file_location("experiments_seeds", EXPERIMENTS / "seeds.py")
-    assert spec is not None
-    assert spec.loader is not None
-    seeds = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(seeds)
+    seeds = _load("seeds")
     rows = ["approach,episode_id,mu_m", "s0,a,0.1", "s1,a,0.3", "s0,b,0.2", "s1,b,0.2",
             "s0,c,0.5", "s1,c,"]  # c: no μ under s1, left out
     (tmp_path / "metrics.csv").write_text("\n".join(rows) + "\n")
