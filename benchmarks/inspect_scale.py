@@ -354,56 +354,45 @@ def measure(paths: list[Path], n: int, display: str, out: Path,
     with source as url:
         if rrd is None:
             log_s = time.monotonic() - t0
-        with tempfile.TemporaryDirectory(prefix="hapdata-chromium-") as profile:
-            args = [exe, f"--user-data-dir={profile}", "--no-first-run", "--test-type",
-                    "--no-default-browser-check", "--disable-extensions", "--noerrdialogs",
-                    "--disable-background-networking", "--disable-component-update",
-                    "--disable-sync", "--disable-quic", "--password-store=basic",
-                    "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                    "--window-position=0,0", f"--window-size={shots.SCREEN[0]},{shots.SCREEN[1]}",
-                    f"--app={url}"]
-            if os.geteuid() == 0:
-                args.insert(1, "--no-sandbox")
-            env = {**os.environ, "DISPLAY": display}
-            start = time.monotonic()
-            proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL,
-                                    stderr=subprocess.DEVNULL)
-            try:
-                first: list[float] = []
-                open_s, before, ok = _until_still(display, start, drawn, None, timeout_s,
-                                                  first_ready=first)
-                shots.save_png(before, out / f"open-{n}.png")
-                if not ok:
-                    return Timing(n, log_s, float("nan"), float("nan"), False)
-                # The keyboard to the time panel: a click on its ruler just right of the
-                # cursor (the sequence timeline snaps back to the cursor's step; a click in
-                # a view's margin, tried first, left the arrow key to that view: no step).
-                x, y = time_cursor(before)
-                subprocess.run(["xdotool", "mousemove", str(x + 6), str(y), "click", "1"],
-                               env=env, check=True)
-                time.sleep(STILL_S)
-                before = _grab(display)
-                subprocess.run(["xdotool", "key", "Right"], env=env, check=True)
-                pressed = time.monotonic()
-                switch_s, after, ok = _until_still(
-                    display, pressed, lambda im: _differs(im, before) and drawn(im), before,
-                    timeout_s)
-                shots.save_png(after, out / f"switch-{n}.png")
-                timing = Timing(n, log_s, open_s, switch_s if ok else float("nan"),
-                                _differs(after, before),
-                                *(structure(rrd) if rrd is not None else (0, float("nan"))),
-                                drawn_s=first[0] if first else float("nan"))
-                if tab_shot:
-                    # Then the per-episode tab, as a user opens it: a click on its name.
-                    subprocess.run(["xdotool", "mousemove", *map(str, PER_EPISODE_TAB),
-                                    "click", "1"], env=env, check=True)
-                    _, shown, _ = _until_still(display, time.monotonic(),
-                                               lambda im: _differs(im, after), after,
-                                               timeout_s)
-                    shots.save_png(shown, out / f"per-episode-{n}.png")
-                return timing
-            finally:
-                shots.stop(proc)
+        # Fewer background requests than the screenshot test's browser: timings, not looks.
+        quiet = ("--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--disable-quic")
+        env = {**os.environ, "DISPLAY": display}
+        start = time.monotonic()
+        with shots.browser(exe, url, display, extra=quiet):
+            first: list[float] = []
+            open_s, before, ok = _until_still(display, start, drawn, None, timeout_s,
+                                              first_ready=first)
+            shots.save_png(before, out / f"open-{n}.png")
+            if not ok:
+                return Timing(n, log_s, float("nan"), float("nan"), False)
+            # The keyboard to the time panel: a click on its ruler just right of the
+            # cursor (the sequence timeline snaps back to the cursor's step; a click in
+            # a view's margin, tried first, left the arrow key to that view: no step).
+            x, y = time_cursor(before)
+            subprocess.run(["xdotool", "mousemove", str(x + 6), str(y), "click", "1"],
+                           env=env, check=True)
+            time.sleep(STILL_S)
+            before = _grab(display)
+            subprocess.run(["xdotool", "key", "Right"], env=env, check=True)
+            pressed = time.monotonic()
+            switch_s, after, ok = _until_still(
+                display, pressed, lambda im: _differs(im, before) and drawn(im), before,
+                timeout_s)
+            shots.save_png(after, out / f"switch-{n}.png")
+            timing = Timing(n, log_s, open_s, switch_s if ok else float("nan"),
+                            _differs(after, before),
+                            *(structure(rrd) if rrd is not None else (0, float("nan"))),
+                            drawn_s=first[0] if first else float("nan"))
+            if tab_shot:
+                # Then the per-episode tab, as a user opens it: a click on its name.
+                subprocess.run(["xdotool", "mousemove", *map(str, PER_EPISODE_TAB),
+                                "click", "1"], env=env, check=True)
+                _, shown, _ = _until_still(display, time.monotonic(),
+                                           lambda im: _differs(im, after), after,
+                                           timeout_s)
+                shots.save_png(shown, out / f"per-episode-{n}.png")
+            return timing
 
 
 def main() -> None:

@@ -226,25 +226,92 @@ def screenshot(url: str, display: str, out: Path, *, wait_s: float = DEFAULT_WAI
 
 def _browse(exe: str, url: str, display: str, *, size: tuple[int, int], wait_s: float,
             settle_s: float, ready: Ready) -> tuple[Image, bool]:
-    with tempfile.TemporaryDirectory(prefix="hapdata-chromium-") as profile:
-        args = [exe, f"--user-data-dir={profile}", "--no-first-run", "--test-type",
-                "--no-default-browser-check", "--disable-extensions", "--noerrdialogs",
-                "--disable-session-crashed-bubble", "--disable-features=Translate",
-                "--password-store=basic", "--use-gl=angle", "--use-angle=swiftshader",
-                "--enable-unsafe-swiftshader", "--window-position=0,0",
-                f"--window-size={size[0]},{size[1]}", f"--app={url}"]
-        if os.geteuid() == 0:
-            args.insert(1, "--no-sandbox")  # Chromium refuses to run as root otherwise
-        env = {**os.environ, "DISPLAY": display}
-        proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
-        try:
-            shot, ok = _settled(display, wait_s, settle_s, ready)
-            if proc.poll() is not None:
-                raise RuntimeError(f"Chromium exited early (status {proc.returncode})")
-        finally:
-            _stop(proc)
+    with browser(exe, url, display, size=size) as opened:
+        shot, ok = _settled(display, wait_s, settle_s, ready)
+        if opened.proc.poll() is not None:
+            raise RuntimeError(f"Chromium exited early (status {opened.proc.returncode})")
     return shot, ok
+
+
+@dataclass(frozen=True)
+class Browser:
+    """A running browser: its main process and its profile folder."""
+
+    proc: subprocess.Popen[bytes]
+    profile: Path
+
+
+@contextlib.contextmanager
+def browser(exe: str, url: str, display: str, *, size: tuple[int, int] = SCREEN,
+            extra: Sequence[str] = ()) -> Iterator[Browser]:
+    """A visible Chromium on ``display`` showing ``url`` as an app window, with a fresh
+    profile; closed with all its processes, and its profile removed, on exit."""
+    profile = Path(tempfile.mkdtemp(prefix="hapdata-chromium-"))
+    args = [exe, f"--user-data-dir={profile}", "--no-first-run", "--test-type",
+            "--no-default-browser-check", "--disable-extensions", "--noerrdialogs",
+            "--disable-session-crashed-bubble", "--disable-features=Translate",
+            "--password-store=basic", "--use-gl=angle", "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader", "--window-position=0,0",
+            f"--window-size={size[0]},{size[1]}", *extra, f"--app={url}"]
+    if os.geteuid() == 0:
+        args.insert(1, "--no-sandbox")  # Chromium refuses to run as root otherwise
+    env = {**os.environ, "DISPLAY": display}
+    # Its own process group: the browser's helpers (GPU, renderers, crash handler) outlive
+    # the main process for a moment and write into the profile; stopping only the main
+    # process left CI's cleanup racing them ("Directory not empty: 'Default'").
+    proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        yield Browser(proc, profile)
+    finally:
+        _stop_group(proc)
+        _remove_tree(profile)
+
+
+def _stop_group(proc: subprocess.Popen[bytes], timeout_s: float = 15.0) -> None:
+    """Stop ``proc`` and every process of its group (SIGTERM, then SIGKILL)."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, sig)
+        deadline = time.monotonic() + timeout_s
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            proc.wait(timeout=timeout_s)
+        while time.monotonic() < deadline and _group_alive(proc.pid):
+            time.sleep(0.1)
+        if not _group_alive(proc.pid):
+            return
+
+
+def _group_alive(pgid: int) -> bool:
+    """Whether a live (not zombie) process of group ``pgid`` remains: orphaned helpers are
+    reaped by PID 1, which in a container may never do it."""
+    proc_fs = Path("/proc")
+    if not proc_fs.is_dir():
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+    for stat in proc_fs.glob("[0-9]*/stat"):
+        try:
+            # The fields after the command's closing parenthesis: state, ppid, pgrp, ...
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if len(fields) > 2 and int(fields[2]) == pgid and fields[0] != "Z":
+            return True
+    return False
+
+
+def _remove_tree(path: Path, attempts: int = 5) -> None:
+    """Remove a browser profile; a helper that still writes into it (one not in the group,
+    or a zombie's last flush) gets a moment and another try, and a profile that stays is
+    left in the temporary folder rather than failing the check that used it."""
+    for _ in range(attempts):
+        shutil.rmtree(path, ignore_errors=True)
+        if not path.exists():
+            return
+        time.sleep(0.5)
 
 
 # --- pixels --------------------------------------------------------------------------------

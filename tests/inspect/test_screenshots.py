@@ -11,6 +11,7 @@ from the command line.
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 
 import pytest
@@ -38,3 +39,22 @@ def test_default_layout_shows_the_scene(tmp_path_factory: pytest.TempPathFactory
     assert not any(failed.values()), f"{failed}; screenshots in {out}"
     for shot in shots:
         assert (out / f"{shot.name}.png").stat().st_size > 10_000
+
+
+def test_a_closed_browser_leaves_no_process_and_no_profile() -> None:
+    # CI once failed here: the browser's helpers outlived its main process and wrote into
+    # the profile while it was being removed ("Directory not empty: 'Default'").
+    missing = screenshots.missing_tools()
+    exe = screenshots.chromium()
+    if missing or exe is None:
+        pytest.skip(f"no browser to look with: {missing} missing")
+    with screenshots.virtual_display() as display, \
+            screenshots.browser(exe, "about:blank", display) as opened:
+        proc, profile = opened.proc, opened.profile
+        deadline = time.monotonic() + 60
+        while not (profile / "Default").is_dir() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert (profile / "Default").is_dir()  # the browser is up and writes its profile
+        assert proc.poll() is None
+    assert not screenshots._group_alive(proc.pid)
+    assert not profile.exists()
