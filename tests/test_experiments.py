@@ -189,3 +189,45 @@ def test_seeds_gives_the_spread_of_a_score_over_planner_seeds(
     assert table[0] == "episode,s0,s1,mean,sd"
     assert table[1] == "a,0.1000,0.3000,0.2000,0.1414"
     assert len(table) == 3
+
+
+def test_folds_partition_the_learning_part_and_feed_a_list_split(
+        tiny_dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """experiments/folds.py: K disjoint folds covering all learning episodes (the share
+    training would carve included), each fold's train list the others' ids, seed-free."""
+    folds = _load("folds")
+    out = tmp_path / "folds"
+    assert folds.main([str(tiny_dataset), "novalid", "3", str(out)]) == 0
+    assert "3 folds of 18 episodes (6, 6, 6)" in capsys.readouterr().out
+    held = [(out / f"fold{i}-test.txt").read_text().split() for i in range(3)]
+    learning = [f"ep{i:03d}" for i in range(18)]
+    assert sorted(e for fold in held for e in fold) == learning  # disjoint, complete
+    for i in range(3):
+        train = (out / f"fold{i}-train.txt").read_text().split()
+        assert sorted(train + held[i]) == learning
+        assert not set(train) & set(held[i])
+    assert folds.folds(learning, 3) == held  # the same folds on every call
+    assert folds.folds(list(reversed(learning)), 3) == held
+    # The lists make a split that training reads as learning + test parts (in a copy: the
+    # dataset is the session's).
+    dataset = tmp_path / "dataset"
+    shutil.copytree(tiny_dataset, dataset)
+    split = subprocess.run([sys.executable, "-m", "hapdata", "split", str(dataset),
+                            "--list", f"train={out / 'fold0-train.txt'}",
+                            "--list", f"test={out / 'fold0-test.txt'}", "--name", "kf0"],
+                           capture_output=True, text=True, check=False)
+    assert split.returncode == 0, split.stderr
+    code, stdout, err = _parts(capsys, str(dataset), "kf0", "test")
+    assert code == 0, err
+    assert [Path(line).stem for line in stdout.splitlines()] == held[0]
+
+
+def test_folds_refuse_more_folds_than_episodes_in_one_line(
+        tiny_dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    folds = _load("folds")
+    assert folds.main([str(tiny_dataset), "novalid", "19", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "18 learning episodes, fewer than 19 folds" in err
+    assert len(err.strip().splitlines()) == 1
+    assert folds.main([str(tiny_dataset), "novalid", "1", str(tmp_path)]) == 2
+    assert "usage" in capsys.readouterr().err
