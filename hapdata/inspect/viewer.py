@@ -20,17 +20,20 @@ from __future__ import annotations
 import ctypes
 import importlib.util
 import os
+import re
 import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.parse
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO
 
 import rerun as rr
 
@@ -195,11 +198,12 @@ def rerun_executable() -> str:
 
 
 def _wait_listening(host: str, port: int, server: subprocess.Popen[bytes],
-                    timeout_s: float) -> None:
+                    timeout_s: float, log: IO[bytes] | None = None) -> None:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if server.poll() is not None:
-            raise HapdataError(f"the Rerun web server exited with status {server.returncode}")
+            raise HapdataError(f"the Rerun web server exited with status {server.returncode}"
+                               f"{_last_words(log)}")
         with socket.socket(_family(host), socket.SOCK_STREAM) as probe:
             probe.settimeout(1.0)
             if probe.connect_ex((host, port)) == 0:
@@ -207,6 +211,21 @@ def _wait_listening(host: str, port: int, server: subprocess.Popen[bytes],
         time.sleep(0.1)
     raise HapdataError(f"the Rerun web server did not listen on {host} port {port} within "
                        f"{timeout_s:.0f} s")
+
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+_LOG_LINE = re.compile(r"\b(?:WARN|ERROR)\s+\S+:\s*(.+)$")
+
+
+def _last_words(log: IO[bytes] | None) -> str:
+    """``": REASON"``, the last warning or error the server logged (``"Address already in
+    use (os error 98)"``), or '' when it logged none."""
+    if log is None:
+        return ""
+    log.seek(0)
+    lines = _ANSI.sub("", log.read().decode("utf-8", "replace")).splitlines()
+    reasons = [m.group(1).strip() for m in map(_LOG_LINE.search, lines) if m]
+    return f": {reasons[-1]}" if reasons else ""
 
 
 def _die_with_parent() -> Callable[[], None] | None:
@@ -228,31 +247,36 @@ def _die_with_parent() -> Callable[[], None] | None:
 
 
 def start_web_server(options: ViewerOptions) -> subprocess.Popen[bytes]:
-    """``rerun --serve-web`` on ``options.bind``, listening (its output discarded); it
-    stops when this process does."""
+    """``rerun --serve-web`` on ``options.bind``, listening (its output kept only to explain
+    an early exit); it stops when this process does."""
     _check_port(options.bind, options.grpc_port, "recording (gRPC)")
     _check_port(options.bind, options.web_port, "web viewer")
-    try:
-        server = subprocess.Popen(
-            [rerun_executable(), "--serve-web", "--bind", options.bind,
-             "--port", str(options.grpc_port), "--web-viewer-port", str(options.web_port),
-             "--server-memory-limit", options.server_memory_limit],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            # Its own session: a terminal's Ctrl-C (sent to the whole foreground group) is
-            # hapdata's to act on, which ends the recording stream before the server; a
-            # server that went first would make the SDK print Rust ERROR lines.
-            start_new_session=True,
-            preexec_fn=_die_with_parent())  # noqa: PLW1509 (a resolved libc call only)
-    except OSError as exc:
-        raise HapdataError(f"cannot start the Rerun web server: {exc}") from exc
-    try:
-        host = connect_host(options.bind)
-        _wait_listening(host, options.grpc_port, server, SERVER_START_S)
-        _wait_listening(host, options.web_port, server, SERVER_START_S)
-    except BaseException:
-        server.kill()
-        server.wait()
-        raise
+    # The server's log goes to an unlinked file, read only if it exits while starting: its
+    # reason (a port taken since the check above) then goes into the error. The server keeps
+    # writing to it once started; this process's handle is closed.
+    with tempfile.TemporaryFile() as log:
+        try:
+            server = subprocess.Popen(
+                [rerun_executable(), "--serve-web", "--bind", options.bind,
+                 "--port", str(options.grpc_port), "--web-viewer-port", str(options.web_port),
+                 "--server-memory-limit", options.server_memory_limit],
+                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log,
+                # Its own session: a terminal's Ctrl-C (sent to the whole foreground group)
+                # is hapdata's to act on, which ends the recording stream before the
+                # server; a server that went first would make the SDK print Rust ERROR
+                # lines.
+                start_new_session=True,
+                preexec_fn=_die_with_parent())  # noqa: PLW1509 (a resolved libc call only)
+        except OSError as exc:
+            raise HapdataError(f"cannot start the Rerun web server: {exc}") from exc
+        try:
+            host = connect_host(options.bind)
+            _wait_listening(host, options.grpc_port, server, SERVER_START_S, log)
+            _wait_listening(host, options.web_port, server, SERVER_START_S, log)
+        except BaseException:
+            server.kill()
+            server.wait()
+            raise
     return server
 
 

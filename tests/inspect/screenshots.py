@@ -146,30 +146,47 @@ def hapdata_command() -> list[str]:
     return [found] if found else [sys.executable, "-m", "hapdata.cli.main"]
 
 
+SERVE_ATTEMPTS = 3
+"""Tries at serving, each on fresh ports: a free port can be taken by another process's
+connection before the server binds it (CI saw "exited with status 1" once)."""
+
+
 @contextlib.contextmanager
 def served(paths: Sequence[str | Path], extra: Sequence[str] = ()) -> Iterator[str]:
     """``hapdata inspect PATHS --web`` running; yields the viewer's URL."""
-    grpc, web = free_port(), free_port()
-    proc = subprocess.Popen([*hapdata_command(), "inspect", *map(str, paths), "--web", "-q",
-                             "--grpc-port", str(grpc), "--web-port", str(web), *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        assert proc.stdout is not None
-        lines = []
-        deadline = time.monotonic() + 300
-        url = ""
-        while not url and time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            lines.append(line)
-            if line.startswith("web viewer: "):
-                url = line.split()[2]
-        if not url:
-            raise RuntimeError("hapdata inspect --web did not serve:\n" + "".join(lines))
-        yield url
-    finally:
-        _stop(proc, signal.SIGINT, 60.0)
+    for attempt in range(1, SERVE_ATTEMPTS + 1):
+        grpc, web = free_port(), free_port()
+        proc = subprocess.Popen([*hapdata_command(), "inspect", *map(str, paths), "--web",
+                                 "-q", "--grpc-port", str(grpc), "--web-port", str(web),
+                                 *extra],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            url, lines = announced_url(proc)
+            if url:
+                yield url
+                return
+            said = "".join(lines)
+            if "Address already in use" not in said or attempt == SERVE_ATTEMPTS:
+                raise RuntimeError("hapdata inspect --web did not serve:\n" + said)
+        finally:
+            _stop(proc, signal.SIGINT, 60.0)
+
+
+def announced_url(proc: subprocess.Popen[str], timeout_s: float = 300.0
+                   ) -> tuple[str, list[str]]:
+    """The viewer URL ``hapdata inspect --web`` prints ('' if it ends or times out first)
+    and the lines it printed until then."""
+    assert proc.stdout is not None
+    lines: list[str] = []
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        lines.append(line)
+        if line.startswith("web viewer: "):
+            return line.split()[2], lines
+    return "", lines
 
 
 Ready = Callable[[Image], bool]

@@ -16,6 +16,7 @@ import pytest
 from hapdata.cli.main import main
 from tests.inspect.factories import write_pair
 from tests.inspect.recording import Recording, verify
+from tests.inspect.screenshots import announced_url
 
 
 def test_save(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -150,16 +151,7 @@ def _serve(res: Path, *extra: str, ignoring_sigint: bool = False,
     proc = subprocess.Popen([*prefix, *_hapdata(), "inspect", str(res), "--web", "-q",
                              "--grpc-port", str(grpc), "--web-port", str(web), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    lines: list[str] = []
-    assert proc.stdout is not None
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            break
-        lines.append(line)
-        if line.startswith("web viewer: "):
-            break
+    _, lines = announced_url(proc, timeout_s=60)
     return proc, grpc, web, lines
 
 
