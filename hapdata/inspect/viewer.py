@@ -246,6 +246,13 @@ def _die_with_parent() -> Callable[[], None] | None:
     return hook
 
 
+def server_env() -> dict[str, str]:
+    """The web server's environment: this process's, with the server's warnings on (the
+    quiet CLI sets ``RUST_LOG=off`` for its own Rerun SDK; the server's log is read only to
+    explain an early exit)."""
+    return {**os.environ, "RUST_LOG": "warn"}
+
+
 def start_web_server(options: ViewerOptions) -> subprocess.Popen[bytes]:
     """``rerun --serve-web`` on ``options.bind``, listening (its output kept only to explain
     an early exit); it stops when this process does."""
@@ -261,6 +268,7 @@ def start_web_server(options: ViewerOptions) -> subprocess.Popen[bytes]:
                  "--port", str(options.grpc_port), "--web-viewer-port", str(options.web_port),
                  "--server-memory-limit", options.server_memory_limit],
                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log,
+                env=server_env(),
                 # Its own session: a terminal's Ctrl-C (sent to the whole foreground group)
                 # is hapdata's to act on, which ends the recording stream before the
                 # server; a server that went first would make the SDK print Rust ERROR

@@ -12,9 +12,11 @@ from hapdata.errors import HapdataError
 from hapdata.inspect import viewer
 
 
-def test_a_server_that_exits_at_start_says_why() -> None:
+def test_a_server_that_exits_at_start_says_why(monkeypatch: pytest.MonkeyPatch) -> None:
     # A port taken between hapdata's check and the server's own bind (another process's
     # connection can take a free port at any time): the real server, a real taken port.
+    # The quiet CLI turns Rerun's log off for its process; the server's stays on.
+    monkeypatch.setenv("RUST_LOG", "off")
     with socket.socket() as held, socket.socket() as idle, \
             tempfile.TemporaryFile() as log:
         held.bind(("127.0.0.1", 0))
@@ -24,7 +26,8 @@ def test_a_server_that_exits_at_start_says_why() -> None:
         server = subprocess.Popen(
             [viewer.rerun_executable(), "--serve-web", "--bind", "127.0.0.1",
              "--port", str(port), "--web-viewer-port", "0"],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log)
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log,
+            env=viewer.server_env())
         try:
             with pytest.raises(HapdataError) as raised:
                 viewer._wait_listening("127.0.0.1", idle.getsockname()[1], server, 60.0,
