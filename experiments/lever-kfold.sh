@@ -38,31 +38,8 @@ setup_episodes
 
 K="${KFOLD_K:-3}"
 for s in ${KFOLD_SETS:-set1 set2}; do
-  [ -f "$EP/folds/$s/fold0-test.txt" ] || python -P experiments/folds.py "$EP" "$s" "$K" "$EP/folds/$s"
-  for r in loss mu; do
-    pooled="$V/$s/kf-$r"
-    [ -f "$pooled/.complete" ] && continue
-    for ((i = 0; i < K; i++)); do
-      split="$s-kf$i"
-      [ -f "$EP/splits/$split.json" ] ||
-        hapdata split "$EP" --list "train=$EP/folds/$s/fold$i-train.txt" \
-            --list "test=$EP/folds/$s/fold$i-test.txt" --name "$split"
-      run="$R/kf-$r-$s-$i"
-      select=()
-      [ "$r" = mu ] && select=(--select-by mu --select-scale max --select-alpha 30
-                               --select-iterations "$SELECT_ITER")
-      hapdata train "$EP" --split "$split" -o "$run" --init-from pretrained:synthetic-paper-10k \
-          --epochs "$FT_EPOCHS" --patience 8 --seed 0 "${select[@]}" $(resume "$run")
-      load_part held "$split" test
-      planned "$V/$s/kf-$r-$i" ||
-        hapdata plan "${held[@]}" -o "$V/$s/kf-$r-$i" --model "$run" --iterations "$ITER" \
-            --prediction-scale max --alpha 30 --seed 0
-    done
-    rm -rf "$pooled"
-    mkdir -p "$pooled"
-    for ((i = 0; i < K; i++)); do cp "$V/$s/kf-$r-$i"/*.mcap "$pooled/"; done
-    touch "$pooled/.complete"
-  done
+  kfold "$s" loss pretrained:synthetic-paper-10k
+  kfold "$s" mu pretrained:synthetic-paper-10k "${SELECT_MU[@]}"
   rm -rf "$REP/lever-kfold-$s"
   hapdata eval "$V/$s"/kf-{loss,mu} -o "$REP/lever-kfold-$s" --sets none --baseline kf-loss
   for ((i = 0; i < K; i++)); do  # each fold alone: how much the folds differ

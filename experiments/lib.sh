@@ -158,8 +158,8 @@ ft10() {
 mu() {
   local run="$R/mu-s$2-$1"
   hapdata train "$EP" --split "$1" -o "$run" --init-from pretrained:synthetic-paper-10k \
-      --epochs "$FT_EPOCHS" --patience 8 --seed "$2" --select-by mu --select-scale max \
-      --select-alpha 30 --select-iterations "$SELECT_ITER" --test-split-part - $(resume "$run")
+      --epochs "$FT_EPOCHS" --patience 8 --seed "$2" "${SELECT_MU[@]}" --test-split-part - \
+      $(resume "$run")
 }
 
 # plan_test SET APPROACH MODEL: the test plans of a network through hapdata's default
@@ -220,4 +220,39 @@ run_summary() {
       }
       printf "%s; best val MSE %.5f at epoch %d; epochs %.0f-%.0f s\n", line, best_mse, mse_epoch, tmin, tmax
     }' "$1/metrics.csv"
+}
+
+# The options of checkpoint selection by validation μ, as the default (`reproduce upo-real`)
+# trains: the plans as the test plans are planned.
+SELECT_MU=(--select-by mu --select-scale max --select-alpha 30 --select-iterations "$SELECT_ITER")
+
+# kfold SET RECIPE INIT [TRAIN_OPTION...]: one fine-tuning recipe's held-out plans by K-fold
+# cross-validation over SET's learning bags (K: KFOLD_K, default 3; the folds of
+# experiments/folds.py, made once and shared by every recipe, so recipes pair bag by bag).
+# For each fold I: R/kf-RECIPE-SET-I fine-tunes from INIT on the other folds (the default
+# fine-tuning, seed 0, with the options; it chooses its epoch on bags carved from them) and
+# plans fold I's bags only (V/SET/kf-RECIPE-I); V/SET/kf-RECIPE then holds every bag's plan.
+kfold() {
+  local s=$1 r=$2 init=$3 k="${KFOLD_K:-3}" i split run pooled="$V/$1/kf-$2"
+  local held=()
+  shift 3
+  [ -f "$EP/folds/$s/fold0-test.txt" ] || python -P experiments/folds.py "$EP" "$s" "$k" "$EP/folds/$s"
+  [ -f "$pooled/.complete" ] && return 0
+  for ((i = 0; i < k; i++)); do
+    split="$s-kf$i"
+    [ -f "$EP/splits/$split.json" ] ||
+      hapdata split "$EP" --list "train=$EP/folds/$s/fold$i-train.txt" \
+          --list "test=$EP/folds/$s/fold$i-test.txt" --name "$split"
+    run="$R/kf-$r-$s-$i"
+    hapdata train "$EP" --split "$split" -o "$run" --init-from "$init" \
+        --epochs "$FT_EPOCHS" --patience 8 --seed 0 "$@" $(resume "$run")
+    load_part held "$split" test
+    planned "$V/$s/kf-$r-$i" ||
+      hapdata plan "${held[@]}" -o "$V/$s/kf-$r-$i" --model "$run" --iterations "$ITER" \
+          --prediction-scale max --alpha 30 --seed 0
+  done
+  rm -rf "$pooled"
+  mkdir -p "$pooled"
+  for ((i = 0; i < k; i++)); do cp "$V/$s/kf-$r-$i"/*.mcap "$pooled/"; done
+  touch "$pooled/.complete"
 }

@@ -191,6 +191,37 @@ def test_seeds_gives_the_spread_of_a_score_over_planner_seeds(
     assert len(table) == 3
 
 
+def test_paired_pairs_any_metric_of_a_report_as_eval_pairs_mu(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """experiments/paired.py: the grid MSE paired episode by episode (an unsolved plan left
+    out), its p the signed-rank test's; a missing metric or baseline is a one-line error."""
+    paired = _load("paired")
+    rows = ["test_set,approach,episode_id,success,grid_mse"]
+    for i in range(12):
+        base = 0.01 + 0.001 * i
+        rows += [f"all,a,e{i},1,{base}", f"all,b,e{i},1,{base - 0.0005 - 0.0001 * i}"]
+    rows.append("all,a,e12,1,0.02")
+    rows.append("all,b,e12,0,0.001")  # not solved: not paired
+    (tmp_path / "metrics.csv").write_text("\n".join(rows) + "\n")
+    assert paired.main(["paired.py", str(tmp_path), "a", "grid_mse"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1
+    d = [-0.0005 - 0.0001 * i for i in range(12)]
+    assert out[0].startswith("all b vs a, grid_mse: 12 episodes, mean Δ ")
+    assert f"mean Δ {np.mean(d):+.5g} [" in out[0]
+    assert "better 100% / worse 0%" in out[0]
+    # Twelve differences of one sign, no ties: the exact two-sided p is 2 / 2**12.
+    assert f"Wilcoxon p {2 / 2 ** 12:.2g}" in out[0]
+    for argv, what in ((["a", "nosuch"], "no metric nosuch"),
+                       (["c", "grid_mse"], "'c': no such approach")):
+        assert paired.main(["paired.py", str(tmp_path), *argv]) == 1
+        err = capsys.readouterr().err
+        assert what in err
+        assert len(err.strip().splitlines()) == 1
+    assert paired.main(["paired.py", str(tmp_path), "a"]) == 2
+    assert "usage" in capsys.readouterr().err
+
+
 def test_folds_partition_the_learning_part_and_feed_a_list_split(
         tiny_dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """experiments/folds.py: K disjoint folds covering all learning episodes (the share
