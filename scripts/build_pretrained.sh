@@ -10,6 +10,10 @@
 #   scripts/build_pretrained.sh WORK_DIR 10k   # then pretrained:synthetic-paper-10k: 10,000 scenes,
 #                                              #   6 epochs more from the first, the best kept; ~9 min
 #                                              #   synth + 6 x 7-12 min training on 2 cores
+#   scripts/build_pretrained.sh WORK_DIR 10k-lr1e4  # then pretrained:synthetic-paper-10k-lr1e4:
+#                                              #   the same 10,000 scenes, 3 epochs more from
+#                                              #   synthetic-paper-10k at Adam 1e-4, the best
+#                                              #   kept; ~11 min per epoch on 2 cores
 #
 # Each packaged with its model card (python -m hapdata.model.ship).
 set -euo pipefail
@@ -23,10 +27,18 @@ if [ ! -f "$work/run/best.json" ]; then
   python -m hapdata.model.ship "$work/run" "$weights/synthetic-paper" \
       "$weights/synthetic-paper/MODEL_CARD.md"
 fi
-if [ "$stage" = "10k" ]; then
+if [ "$stage" = "10k" ] || { [ "$stage" = "10k-lr1e4" ] && [ ! -f "$work/run-10k/best.json" ]; }; then
   hapdata synth --recipe "$repo/datasets/synthetic_paper.toml" -n 10000 -o "$work/episodes-10k"
   hapdata train "$work/episodes-10k" --split paper -o "$work/run-10k" --epochs 6 \
       --precision fp32 --init-from pretrained:synthetic-paper
   python -m hapdata.model.ship "$work/run-10k" "$weights/synthetic-paper-10k" \
       "$weights/synthetic-paper-10k/MODEL_CARD.md"
+fi
+if [ "$stage" = "10k-lr1e4" ]; then
+  [ -f "$work/episodes-10k/index.parquet" ] ||
+    hapdata synth --recipe "$repo/datasets/synthetic_paper.toml" -n 10000 -o "$work/episodes-10k"
+  hapdata train "$work/episodes-10k" --split paper -o "$work/run-10k-lr1e4" --epochs 3 \
+      --lr 1e-4 --precision fp32 --init-from pretrained:synthetic-paper-10k
+  python -m hapdata.model.ship "$work/run-10k-lr1e4" "$weights/synthetic-paper-10k-lr1e4" \
+      "$weights/synthetic-paper-10k-lr1e4/MODEL_CARD.md"
 fi

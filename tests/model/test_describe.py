@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -78,6 +79,7 @@ def test_the_help_lists_the_shipped_models(command: list[str],
     with pytest.raises(SystemExit) as done:
         main([*command, "--help"])
     assert done.value.code == 0
-    text = " ".join(capsys.readouterr().out.split())  # (argparse wraps the help)
+    # argparse wraps the help at spaces and after hyphens ("pretrained:synthetic-\n paper-...")
+    text = re.sub(r"-\s+", "-", " ".join(capsys.readouterr().out.split()))
     for name in pretrained_names():
         assert f"pretrained:{name}" in text, name
