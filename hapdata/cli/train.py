@@ -34,7 +34,8 @@ MEDIRL_FIELDS = {"plans": "repetitions", "plan_iterations": "iterations",
                  "weight_decay": "weight_decay", "visitations": "visitations", "beta": "beta"}
 # Options of the checkpoint selection (argparse dest -> SelectionConfig field).
 SELECT_FIELDS = {"select_by": "by", "select_iterations": "iterations", "select_bias": "bias",
-                 "select_scale": "prediction_scale", "select_alpha": "alpha"}
+                 "select_scale": "prediction_scale", "select_alpha": "alpha",
+                 "select_seeds": "seeds", "select_smooth": "smooth"}
 MODEL_FIELDS = ("head", "coarse_width", "fine_width", "dropout", "pool_origin")
 
 
@@ -87,6 +88,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     s.add_argument("--select-alpha", type=float, default=None,
                    help="--select-by mu: α of the prediction cost, as hapdata plan --alpha "
                         "(default 3)")
+    s.add_argument("--select-seeds", type=int, default=None, metavar="N",
+                   help="--select-by mu: plans per validation episode and epoch, each seeded "
+                        "its own way; an episode's μ is their mean (default 1)")
+    s.add_argument("--select-smooth", type=int, default=None, metavar="W",
+                   help="--select-by mu: the epoch's score is the mean validation μ of the "
+                        "last W epochs, this one included (default 1: its own)")
     d = parser.add_argument_group("data")
     d.add_argument("--train-part", default=None, help="part to learn from (train/learning)")
     d.add_argument("--val-part", default=None,
@@ -177,6 +184,12 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
                   if getattr(args, dest) is not None})
     select = {field: "--" + dest.replace("_", "-") for dest, field in SELECT_FIELDS.items()
               if getattr(args, dest) is not None}  # (field names shared with MedirlConfig)
+    shaping = [select[f] for f in ("seeds", "smooth") if f in select]
+    if shaping and not args.resume and args.select_by != "mu":  # (the config refuses them)
+        from hapdata.errors import UsageError
+
+        raise UsageError(f"{shaping[0]}: an option of --select-by mu; this run selects its "
+                         f"best epoch by {args.select_by or 'loss'}")
     with named_by_options(select, ("SelectionConfig",)), named_by_options(
             flags, ("TrainConfig", "DataConfig", "OptimConfig", "RuntimeConfig",
                     "ParallelConfig", "LogConfig", "ModelConfig", "MedirlConfig")):

@@ -185,6 +185,15 @@ class SelectionConfig(Checked):
     """α of the prediction cost ``1 + α (1 − p)`` (``hapdata plan --alpha``)."""
     robot_radius_m: NonNegative = 0.20
     """Robot radius of the collision check, metres (``hapdata plan``'s default)."""
+    seeds: PositiveInt = 1
+    """Plans per validation episode and epoch, each with its own seed (the same every
+    epoch); an episode's μ is the mean of its solved plans' (1: one plan, seeded as before).
+    A score less noisy in the planner's luck, at that many times the planning."""
+    smooth: PositiveInt = 1
+    """The score that picks ``best`` and that patience counts: the mean validation μ of the
+    last ``smooth`` epochs, this one included (fewer at the start; 1: this epoch's alone).
+    Less noise from epoch to epoch, for a choice that lags by about ``(smooth - 1) / 2``
+    epochs."""
 
 
 @dataclass(frozen=True)
@@ -304,6 +313,10 @@ class TrainConfig:
             raise ConfigFieldError("selection", "by 'mu' selects a path predictor's "
                                    "checkpoint; the medirl objective always validates by μ",
                                    "TrainConfig")
+        if self.selection.by != "mu" and (self.selection.seeds > 1
+                                          or self.selection.smooth > 1):
+            raise ConfigFieldError("selection", "seeds and smooth shape the validation μ "
+                                   "score: they need by = 'mu'", "TrainConfig")
         if self.optim.loss in ("bce", "dice") and self.model.head != "sigmoid":
             raise ConfigFieldError("optim.loss", f"{self.optim.loss!r} needs the sigmoid head "
                                    f"(model.head = 'sigmoid'), got model.head = "

@@ -51,7 +51,7 @@ from hapdata.train.data.dataset import GridDataset, Parts, episode_files, resolv
 from hapdata.train.data.sampling import Step, global_steps, rank_seed, shard_steps
 from hapdata.train.data.store import GridRecords, GridStore, ShardedStore, open_store
 from hapdata.train.evaluation import score_dataset, write_eval
-from hapdata.train.history import FCN
+from hapdata.train.history import FCN, FCN_SMOOTH
 from hapdata.train.loop import (
     epoch_seed,
     holds_checkpoints,
@@ -73,7 +73,7 @@ from hapdata.train.parallel.distributed import (
     reduce_scores,
     world_from_env,
 )
-from hapdata.train.planned_validation import validation_mu
+from hapdata.train.planned_validation import smoothed_mu, validation_mu
 from hapdata.train.planners import EpochLog, PathPlanner
 from hapdata.train.results import EpochRecord, EvalResult, TrainResult
 from hapdata.train.scores import Scores
@@ -468,10 +468,18 @@ def _train(config: TrainConfig, parts: Parts, files: dict[str, str], runtime: Ru
                     log.epoch(done, row, sample.grid, sample.label,
                               sample.predict(model, runtime))
 
+            def score(row: dict[str, float]) -> float:
+                if planner is None:
+                    return row["val_loss"]
+                if config.selection.smooth == 1:
+                    return row["val_mu_m"]
+                # (run_epochs has appended the row: the window ends at this epoch)
+                row["val_mu_smooth_m"] = smoothed_mu(state.history, config.selection.smooth)
+                return row["val_mu_smooth_m"]
+
             run_epochs(state, epochs=optim.epochs, patience=optim.patience, epoch=epoch,
-                       score=lambda row: row["val_mu_m"] if planner is not None
-                       else row["val_loss"],
-                       save=save if world.main else None, run_dir=run_dir, history=FCN,
+                       score=score, save=save if world.main else None, run_dir=run_dir,
+                       history=FCN_SMOOTH if config.selection.smooth > 1 else FCN,
                        title=f"{data.split}: {run_dir.name}", on_epoch=on_epoch,
                        after=after)
             test = None

@@ -7,7 +7,8 @@ same five ``val_*`` (eval mode, after the epoch), ``lr`` and ``seconds`` (wall t
 epoch); a run that selects by μ (:mod:`hapdata.train.planners`) adds ``val_mu_m``,
 ``val_mu_median_m`` and ``val_solved`` (its validation plans). The plot: train and
 validation loss and MSE, log scale; beside it the validation μ of a run that selects by μ,
-its best epoch starred.
+its best epoch starred. A run that selects by a smoothed μ (``selection.smooth`` > 1) adds
+``val_mu_smooth_m``, its score (the mean ``val_mu_m`` of its last epochs), starred instead.
 
 medirl runs: ``RUN_DIR/history.csv`` (:data:`MEDIRL_TABLE`) and ``history.png``. Columns:
 ``epoch``; ``train_loss`` (the maximum-entropy surrogate averaged over the epoch's samples:
@@ -27,7 +28,8 @@ from dataclasses import dataclass
 
 from hapdata.history import Panel, Row, Series, Table
 
-__all__ = ["FCN", "FCN_TABLE", "MEDIRL", "MEDIRL_TABLE", "METRICS_FILE", "Row", "RunHistory"]
+__all__ = ["FCN", "FCN_SMOOTH", "FCN_TABLE", "MEDIRL", "MEDIRL_TABLE", "METRICS_FILE", "Row",
+           "RunHistory"]
 
 SCORE_NAMES = ("loss", "mse", "mae", "precision", "recall")
 """The scores of an epoch (:mod:`hapdata.train.scores`), each a ``train_`` and a ``val_``
@@ -37,9 +39,11 @@ HISTORY_FILE = "history.csv"
 
 _FCN_COLUMNS = ("epoch", *(f"train_{n}" for n in SCORE_NAMES),
                 *(f"val_{n}" for n in SCORE_NAMES), "lr", "seconds")
-FCN_TABLE = Table((_FCN_COLUMNS, (*_FCN_COLUMNS, "val_mu_m", "val_mu_median_m", "val_solved")),
+_MU_COLUMNS = (*_FCN_COLUMNS, "val_mu_m", "val_mu_median_m", "val_solved")
+FCN_TABLE = Table((_FCN_COLUMNS, _MU_COLUMNS, (*_MU_COLUMNS, "val_mu_smooth_m")),
                   "the metrics", "metrics table")
-"""An FCN run's table (the second layout: a run that selects by μ)."""
+"""An FCN run's table (the second layout: a run that selects by μ; the third: by a smoothed
+μ, ``selection.smooth`` > 1)."""
 MEDIRL_TABLE = Table((("epoch", "train_loss", "train_mse", "train_solved", "val_loss",
                        "val_mu_median_m", "val_mse", "val_solved", "lr", "seconds", "plan_s",
                        "net_s"),), "the history", "medirl history")
@@ -63,6 +67,13 @@ FCN = RunHistory(FCN_TABLE, METRICS_FILE, "loss.png", (
           "μ to the demonstration (m)", best="val_mu_m"),
 ))
 """The FCN objective's history."""
+FCN_SMOOTH = RunHistory(FCN_TABLE, METRICS_FILE, "loss.png", (
+    FCN.panels[0],
+    Panel((Series("val_mu_m", "val μ, mean"), Series("val_mu_median_m", "val μ, median", ":"),
+           Series("val_mu_smooth_m", "val μ, mean of the last epochs", "--")),
+          "μ to the demonstration (m)", best="val_mu_smooth_m"),
+))
+"""The history of an FCN run that selects by a smoothed μ: its score is starred."""
 MEDIRL = RunHistory(MEDIRL_TABLE, HISTORY_FILE, "history.png", (
     Panel((Series("train_loss", "train surrogate"),), "mean cell cost: demo − plans",
           zero_line=True),

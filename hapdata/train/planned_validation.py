@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -31,19 +31,33 @@ def predictions(model: MSFCN8, dataset: GridDataset, indices: Sequence[int]) -> 
 def validation_mu(model: MSFCN8, dataset: GridDataset, files: dict[str, str],
                   planner: PathPlanner, settings: SelectionConfig, *, seed: int,
                   batch_size: int) -> dict[str, float]:
-    """Plan once on every validation item's prediction and measure: the row fields
-    ``val_mu_m`` (mean μ of the solved plans; inf when none was), ``val_mu_median_m`` and
-    ``val_solved`` (share solved)."""
+    """Plan ``settings.seeds`` times on every validation item's prediction and measure: the
+    row fields ``val_mu_m`` (mean over the episodes of the mean μ of each one's solved plans;
+    inf when none was solved), ``val_mu_median_m`` (their median) and ``val_solved`` (share
+    of the plans solved)."""
+    k = settings.seeds
     mus: list[float] = []
     solved = 0
     for start in range(0, len(dataset), batch_size):
         idx = list(range(start, min(start + batch_size, len(dataset))))
         ids = [dataset.episode_ids[i] for i in idx]
-        mu, ok = planner.plan_mu([files[e] for e in ids], predictions(model, dataset, idx),
-                                 [selection_seed(seed, e) for e in ids], settings)
+        # (the k plans of an episode side by side, one call: the pool plans them together)
+        mu, ok = planner.plan_mu([files[e] for e in ids for _ in range(k)],
+                                 np.repeat(predictions(model, dataset, idx), k, axis=0),
+                                 [selection_seed(seed, e, j) for e in ids for j in range(k)],
+                                 settings)
         solved += int(ok.sum())
-        mus.extend(float(m) for m in mu if np.isfinite(m))
+        for per_episode in mu.reshape(len(ids), k):
+            finite = per_episode[np.isfinite(per_episode)]
+            if len(finite):
+                mus.append(float(finite.mean()))
     arr = np.asarray(mus)
     return {"val_mu_m": float(arr.mean()) if len(arr) else float("inf"),
             "val_mu_median_m": float(np.median(arr)) if len(arr) else float("nan"),
-            "val_solved": solved / max(len(dataset), 1)}
+            "val_solved": solved / max(len(dataset) * k, 1)}
+
+
+def smoothed_mu(history: Sequence[Mapping[str, float]], window: int) -> float:
+    """The selection score of the last row of ``history`` (:attr:`SelectionConfig.smooth`):
+    the mean ``val_mu_m`` of its last ``window`` rows (all of them while fewer)."""
+    return float(np.mean([row["val_mu_m"] for row in history[-window:]]))

@@ -50,9 +50,11 @@ class PathPlanner(Protocol):
         ...
 
 
-def selection_seed(seed: int, episode_id: str) -> int:
-    """Seed of the validation plan on ``episode_id`` (the same every epoch)."""
-    digest = hashlib.sha256(f"hapdata-select:{seed}:{episode_id}".encode()).digest()
+def selection_seed(seed: int, episode_id: str, plan: int = 0) -> int:
+    """Seed of validation plan ``plan`` (0-based, ``selection.seeds`` of them) on
+    ``episode_id``, the same every epoch (plan 0's is that of a run with one plan)."""
+    key = f"{seed}:{episode_id}" if plan == 0 else f"{seed}:{episode_id}:{plan}"
+    digest = hashlib.sha256(f"hapdata-select:{key}".encode()).digest()
     return int.from_bytes(digest[:8], "little") >> 1
 
 
