@@ -285,7 +285,9 @@ def epoch_line(record: EpochRecord) -> str:
                 f"{_num(r['val_loss'])} m (median {_num(r['val_mu_median_m'])})  "
                 f"{r['seconds']:.1f} s (plans {r['plan_s']:.1f}, net {r['net_s']:.1f})"
                 f"{'  *best' if record.best else ''}")
-    planned = (f" mu {_num(r['val_mu_m'])} m (median {_num(r['val_mu_median_m'])})"
+    smoothed = (f", smoothed {_num(r['val_mu_smooth_m'])}" if "val_mu_smooth_m" in r
+                else "")
+    planned = (f" mu {_num(r['val_mu_m'])} m (median {_num(r['val_mu_median_m'])}{smoothed})"
                if "val_mu_m" in r else "")
     return (f"epoch {int(r['epoch'])}/{record.epochs}  "
           f"train loss {_num(r['train_loss'])} mse {_num(r['train_mse'])}  |  "
@@ -349,6 +351,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"hapdata train: note: {note}", file=sys.stderr)
     score = ("mu" if config.objective == "medirl" or config.selection.by == "mu"
              else "loss")
+    if config.selection.smooth > 1:
+        score = f"mu (mean of the last {config.selection.smooth} epochs)"
     lines = [f"{out.runtime}: {out.epochs_done} epoch(s) on {len(out.parts.train)} episodes "
              f"({out.parts.train_part}), validated on {len(out.parts.val)} "
              f"({out.parts.val_part}){'; stopped early' if out.stopped_early else ''}",

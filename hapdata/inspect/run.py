@@ -195,11 +195,17 @@ def _summary(run_dir: Path, curves: RunCurves, samples: list[str], note: str) ->
         rows.append(("best epoch", str(best["epoch"])))
     if curves.medirl:
         rows.append(("objective", "medirl (the samples show cost maps)"))
+    elif "val_mu_smooth_m" in curves.columns:
+        rows.append(("best epoch by", "validation μ of plans on the predictions, the mean of "
+                                      "the last epochs"))
     elif "val_mu_m" in curves.columns:
         rows.append(("best epoch by", "validation μ of plans on the predictions"))
     mu_val = curves.columns.get("val_mu_m")
     if mu_val is not None and np.isfinite(mu_val).any():
         rows.append(("best val μ", f"{np.nanmin(mu_val):.3f} m"))
+    smooth = curves.columns.get("val_mu_smooth_m")
+    if smooth is not None and np.isfinite(smooth).any():
+        rows.append(("best smoothed val μ", f"{np.nanmin(smooth):.3f} m"))
     val = curves.columns.get("val_mse")
     if val is not None and np.isfinite(val).any() and not curves.medirl:
         rows.append(("best val MSE", f"{np.nanmin(val):.5f}"))

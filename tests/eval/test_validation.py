@@ -4,6 +4,7 @@ epoch by μ: what the plans measure, which epoch is kept, exact resume, and the 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,8 @@ from hapdata.model.checkpoint import load_checkpoint
 from hapdata.model.config import ModelConfig
 from hapdata.train import SelectionConfig, TrainConfig, train
 from hapdata.train.history import FCN_TABLE, METRICS_FILE
+from hapdata.train.loop import index_files
+from hapdata.train.planners import selection_seed
 from tests.irl.conftest import SPLIT
 
 SETTINGS = SelectionConfig(by="mu", iterations=3000)
@@ -137,3 +140,114 @@ def test_the_cli_selects_by_mu(dataset: Path, tmp_path: Path,
     assert main(["train", str(dataset), "--split", SPLIT, "-o", str(tmp_path / "bad"),
                  "--select-by", "mu", "--select-bias", "2", "--no-progress"]) == 2
     assert capsys.readouterr().err.strip().startswith("hapdata train: error: --select-bias")
+
+
+def test_a_smoothed_score_keeps_the_epoch_of_the_lowest_mean_of_the_last_epochs(
+        dataset: Path, tmp_path: Path) -> None:
+    smooth = dataclasses.replace(SETTINGS, smooth=2)
+    run = tmp_path / "smooth"
+    result = fit(select_config(dataset, run, epochs=4, selection=smooth), workers=1,
+                 progress="never")
+    rows = FCN_TABLE.read(run / METRICS_FILE)
+    mus = [r["val_mu_m"] for r in rows]
+    scores = [float(np.mean(mus[max(0, i - 1):i + 1])) for i in range(len(mus))]
+    assert [r["val_mu_smooth_m"] for r in rows] == pytest.approx(scores, abs=1e-12)
+    assert result.best_epoch == 1 + int(np.argmin(scores))  # ties: the earlier epoch
+    assert result.best_val_loss == pytest.approx(min(scores), abs=1e-12)
+    assert load_checkpoint(run, "best").epoch == result.best_epoch
+    assert (run / "loss.png").stat().st_size > 0
+
+    # the smoothing changes the choice, not the training: the raw μ of an unsmoothed run
+    plain = FCN_TABLE.read(fit(select_config(dataset, tmp_path / "plain", epochs=4),
+                               workers=1, progress="never").run_dir / METRICS_FILE)
+    assert [r["val_mu_m"] for r in plain] == mus
+
+    # resumed after two epochs, the window reaches back into the saved table
+    part = tmp_path / "part"
+    fit(select_config(dataset, part, epochs=2, selection=smooth), workers=1, progress="never")
+    fit(select_config(dataset, part, epochs=4, selection=smooth), resume=True, workers=1,
+        progress="never")
+    assert [r["val_mu_smooth_m"] for r in FCN_TABLE.read(part / METRICS_FILE)] == \
+        pytest.approx(scores, abs=1e-12)
+
+    # patience counts the smoothed score
+    patient = tmp_path / "patient"
+    fit(select_config(dataset, patient, epochs=4, patience=1, selection=smooth), workers=1,
+        progress="never")
+    stop = next((i + 1 for i in range(1, 4) if scores[i] >= min(scores[:i])), 4)
+    assert len(FCN_TABLE.read(patient / METRICS_FILE)) == stop
+
+
+class _Recording:
+    """The real planner, with what it was asked and what it measured kept."""
+
+    def __init__(self, planner: PredictionPlanner) -> None:
+        self.planner = planner
+        self.calls: list[tuple[list[str], list[int], np.ndarray]] = []
+
+    def plan_mu(self, files: Sequence[str], predictions: np.ndarray, seeds: Sequence[int],
+                settings: SelectionConfig) -> tuple[np.ndarray, np.ndarray]:
+        mu, ok = self.planner.plan_mu(files, predictions, seeds, settings)
+        self.calls.append((list(files), list(seeds), mu))
+        return mu, ok
+
+
+def test_several_plans_per_bag_are_seeded_apart_and_averaged_per_episode(
+        dataset: Path, tmp_path: Path) -> None:
+    def planned(seeds: int) -> tuple[_Recording, dict[str, float]]:
+        config = select_config(dataset, tmp_path / f"s{seeds}", epochs=1,
+                               selection=dataclasses.replace(SETTINGS, seeds=seeds))
+        with WorkerPool(2) as pool:
+            recording = _Recording(PredictionPlanner(pool))
+            result = train(config, progress="never", planner=recording)
+        return recording, result.history[-1]
+
+    one, row1 = planned(1)
+    three, row3 = planned(3)
+    files = [f for call in one.calls for f in call[0]]
+    episode_of = {str(dataset / f): e for e, f in index_files(dataset).items()}
+    ids = [episode_of[f] for f in files]
+    assert [s for call in one.calls for s in call[1]] == [selection_seed(5, e) for e in ids]
+    assert [f for call in three.calls for f in call[0]] == [f for f in files for _ in range(3)]
+    seeds = [s for call in three.calls for s in call[1]]
+    assert seeds == [selection_seed(5, e, j) for e in ids for j in range(3)]
+    assert seeds[::3] == [s for call in one.calls for s in call[1]]  # plan 0: one plan's seed
+    assert len(set(seeds)) == len(seeds)
+    mu = np.concatenate([call[2] for call in three.calls]).reshape(len(ids), 3)
+    assert np.isfinite(mu).all()
+    assert row3["val_mu_m"] == pytest.approx(float(mu.mean(axis=1).mean()), abs=1e-12)
+    assert row3["val_solved"] == 1
+    assert row1["val_mu_m"] == pytest.approx(float(one.calls[0][2][0]), abs=1e-12)
+
+
+def test_seeds_and_smooth_need_selection_by_mu(dataset: Path, tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    from hapdata.cli.main import main
+
+    for field in ("seeds", "smooth"):
+        with pytest.raises(ConfigError, match="need by = 'mu'"):
+            TrainConfig.build(dataset_dir="d", split="s", run_dir="r",
+                              selection=SelectionConfig(**{field: 2}))  # type: ignore[arg-type]
+        option = f"--select-{field}"
+        assert main(["train", str(dataset), "--split", SPLIT, "-o", str(tmp_path / "r"),
+                     option, "2", "--no-progress"]) == 2
+        assert capsys.readouterr().err.strip() == (
+            f"hapdata train: error: {option}: an option of --select-by mu; this run selects "
+            f"its best epoch by loss")
+    assert main(["train", str(dataset), "--split", SPLIT, "-o", str(tmp_path / "r"),
+                 "--select-by", "mu", "--select-seeds", "0", "--no-progress"]) == 2
+    assert capsys.readouterr().err.strip().startswith("hapdata train: error: --select-seeds")
+    assert not (tmp_path / "r").exists()
+
+    from hapdata.train import load_config
+
+    run = tmp_path / "cli"
+    assert main(["train", str(dataset), "--split", SPLIT, "-o", str(run), "--epochs", "2",
+                 "--batch-size", "4", "--device", "cpu", "--select-by", "mu",
+                 "--select-iterations", "2000", "--select-seeds", "2", "--select-smooth", "2",
+                 "--workers", "1", "--no-progress"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert ", smoothed " in lines[1]
+    assert any(": val mu (mean of the last 2 epochs) " in line for line in lines)
+    saved = load_config(run).selection
+    assert (saved.seeds, saved.smooth) == (2, 2)

@@ -183,3 +183,20 @@ def test_a_run_selected_by_mu_charts_its_validation_mu(tmp_path: Path) -> None:
     summary = rec.one("/runs/by_mu/summary", "TextDocument:text")[0]
     assert "best val μ | 0.300 m" in summary
     assert "validation μ of plans" in summary
+
+
+def test_a_run_selected_by_a_smoothed_mu_says_so(tmp_path: Path) -> None:
+    from hapdata.train.history import FCN_TABLE
+
+    run = write_run_dir(tmp_path / "smooth", epochs=3)
+    mus, smoothed = [0.5, 0.3, 0.4], [0.5, 0.4, 0.35]
+    FCN_TABLE.write(run / "metrics.csv", [
+        {"epoch": e, "train_loss": 1 / e, "val_loss": 0.5 / e, "train_mse": 1 / e,
+         "val_mse": 0.5 / e, "val_mu_m": m, "val_mu_median_m": m / 2, "val_solved": 1.0,
+         "lr": 1e-3, "seconds": 2.0, "val_mu_smooth_m": s}
+        for e, m, s in zip((1, 2, 3), mus, smoothed, strict=True)])
+    rec, _ = _log(tmp_path, run)
+    summary = rec.one("/runs/smooth/summary", "TextDocument:text")[0]
+    assert "the mean of the last epochs" in summary
+    assert "best val μ | 0.300 m" in summary
+    assert "best smoothed val μ | 0.350 m" in summary
