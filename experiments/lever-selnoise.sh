@@ -46,6 +46,13 @@ for s in ${KFOLD_SETS:-set1 set2}; do
   hapdata eval "$V/$s/kf-mu" "${recipes[@]/#/$V/$s/kf-}" -o "$REP/lever-selnoise-$s" \
       --sets none --baseline kf-mu
   python -P experiments/paired.py "$REP/lever-selnoise-$s" kf-mu grid_mse
+  for ((i = 0; i < ${KFOLD_K:-3}; i++)); do  # each fold alone: how much the folds differ
+    fold=()
+    for r in "${recipes[@]}"; do fold+=("$V/$s/kf-$r-$i"); done
+    rm -rf "$REP/lever-selnoise-$s-fold$i"
+    hapdata eval "$V/$s/kf-mu-$i" "${fold[@]}" -o "$REP/lever-selnoise-$s-fold$i" \
+        --sets none --baseline "kf-mu-$i" > /dev/null
+  done
   for r in "${recipes[@]}"; do
     for ((i = 0; i < ${KFOLD_K:-3}; i++)); do run_summary "$R/kf-$r-$s-$i"; done
   done
