@@ -117,7 +117,7 @@ def test_reproduce_cli_quick_run(bags: Path, tmp_path: Path,
     # planned as the test plans are (the run's iterations, bias, scale and α)
     assert config["config"]["selection"] == {"by": "mu", "iterations": 300, "bias": 0.7,
                                              "prediction_scale": "max", "alpha": 30.0,
-                                             "robot_radius_m": 0.2}
+                                             "robot_radius_m": 0.2, "seeds": 1, "smooth": 1}
     from hapdata.train.history import FCN_TABLE
 
     rows = FCN_TABLE.read(out / "models" / "set1" / "metrics.csv")
