@@ -129,9 +129,12 @@ def take_request() -> int | None:
 
 def _handler(signum: int, _frame: FrameType | None) -> None:
     # Only assignments: no lock, no I/O, nothing that a nested signal could deadlock on.
-    if _state.signum is None:
-        _state.signum = signum
     _state.handled += 1
+    # One signal reaches both this handler and the watchdog's pipe, in either order and
+    # possibly after take_request() took it: a signal already taken is no new request (it
+    # made `inspect --web` exit 130 after its normal end, under load).
+    if _state.signum is None and _state.handled > _state.taken:
+        _state.signum = signum
 
 
 def _pending() -> int:
@@ -175,8 +178,8 @@ class _Watchdog:
             for byte in data:
                 if byte in WATCHED:
                     _state.delivered += 1
-                    if _state.signum is None:
-                        _state.signum = byte
+                    if _state.signum is None and _state.delivered > _state.taken:
+                        _state.signum = byte  # (not one take_request took: _handler)
             pending = _pending()
             if pending <= 0 or _state.signum is None:
                 first = None

@@ -90,6 +90,46 @@ def _ctrl_c_then_take() -> None:
         assert shutdown.requested() is None
 
 
+def _wakeup_fd() -> int:
+    fd = signal.set_wakeup_fd(-1)
+    signal.set_wakeup_fd(fd, warn_on_full_buffer=False)
+    return fd
+
+
+def _settle() -> None:
+    time.sleep(4 * shutdown.POLL_S)  # the watchdog reads its pipe every POLL_S
+
+
+@pytest.mark.parametrize("late", ["watchdog", "handler"])
+def test_a_taken_signal_that_one_half_sees_late_is_no_new_request(late: str) -> None:
+    """One signal reaches the Python handler and the watchdog's pipe (the C-level wakeup
+    fd), in either order; under load the second can come after the command took the request
+    as its normal end (``inspect --web`` ending on Ctrl-C), and it made a new request: the
+    command exited 130 after serving. The two halves are played here in each order."""
+    with shutdown.handling_signals():
+        if late == "watchdog":
+            shutdown._handler(signal.SIGINT, None)
+        else:
+            os.write(_wakeup_fd(), bytes([signal.SIGINT]))
+            for _ in range(100):
+                if shutdown.requested() is not None:
+                    break
+                time.sleep(0.01)
+        assert shutdown.take_request() == signal.SIGINT
+        if late == "watchdog":
+            os.write(_wakeup_fd(), bytes([signal.SIGINT]))
+        else:
+            shutdown._handler(signal.SIGINT, None)
+        _settle()
+        assert shutdown.requested() is None
+        shutdown.check()  # no request: the command ends as it would have
+        _deliver(signal.SIGTERM)  # a signal after the taken one is a request again
+        assert shutdown.requested() == signal.SIGTERM
+        with pytest.raises(shutdown.Stopped):
+            shutdown.check()
+        shutdown.take_request()
+
+
 def test_the_handlers_come_back_and_a_library_user_keeps_ctrl_c() -> None:
     before = (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT))
     with shutdown.handling_signals():
