@@ -7,6 +7,7 @@ import os
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -22,6 +23,7 @@ from hapdata.synth.recipe import (
 )
 
 PAPER = Path(__file__).resolve().parents[2] / "datasets" / "synthetic_paper.toml"
+VARIED = PAPER.with_name("synthetic_varied.toml")
 
 
 def test_paper_recipe() -> None:
@@ -37,6 +39,22 @@ def test_paper_recipe() -> None:
     assert recipe.map_dir == builtin_map_dir()  # map_dir = "hapdata:maps"
     for m in recipe.config.maps:
         assert (recipe.map_dir / m).is_file()
+
+
+def test_varied_recipe_differs_from_the_papers_only_in_its_scenes() -> None:
+    """datasets/synthetic_varied.toml (the "more varied synthetic scenes" lever): the
+    paper's expert, goals, robot, laser and weights; the procedural kinds beside the maps,
+    up to 6 people, more groups, its own seed and split name."""
+    paper, varied = load_synth_recipe(PAPER), load_synth_recipe(VARIED)
+    assert (varied.name, varied.seed, varied.split_name) == ("synthetic_varied", 2026, "varied")
+    assert (varied.episodes, varied.split_parts) == (paper.episodes, paper.split_parts)
+    assert varied.config.maps == paper.config.maps
+    assert varied.config.procedural == ("rooms", "corridors", "open")
+    people = varied.config.people
+    assert len(people.count_weights) == 7  # 0-6 people, 0 never
+    assert people.count_weights[0] == 0.0
+    assert people.group_probability == 0.4
+    assert replace(varied.config, procedural=(), people=paper.config.people) == paper.config
 
 
 def test_map_dir_overrides_the_recipes(tmp_path: Path) -> None:
