@@ -19,6 +19,7 @@ from hapdata.cli.options import (
     shipped_models,
 )
 from hapdata.cli.output import emit, say
+from hapdata.model.config import ARCHITECTURES
 
 if TYPE_CHECKING:
     from hapdata.train import EpochRecord, EvalResult, TrainConfig
@@ -36,7 +37,7 @@ MEDIRL_FIELDS = {"plans": "repetitions", "plan_iterations": "iterations",
 SELECT_FIELDS = {"select_by": "by", "select_iterations": "iterations", "select_bias": "bias",
                  "select_scale": "prediction_scale", "select_alpha": "alpha",
                  "select_seeds": "seeds", "select_smooth": "smooth"}
-MODEL_FIELDS = ("head", "coarse_width", "fine_width", "dropout", "pool_origin")
+MODEL_FIELDS = ("head", "coarse_width", "fine_width", "dropout", "pool_origin", "architecture")
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -144,6 +145,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     m.add_argument("--dropout", type=float, default=None, help="dropout (0.1)")
     m.add_argument("--pool-origin", type=int, choices=(0, -1), default=None,
                    help="pooling windows start at 0 (default) or -1 (Keras-Theano)")
+    m.add_argument("--architecture", choices=ARCHITECTURES, default=None,
+                   help="msfcn8 (default, the paper's) or ladder (the coarse branch back to "
+                        "the grid in three x2 steps with skips; from an MSFCN8's weights "
+                        "with --init-from, its new convs start at identity)")
     r = parser.add_argument_group("runtime")
     r.add_argument("--device", choices=("auto", "cpu", "cuda"), default=None,
                    help="default auto (CUDA when available)")

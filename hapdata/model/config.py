@@ -20,6 +20,8 @@ from hapdata.config import (
 )
 
 Head = Literal["relu", "sigmoid", "cost", "logcost"]
+Architecture = Literal["msfcn8", "ladder"]
+ARCHITECTURES: tuple[str, ...] = get_args(Architecture)
 COST_HEADS = ("cost", "logcost")
 """The heads whose output is a cost map (the medirl objective's, and only its)."""
 HEADS: tuple[str, ...] = get_args(Head)
@@ -70,4 +72,10 @@ class ModelConfig(Checked):
     """Where the 2x2/stride-2 max-pool windows start: 0 (PyTorch/TensorFlow: window i covers
     cells 2i, 2i+1) or -1 (Keras-Theano 'same' pooling: cells 2i-1, 2i; use it to run weights
     trained with Keras on Theano, such as the authors' published models)."""
+    architecture: Architecture = "msfcn8"
+    """The layer schedule (:func:`~hapdata.model.architecture.msfcn8_layers`): ``msfcn8``,
+    the paper's (the coarse branch upsampled x8 in one step), or ``ladder``, the same
+    branches with the coarse one climbing back in three x2 steps, each 1/4 and 1/2 step a 3x3
+    conv on the upsampled features and the coarse branch's own features of that scale (U-Net
+    skips; 117,409 parameters at the paper's widths, 9,248 more, docs/training.md)."""
 

@@ -27,7 +27,7 @@ AUTHORS_LICENCE = ("BSD-3-Clause (the authors' published networks, robotics-upo/
 
 
 def parameter_count(config: ModelConfig) -> int:
-    """MSFCN8's trainable parameters for ``config`` (weights and biases of its convs)."""
+    """The network's trainable parameters for ``config`` (weights and biases of its convs)."""
     return sum(c.kernel * c.kernel * c.in_channels * c.out_channels + c.out_channels
                for c in msfcn8_layers(config) if isinstance(c, Conv))
 
@@ -40,8 +40,12 @@ def _json(path: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
+ARCHITECTURE_NAMES = {"msfcn8": "MSFCN8", "ladder": "MSFCN8 ladder"}
+"""How ``info`` names each :data:`~hapdata.model.config.Architecture`."""
+
+
 def _network(config: ModelConfig) -> dict[str, Any]:
-    return {"architecture": "MSFCN8", **config.to_dict(),
+    return {**config.to_dict(), "architecture": ARCHITECTURE_NAMES[config.architecture],
             "parameters": parameter_count(config)}
 
 

@@ -17,11 +17,14 @@ function with less memory traffic. ReLU + dropout run fused on CPU in both.
 The variants keep the interface: more input channels (multi-channel encodings), a
 ``sigmoid`` head (the net then returns logits; :meth:`MSFCN8.activate` applies the head), a
 ``cost`` head (logits too; the activation is a bounded cost map, docs/medirl.md),
-wider branches (``coarse_width``, ``fine_width``).
+wider branches (``coarse_width``, ``fine_width``), and the ``ladder`` architecture (the
+coarse branch back to the grid in three steps with skips, :mod:`hapdata.model.architecture`;
+:func:`grow_state` starts it from an MSFCN8's weights).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import cast
 
 import torch
@@ -29,7 +32,17 @@ import torch.nn.functional as nnf
 from torch import nn
 
 from hapdata.model import cpu
-from hapdata.model.architecture import AppendInput, Conv, Layer, Pool, Upsample, msfcn8_layers
+from hapdata.model.architecture import (
+    LADDER_CONVS,
+    AppendInput,
+    AppendKept,
+    Conv,
+    Keep,
+    Layer,
+    Pool,
+    Upsample,
+    msfcn8_layers,
+)
 from hapdata.model.config import COST_RANGE, LOG_COST_RANGE, ModelConfig
 
 
@@ -112,6 +125,7 @@ class MSFCN8(nn.Module):
     def forward_modules(self, x: torch.Tensor) -> torch.Tensor:
         """:meth:`forward` through the modules as declared (every device and precision)."""
         y = x
+        kept: dict[str, torch.Tensor] = {}
         for layer in self.layers:
             if isinstance(layer, Conv):
                 y = self.conv_activation(layer, self.conv(layer)(y))
@@ -119,6 +133,10 @@ class MSFCN8(nn.Module):
                 y = self.pool(y)
             elif isinstance(layer, Upsample):
                 y = nnf.interpolate(y, scale_factor=float(layer.factor), mode="nearest")
+            elif isinstance(layer, Keep):
+                kept[layer.name] = y
+            elif isinstance(layer, AppendKept):
+                y = torch.cat([y, kept[layer.name]], dim=1)
             elif isinstance(layer, AppendInput):
                 y = torch.cat([y, x], dim=1)
         return y
@@ -155,6 +173,25 @@ def build_model(config: ModelConfig | None = None) -> MSFCN8:
     """A freshly initialised network (Keras's init, :meth:`MSFCN8.reset_parameters`; seed
     torch first)."""
     return MSFCN8(config)
+
+
+def grow_state(state: Mapping[str, torch.Tensor], config: ModelConfig
+               ) -> dict[str, torch.Tensor]:
+    """An MSFCN8's weights ``state`` as the ``ladder`` network ``config`` (the same widths):
+    every layer they share as it is, and the ladder's two convs at identity on the upsampled
+    features (the centre tap 1 from each channel to itself, 0 on the skips, zero bias), so
+    that the ladder starts as the function MSFCN8 computes (:mod:`hapdata.model.architecture`)
+    and its training continues MSFCN8's."""
+    width = config.coarse_width
+    like = state["coarse.0.weight"]
+    grown = dict(state)
+    for name in LADDER_CONVS:
+        weight = torch.zeros(width, 2 * width, 3, 3, dtype=like.dtype)
+        channel = torch.arange(width)
+        weight[channel, channel, 1, 1] = 1.0
+        grown[f"{name}.weight"] = weight
+        grown[f"{name}.bias"] = torch.zeros(width, dtype=like.dtype)
+    return grown
 
 
 def parameter_count(model: nn.Module) -> int:

@@ -35,7 +35,7 @@ from hapdata.model.checkpoint import load_checkpoint, load_resume_point, save_ch
 from hapdata.model.cpu import configure_process
 from hapdata.model.encoding import GridEncoder, encoding_channels
 from hapdata.model.loading import load_weights
-from hapdata.model.network import MSFCN8, build_model, set_memory_format
+from hapdata.model.network import MSFCN8, build_model, grow_state, set_memory_format
 from hapdata.model.reference import resolve_model
 from hapdata.model.runtime import Runtime, resolve_runtime, set_threads
 from hapdata.progress import Progress, ProgressMode
@@ -80,12 +80,18 @@ from hapdata.train.scores import Scores
 
 
 def _initial_weights(config: TrainConfig) -> dict[str, torch.Tensor]:
-    """The weights of ``config.init_from`` (a path-predicting network, the same one)."""
+    """The weights of ``config.init_from`` (a path-predicting network, the same one; or an
+    MSFCN8 for a ``ladder`` of the same widths, grown into it by
+    :func:`~hapdata.model.network.grow_state`)."""
     ckpt = load_weights(resolve_model(config.init_from, kinds=("path-prediction",),
                                       what="--init-from"))
-    if ckpt.model_config != config.model:
+    theirs = ckpt.model_config
+    grows = (theirs.architecture, config.model.architecture) == ("msfcn8", "ladder")
+    if grows and dataclasses.replace(theirs, architecture="ladder") == config.model:
+        return grow_state(ckpt.model_state, config.model)
+    if theirs != config.model:
         raise ConfigError(f"--init-from {config.init_from}: its network "
-                          f"{dataclasses.asdict(ckpt.model_config)} is not this run's "
+                          f"{dataclasses.asdict(theirs)} is not this run's "
                           f"{dataclasses.asdict(config.model)}")
     return ckpt.model_state
 

@@ -28,7 +28,7 @@ import torch
 import torch.nn.functional as nnf
 from torch import nn
 
-from hapdata.model.architecture import AppendInput, Conv, Layer, Pool, Upsample
+from hapdata.model.architecture import AppendInput, AppendKept, Conv, Keep, Layer, Pool, Upsample
 
 CL = torch.channels_last
 
@@ -155,11 +155,16 @@ def forward(net: Network, x: torch.Tensor) -> torch.Tensor:
 
     y = x
     append_input = False
+    kept: dict[str, torch.Tensor] = {}
     for layer in net.layers:
         if isinstance(layer, Pool):
             y = net.pool(y)
         elif isinstance(layer, Upsample):
             y = upsample(y, layer.factor)
+        elif isinstance(layer, Keep):
+            kept[layer.name] = y
+        elif isinstance(layer, AppendKept):  # the ladder's skips: few cells, a plain concat
+            y = torch.cat([y, kept[layer.name]], dim=1).contiguous(memory_format=CL)
         elif isinstance(layer, AppendInput):
             append_input = True  # taken by the next conv: no concatenation
         else:
