@@ -8,11 +8,42 @@ import torch.nn.functional as nnf
 
 from hapdata.errors import ConfigError
 from hapdata.model.config import ModelConfig
-from hapdata.model.network import MSFCN8, build_model, parameter_count, set_memory_format
+from hapdata.model.network import (
+    MSFCN8,
+    build_model,
+    grow_state,
+    parameter_count,
+    set_memory_format,
+)
 
 
 def test_paper_parameter_count() -> None:
     assert parameter_count(build_model()) == 108_161
+
+
+def test_ladder_parameter_count() -> None:
+    # Two 3x3 convs of 2 x 16 -> 16 channels more than the paper's net.
+    ladder = build_model(ModelConfig(architecture="ladder"))
+    assert parameter_count(ladder) == 108_161 + 2 * (9 * 32 * 16 + 16) == 117_409
+
+
+@pytest.mark.parametrize("in_channels", [1, 3])
+def test_grown_ladder_computes_the_msfcn8_it_grew_from(in_channels: int) -> None:
+    torch.manual_seed(0)
+    paper = build_model(ModelConfig(in_channels=in_channels)).eval()
+    with torch.no_grad():  # non-zero biases too, so that the identity is not a lucky zero
+        for p in paper.parameters():
+            p.add_(0.05 * torch.randn_like(p))
+    config = ModelConfig(in_channels=in_channels, architecture="ladder")
+    ladder = build_model(config).eval()
+    ladder.load_state_dict(grow_state(paper.state_dict(), config))
+    x = torch.rand(2, in_channels, 64, 48)
+    with torch.no_grad():
+        want = paper(x)
+        assert want.abs().max() > 0
+        torch.testing.assert_close(ladder(x), want, rtol=0, atol=0)
+        fresh = build_model(config).eval()  # not by construction: other weights differ
+        assert (fresh(x) - want).abs().max() > 1e-3
 
 
 def variant_count(c: int, coarse: int = 16, fine: int = 32) -> int:

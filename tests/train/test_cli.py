@@ -43,6 +43,53 @@ def test_init_from_takes_the_network_of_that_run(trained_run: Path, tiny_dataset
     assert run["encoding"] == saved["encoding"]
 
 
+def test_a_ladder_grown_from_a_run_starts_as_that_network(
+        trained_run: Path, tiny_dataset: Path, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    import numpy as np
+
+    from hapdata.model.loading import load_model
+
+    ladder = tmp_path / "ladder"
+    # lr so small that one epoch leaves the weights where they started
+    assert main(["train", str(tiny_dataset), "--split", "tiny", "-o", str(ladder),
+                 "--init-from", str(trained_run), "--architecture", "ladder", "--lr", "1e-12",
+                 "--epochs", "1", "--batch-size", "4", "--test-split-part", "-",
+                 "--no-progress"]) == 0
+    saved = json.loads((trained_run / "config.json").read_text())["config"]["model"]
+    model = json.loads((ladder / "config.json").read_text())["config"]["model"]
+    assert model == {**saved, "architecture": "ladder"}
+    grids = np.random.default_rng(0).integers(0, 5, (2, 64, 64), dtype=np.uint8)
+    theirs = load_model(trained_run).predict_batch(grids)
+    assert theirs.max() > 0
+    np.testing.assert_allclose(load_model(ladder).predict_batch(grids), theirs, atol=1e-5)
+    capsys.readouterr()
+    assert main(["info", str(ladder)]) == 0
+    assert "MSFCN8 ladder (117,409 parameters)" in capsys.readouterr().out
+    try:
+        import onnxruntime as ort
+    except ImportError:
+        pass
+    else:  # its skips export too, and the graph computes what torch does
+        from hapdata.raster import encode
+
+        onnx_file = tmp_path / "l.onnx"
+        assert main(["export", "onnx", str(ladder), "-o", str(onnx_file)]) == 0
+        big = np.random.default_rng(1).integers(0, 5, (2, 200, 200), dtype=np.uint8)
+        session = ort.InferenceSession(str(onnx_file), providers=["CPUExecutionProvider"])
+        got = session.run(["prediction"], {"input": encode(big, "five")})[0]
+        np.testing.assert_allclose(got[:, 0], load_model(ladder).predict_batch(big),
+                                   rtol=0, atol=1e-4)
+    # and not the other way: a ladder's weights are not an MSFCN8's
+    assert main(["train", str(tiny_dataset), "--split", "tiny", "-o", str(tmp_path / "back"),
+                 "--init-from", str(ladder), "--architecture", "msfcn8", "--epochs", "1",
+                 "--no-progress"]) == 1
+    assert "is not this run's" in capsys.readouterr().err
+    assert not (tmp_path / "back").exists()
+
+
 def test_train_usage_errors(tiny_dataset: Path, tmp_path: Path,
                             capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["train", str(tiny_dataset), "-o", str(tmp_path / "r")]) == 2  # a usage error

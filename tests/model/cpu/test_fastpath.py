@@ -42,6 +42,30 @@ def test_same_outputs_and_gradients_as_the_modules(
         torch.testing.assert_close(a, b, rtol=1e-3, atol=1e-6)
 
 
+@pytest.mark.parametrize(("channels", "head", "pool_origin"),
+                         [(1, "relu", 0), (5, "sigmoid", -1)])
+def test_ladder_same_outputs_and_gradients_as_the_modules(
+        channels: int, head: Literal["relu", "sigmoid"], pool_origin: int) -> None:
+    # The ladder's skips through the training path. Its fine branch reads finer-valued
+    # features than MSFCN8's blocks, and at float rounding (the split conv sums in another
+    # order) a pre-activation that sits on its ReLU's kink can change side: measured, one
+    # cell of fine.0 in 3 x 48 x 64 for seed 0, which moves a few gradient elements by
+    # their own size. So each gradient is compared as a whole (relative Frobenius error;
+    # 2e-3 measured with the flip, 1e-6 without), and the output cell by cell.
+    torch.manual_seed(0)
+    cfg = ModelConfig(in_channels=channels, head=head, pool_origin=pool_origin, dropout=0.0,
+                      architecture="ladder")
+    model = set_memory_format(build_model(cfg)).train()
+    x = torch.rand(3, channels, 48, 64).contiguous(memory_format=CL)
+    y = (torch.rand(3, 1, 48, 64) > 0.9).float()
+    out_ref, g_ref = grads(model, x, y, fast=False)
+    out, g = grads(model, x, y, fast=True)
+    torch.testing.assert_close(out, out_ref, rtol=1e-4, atol=1e-6)
+    for a, b in zip(g, g_ref, strict=True):
+        assert a.shape == b.shape
+        assert float((a - b).norm() / b.norm()) < 1e-2
+
+
 def test_training_with_dropout_is_seeded() -> None:
     def run() -> torch.Tensor:
         torch.manual_seed(3)
