@@ -41,7 +41,8 @@ def _json(path: Path) -> dict[str, Any] | None:
 
 
 ARCHITECTURE_NAMES = {"msfcn8": "MSFCN8", "ladder": "MSFCN8 ladder"}
-"""How ``info`` names each :data:`~hapdata.model.config.Architecture`."""
+"""How ``info`` names each architecture
+(:attr:`~hapdata.model.config.ModelConfig.architecture`)."""
 
 
 def _network(config: ModelConfig) -> dict[str, Any]:
