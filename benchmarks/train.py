@@ -95,8 +95,8 @@ def timed(fn: Callable[[], object], repeats: int, warmup: int = 2) -> list[float
     return out
 
 
-def training_flops() -> float:
-    cfg = ModelConfig()
+def training_flops(cfg: ModelConfig | None = None) -> float:
+    cfg = cfg or ModelConfig()
     forward = 2 * conv_macs(cfg, SIDE, SIDE)
     first = 2 * SIDE * SIDE * 9 * cfg.in_channels * cfg.coarse_width
     return float(3 * forward - first)
@@ -137,7 +137,8 @@ def train_variant(name: str, steps: int) -> dict[str, Any]:
 
 def train_steps(name: str, steps: int) -> dict[str, Any]:
     torch.manual_seed(0)
-    model = build_model()
+    config = ModelConfig(architecture="ladder" if name == "ladder" else "msfcn8")
+    model = build_model(config)
     if name == "modules":  # not the CPU training path
         model.forward = model.forward_modules  # type: ignore[method-assign]
     cl = name != "plain_nchw"
@@ -161,7 +162,7 @@ def train_steps(name: str, steps: int) -> dict[str, Any]:
     times = timed(step, steps)
     sps = BATCH / statistics.median(times)
     return {"samples_per_s": sps, "best_samples_per_s": BATCH / min(times),
-            "gflops": sps * training_flops() / 1e9, "peak_rss_mb": peak_rss_mb()}
+            "gflops": sps * training_flops(config) / 1e9, "peak_rss_mb": peak_rss_mb()}
 
 
 def net_convs() -> list[tuple[int, int, int, int, bool]]:
@@ -458,17 +459,23 @@ def main() -> None:
     print(f"  sum: {convs['samples_per_s']:.1f} samples/s = {convs['gflops']:.0f} GFLOP/s = "
           f"{convs['gflops'] / peak:.1%} of the roofline: the ceiling with everything else free")
     print("\ntraining, batch 10 (median samples/s; GFLOP/s; fraction of roofline; peak RSS)")
+    trained: dict[str, float] = {}
     for name, label in (("plain_nchw", "plain PyTorch, NCHW"),
                         ("plain_cl", "plain PyTorch, channels-last"),
                         ("modules", "modules + fused dropout + allocator (cl)"),
                         ("default", "hapdata default (+ CPU training path)"),
                         ("bf16", "hapdata default, bf16 autocast (option; emulated "
-                                 "without bf16 units)")):
+                                 "without bf16 units)"),
+                        ("ladder", "hapdata default, the ladder architecture")):
         r = run_task(f"train:{name}", args.quick, args.threads)
+        trained[name] = r["samples_per_s"]
         share = f"{r['gflops'] / peak:6.1%}" if name != "bf16" else \
             f"{r['gflops'] / peak_bf16:6.1%} of the bf16 roofline"
         print(f"  {label:50s} {r['samples_per_s']:6.1f}/s  {r['gflops']:6.1f} GFLOP/s  "
               f"{share}  {r['peak_rss_mb']:.0f} MB")
+    ladder_flops = training_flops(ModelConfig(architecture="ladder"))
+    print(f"  the ladder's step takes {trained['default'] / trained['ladder']:.2f}x the time of "
+          f"MSFCN8's (the hapdata default), for {ladder_flops / flops:.3f}x its FLOPs")
     inf = run_task("inference", args.quick, args.threads)
     print("\ninference, one 200x200 grid (median ms)")
     for key, label in (("eager_nchw_ms", "eager NCHW"), ("eager_cl_ms", "eager channels-last"),
