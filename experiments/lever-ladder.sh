@@ -29,6 +29,7 @@
 # Usage (from the repository root, ../shared present):
 #   experiments/lever-ladder.sh [WORK]            # full: outputs in WORK/full (WORK default experiments/work)
 #   SMOKE=1 experiments/lever-ladder.sh [WORK]    # smoke: 200 scenes, 1 epoch, few bags, short plans
+#   KFOLD_SETS=set2 LR1E4=0 experiments/lever-ladder.sh [WORK]  # one set, without MSFCN8's continuation
 set -euo pipefail
 WORK="${1:-${WORK:-}}"
 source "$(dirname "$0")/lib.sh"
@@ -41,22 +42,27 @@ pre="$R/pre-ladder"
 [ -f "$S/index.parquet" ] ||
   hapdata synth --recipe datasets/synthetic_paper.toml -n "$SCENES" -o "$S"
 [ -f "$S/index.parquet" ] || hapdata index "$S"
-hapdata train "$S" --split paper -o "$lr1e4" --init-from pretrained:synthetic-paper-10k \
-    --lr 1e-4 --epochs "$PRE_EPOCHS" --precision fp32 $(resume "$lr1e4")
+LR1E4="${LR1E4:-1}"  # 0: without MSFCN8's continuation (the secondary comparison)
+[ "$LR1E4" = 0 ] ||
+  hapdata train "$S" --split paper -o "$lr1e4" --init-from pretrained:synthetic-paper-10k \
+      --lr 1e-4 --epochs "$PRE_EPOCHS" --precision fp32 $(resume "$lr1e4")
 hapdata train "$S" --split paper -o "$pre" --init-from pretrained:synthetic-paper-10k \
     --architecture ladder --lr 1e-4 --epochs "$PRE_EPOCHS" --precision fp32 $(resume "$pre")
-run_summary "$lr1e4"
+[ "$LR1E4" = 0 ] || run_summary "$lr1e4"
 run_summary "$pre"
 
 for s in ${KFOLD_SETS:-set1 set2}; do
   kfold "$s" mu pretrained:synthetic-paper-10k "${SELECT_MU[@]}"
-  kfold "$s" pre-lr1e4 "$lr1e4" "${SELECT_MU[@]}"
+  [ "$LR1E4" = 0 ] || kfold "$s" pre-lr1e4 "$lr1e4" "${SELECT_MU[@]}"
   kfold "$s" pre-ladder "$pre" "${SELECT_MU[@]}"
-  for base in mu pre-lr1e4; do
+  bases=(mu); [ "$LR1E4" = 0 ] || bases+=(pre-lr1e4)
+  for base in "${bases[@]}"; do
     rep="$REP/lever-ladder-$s"
     [ "$base" = mu ] || rep="$REP/lever-ladder-vs-lr1e4-$s"
     rm -rf "$rep"
-    if [ "$base" = mu ]; then
+    if [ "$base" = mu ] && [ "$LR1E4" = 0 ]; then
+      hapdata eval "$V/$s"/kf-{mu,pre-ladder} -o "$rep" --sets none --baseline kf-mu
+    elif [ "$base" = mu ]; then
       hapdata eval "$V/$s"/kf-{mu,pre-lr1e4,pre-ladder} -o "$rep" --sets none --baseline kf-mu
     else
       hapdata eval "$V/$s"/kf-{pre-lr1e4,pre-ladder} -o "$rep" --sets none --baseline kf-pre-lr1e4
