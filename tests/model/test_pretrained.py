@@ -78,7 +78,7 @@ def unseen_synthetic(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.mark.parametrize("name", ["synthetic-paper", "synthetic-paper-10k",
-                                  "synthetic-paper-10k-lr1e4"])
+                                  "synthetic-paper-10k-lr1e4", "synthetic-paper-10k-ladder"])
 def test_the_shipped_synthetic_model_loads_and_predicts_paths(unseen_synthetic: Path,
                                                               name: str) -> None:
     """``pretrained:<name>`` ships with its card, loads by name and predicts the
