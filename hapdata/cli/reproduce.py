@@ -41,7 +41,8 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--threads", type=int, default=0, help="torch CPU threads for training")
     g.add_argument("--init-from", default=None, metavar="RUN|MODEL.h5|pretrained:NAME",
                    help="weights the FCN starts from ('none': random, as the paper; "
-                        "default: upo-real pretrained:synthetic-paper-10k, synthetic-paper none)")
+                        "default: upo-real pretrained:synthetic-paper-10k-ladder, "
+                        "synthetic-paper none)")
     g.add_argument("--patience", type=int, default=None, metavar="N",
                    help="stop training N epochs after the best validation loss (0: never, "
                         "as the paper; default: upo-real 8, synthetic-paper 0)")

@@ -36,7 +36,14 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
         from hapdata.dataset import load_split
         from hapdata.dataset.parts import NO_PART, VAL_NAMES
         from hapdata.irl.planned_training import fit
+        from hapdata.model.config import ModelConfig
+        from hapdata.model.loading import load_weights
         from hapdata.train import SelectionConfig, TrainConfig
+
+        # The network of the weights it starts from, as `hapdata train --init-from` takes it
+        # (the default's ladder stays a ladder; an MSFCN8 start stays MSFCN8).
+        model = (load_weights(options.init_from).model_config if options.init_from
+                 else ModelConfig())
 
         # A validation part shrunk to nothing (a small --n of a recipe): carve one instead.
         parts = load_split(layout.episodes, split)
@@ -48,6 +55,7 @@ def train_step(steps: Steps, layout: Layout, test_set: str, *, split: str,
                              threads=options.threads, val_fraction=options.val_fraction,
                              val_part=NO_PART if empty_val else "",
                              init_from=options.init_from, patience=options.patience,
+                             model=model,
                              selection=(SelectionConfig(**options.selection())
                                         if options.select_by == "mu"
                                         else SelectionConfig()))

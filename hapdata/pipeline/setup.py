@@ -40,17 +40,21 @@ REAL_PLANNER: dict[str, Any] = {"prediction_scale": "max", "alpha": 30.0}
 """How FCN+RRT* plans on the real demonstrations by default (``reproduce upo-real``): the
 prediction divided by its maximum, α = 30. Chosen on validation folds carved from set1's
 learning bags (docs/results.md); the paper's planner is ``raw``, α = 3."""
-REAL_TRAINING: dict[str, Any] = {"init_from": "pretrained:synthetic-paper-10k", "patience": 8,
+REAL_TRAINING: dict[str, Any] = {"init_from": "pretrained:synthetic-paper-10k-ladder",
+                                 "patience": 8,
                                  "select_by": "mu",
                                  "medirl_init_from": "pretrained:synthetic-paper-10k"}
 """How the FCN trains on the real demonstrations by default (``reproduce upo-real``): from
-hapdata's shipped synthetic pretraining, keeping the epoch whose predictions plan closest to
-the validation demonstrations (``select_by = 'mu'``), stopped 8 epochs after it. Chosen on
-the validation bags carved from set1's and set2's learning parts (docs/results.md); the
-paper trains from random weights for 80 epochs and keeps the lowest validation loss
-(``--init-from none --patience 0 --select-by loss``). The medirl cost network starts from the same
-pretraining's features (validation μ set1 0.44 → 0.28 m, set2 0.31 → 0.18, docs/medirl.md;
-``--medirl-init-from none``: random)."""
+hapdata's shipped synthetic pretraining of the ladder architecture
+(``synthetic-paper-10k-ladder``: lower held-out μ than MSFCN8's on both sets' learning bags by
+3-fold cross-validation; docs/results.md, "An architecture beside MSFCN8"), keeping the epoch
+whose predictions plan closest to the validation demonstrations (``select_by = 'mu'``),
+stopped 8 epochs after it. Chosen on the validation bags carved from set1's and set2's
+learning parts (docs/results.md); the paper trains from random weights for 80 epochs and
+keeps the lowest validation loss (``--init-from none --patience 0 --select-by loss``). The
+medirl cost network starts from MSFCN8's pretraining's features (``synthetic-paper-10k``;
+validation μ set1 0.44 → 0.28 m, set2 0.31 → 0.18, docs/medirl.md; ``--medirl-init-from
+none``: random)."""
 
 
 SELECT_ITERATIONS = 30000

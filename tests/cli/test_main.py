@@ -83,7 +83,7 @@ def test_reproduce_options_pick_the_datasets_defaults() -> None:
     args = parser.parse_args(["reproduce", "upo-real", "--bags", "b", "-o", "o"])
     run = run_options(args, defaults)
     assert (run.init_from, run.patience, run.prediction_scale, run.medirl_init_from) == (
-        "pretrained:synthetic-paper-10k", 8, "max", "pretrained:synthetic-paper-10k")
+        "pretrained:synthetic-paper-10k-ladder", 8, "max", "pretrained:synthetic-paper-10k")
     args = parser.parse_args(["reproduce", "upo-real", "--bags", "b", "-o", "o",
                               "--init-from", "none", "--patience", "0",
                               "--medirl-init-from", "none"])

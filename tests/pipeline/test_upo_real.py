@@ -111,7 +111,8 @@ def test_reproduce_cli_quick_run(bags: Path, tmp_path: Path,
     assert "set1: medirl cost map learned on 2 (+1 validation): best epoch 1" in stdout
     # The real data's default: the FCN starts from the shipped synthetic pretraining.
     config = json.loads((out / "models" / "set1" / "config.json").read_text(encoding="utf-8"))
-    assert config["config"]["init_from"] == "pretrained:synthetic-paper-10k"
+    assert config["config"]["init_from"] == "pretrained:synthetic-paper-10k-ladder"
+    assert config["config"]["model"]["architecture"] == "ladder"  # the network it starts from
     assert config["config"]["optim"]["patience"] == 8
     # and keeps the epoch whose predictions plan closest to the validation demonstration,
     # planned as the test plans are (the run's iterations, bias, scale and α)
